@@ -1,0 +1,60 @@
+"""The ``circumnav`` console script: the project's one entry point.
+
+Sub-commands live in their own modules and are attached here. Every :class:`UserError` that
+escapes a command is printed as one line on stderr with exit status 2 and no traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from circumnav.protocol.errors import UserError
+
+app = typer.Typer(
+    name="circumnav",
+    help="Distributed multi-robot exploration by circumnavigating obstacles.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+def _attach() -> None:
+    # Imported here so that `circumnav --help` stays cheap and a broken optional part
+    # cannot stop the others from loading.
+    from circumnav.deploy import map_cli
+
+    app.add_typer(map_cli.app, name="map")
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the command line; user errors exit with status 2 and one line on stderr."""
+    _attach()
+    try:
+        app(args=argv, standalone_mode=False)
+    except UserError as exc:
+        print(f"circumnav: error: {exc}", file=sys.stderr)
+        sys.exit(2)
+    except KeyboardInterrupt:
+        print("circumnav: interrupted", file=sys.stderr)
+        sys.exit(130)
+    except SystemExit:
+        raise
+    except Exception as exc:
+        # Typer vendors its own click; recognise its exceptions by shape, not by import path.
+        code = getattr(exc, "exit_code", None)
+        if code == 2 and hasattr(exc, "format_message"):  # usage errors: bad flag, bad value
+            message = exc.format_message()
+            if message:  # an empty message means click already printed the help
+                print(f"circumnav: error: {message}", file=sys.stderr)
+            sys.exit(2)
+        if type(exc).__name__ in ("Abort",):
+            sys.exit(1)
+        if isinstance(code, int):  # click's Exit
+            sys.exit(code)
+        raise
+
+if __name__ == "__main__":
+    main()
