@@ -1,1 +1,75 @@
-X=1
+"""Every Zenoh key expression of the system, built here and nowhere else.
+
+All keys are scoped by a run id so that several runs can share one Zenoh network::
+
+    circumnav/<run>/robot/<id>/cmd      robot -> oracle: Command
+    circumnav/<run>/robot/<id>/obs      oracle -> robot: Reply
+    circumnav/<run>/oracle/status       oracle -> operators: Status
+    circumnav/<run>/alive/oracle        liveliness token of the oracle
+    circumnav/<run>/alive/robot/<id>    liveliness token of each robot
+
+Per-robot keys are what Zenoh access control can later grant robot by robot.
+"""
+
+from __future__ import annotations
+
+import re
+
+from circumnav.protocol.errors import UserError
+
+ROOT = "circumnav"
+_RUN_ID = re.compile(r"^[A-Za-z0-9_.-]{1,64}$")
+
+
+def check_run_id(run: str) -> str:
+    """Return ``run`` if it is a valid run id (letters, digits, ``_ . -``), else raise."""
+    if not _RUN_ID.match(run):
+        raise UserError(f"run id {run!r} must be 1-64 letters, digits, '_', '.' or '-'")
+    return run
+
+
+def robot_cmd(run: str, robot: int) -> str:
+    """Key a robot publishes its commands on."""
+    return f"{ROOT}/{run}/robot/{robot}/cmd"
+
+
+def robot_obs(run: str, robot: int) -> str:
+    """Key the oracle publishes a robot's replies on."""
+    return f"{ROOT}/{run}/robot/{robot}/obs"
+
+
+def all_robot_cmds(run: str) -> str:
+    """Key expression matching every robot's command key."""
+    return f"{ROOT}/{run}/robot/*/cmd"
+
+
+def oracle_status(run: str) -> str:
+    """Key the oracle publishes progress on."""
+    return f"{ROOT}/{run}/oracle/status"
+
+
+def oracle_alive(run: str) -> str:
+    """Liveliness token of the oracle."""
+    return f"{ROOT}/{run}/alive/oracle"
+
+
+def robot_alive(run: str, robot: int) -> str:
+    """Liveliness token of one robot."""
+    return f"{ROOT}/{run}/alive/robot/{robot}"
+
+
+def all_robots_alive(run: str) -> str:
+    """Key expression matching every robot's liveliness token."""
+    return f"{ROOT}/{run}/alive/robot/*"
+
+
+def robot_of_key(key: str) -> int | None:
+    """The robot id in a ``.../robot/<id>/...`` or ``.../alive/robot/<id>`` key, or ``None``."""
+    parts = key.split("/")
+    for i in range(len(parts) - 1):
+        if parts[i] == "robot":
+            token = parts[i + 1]
+            if token.isdigit() and len(token) < 10:
+                return int(token)
+            return None
+    return None

@@ -1,0 +1,309 @@
+"""The one msgpack codec for every wire message.
+
+A top-level payload is the msgpack array ``[SCHEMA_VERSION, TAG, field_1, field_2, ...]``; nested
+messages are ``[TAG, field_1, ...]``. Arrays, not maps, keep payloads small and decoding fast.
+
+Decoding checks everything -- version, tag, arity, each field's type, ``None``-ability and range --
+from the dataclass annotations, so a new message type needs no codec code. Anything wrong raises
+:class:`~circumnav.protocol.errors.DecodeError`; nothing else escapes :func:`decode`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from typing import Any, Callable, Literal, TypeVar, Union, get_args, get_origin, get_type_hints
+
+import msgpack
+
+from circumnav.protocol import messages as m
+from circumnav.protocol.errors import DecodeError
+
+T = TypeVar("T")
+
+#: Payloads larger than this are refused before msgpack even looks at them.
+MAX_PAYLOAD = 4 * 1024 * 1024
+#: No tuple field may hold more elements than this (a hostile peer cannot make us allocate).
+MAX_ITEMS = 100_000
+
+_Decoder = Callable[[Any, str], Any]
+_Encoder = Callable[[Any], Any]
+
+_BY_TAG: dict[int, type] = {}
+_DECODERS: dict[type, _Decoder] = {}
+_ENCODERS: dict[type, _Encoder] = {}
+
+
+def _fail(path: str, what: str) -> typing.NoReturn:
+    raise DecodeError(f"{path}: {what}")
+
+
+def _range_check(meta: typing.Mapping[str, Any]) -> Callable[[Any, str], None] | None:
+    lo = meta.get("min")
+    hi = meta.get("max")
+    if lo is None and hi is None:
+        return None
+
+    def check(value: Any, path: str) -> None:
+        if lo is not None and value < lo:
+            _fail(path, f"{value!r} is below {lo}")
+        if hi is not None and value > hi:
+            _fail(path, f"{value!r} is above {hi}")
+
+    return check
+
+
+def _decoder_for(tp: Any, meta: typing.Mapping[str, Any]) -> _Decoder:
+    origin = get_origin(tp)
+    if origin in (Union, types.UnionType):
+        args = get_args(tp)
+        nullable = type(None) in args
+        rest = tuple(a for a in args if a is not type(None))
+        if rest and all(dataclasses.is_dataclass(a) for a in rest):
+            inner = _message_union_decoder(rest)
+        elif len(rest) == 1:
+            inner = _decoder_for(rest[0], meta)
+        else:
+            raise TypeError(f"unsupported union {tp!r}")
+        if not nullable:
+            return inner
+
+        def dec_opt(v: Any, path: str) -> Any:
+            return None if v is None else inner(v, path)
+
+        return dec_opt
+    if origin is Literal:
+        allowed = frozenset(get_args(tp))
+
+        def dec_lit(v: Any, path: str) -> Any:
+            if not isinstance(v, str) or v not in allowed:
+                _fail(path, f"expected one of {sorted(allowed)}, got {v!r}")
+            return v
+
+        return dec_lit
+    if origin is tuple:
+        args = get_args(tp)
+        if len(args) != 2 or args[1] is not Ellipsis:
+            raise TypeError(f"only tuple[X, ...] is supported, got {tp!r}")
+        item = _decoder_for(args[0], {})
+
+        def dec_tuple(v: Any, path: str) -> Any:
+            if not isinstance(v, (list, tuple)):
+                _fail(path, f"expected a list, got {type(v).__name__}")
+            if len(v) > MAX_ITEMS:
+                _fail(path, f"{len(v)} items is more than {MAX_ITEMS}")
+            return tuple(item(x, f"{path}[{i}]") for i, x in enumerate(v))
+
+        return dec_tuple
+    if dataclasses.is_dataclass(tp):
+        return _message_union_decoder((tp,))
+    check = _range_check(meta)
+    if tp is bool:
+
+        def dec_bool(v: Any, path: str) -> Any:
+            if not isinstance(v, bool):
+                _fail(path, f"expected a bool, got {type(v).__name__}")
+            return v
+
+        return dec_bool
+    if tp is int:
+
+        def dec_int(v: Any, path: str) -> Any:
+            if not isinstance(v, int) or isinstance(v, bool):
+                _fail(path, f"expected an int, got {type(v).__name__}")
+            if check is not None:
+                check(v, path)
+            return v
+
+        return dec_int
+    if tp is float:
+
+        def dec_float(v: Any, path: str) -> Any:
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                _fail(path, f"expected a number, got {type(v).__name__}")
+            v = float(v)
+            if not math.isfinite(v):
+                _fail(path, f"{v!r} is not finite")
+            if check is not None:
+                check(v, path)
+            return v
+
+        return dec_float
+    if tp is str:
+
+        def dec_str(v: Any, path: str) -> Any:
+            if not isinstance(v, str):
+                _fail(path, f"expected a string, got {type(v).__name__}")
+            return v
+
+        return dec_str
+    if tp is bytes:
+
+        def dec_bytes(v: Any, path: str) -> Any:
+            if not isinstance(v, (bytes, bytearray)):
+                _fail(path, f"expected bytes, got {type(v).__name__}")
+            return bytes(v)
+
+        return dec_bytes
+    raise TypeError(f"unsupported field type {tp!r}")
+
+
+def _message_union_decoder(classes: tuple[type, ...]) -> _Decoder:
+    allowed = {c.TAG: c for c in classes}  # type: ignore[attr-defined]
+
+    def dec(v: Any, path: str) -> Any:
+        if not isinstance(v, (list, tuple)) or not v:
+            _fail(path, "expected a message array")
+        tag = v[0]
+        cls = allowed.get(tag) if isinstance(tag, int) and not isinstance(tag, bool) else None
+        if cls is None:
+            _fail(path, f"unexpected message tag {tag!r}")
+        return _DECODERS[cls](v, path)
+
+    return dec
+
+
+def _build(cls: type) -> None:
+    hints = get_type_hints(cls)
+    fields = [f for f in dataclasses.fields(cls)]
+    names = [f.name for f in fields]
+    required = sum(
+        1
+        for f in fields
+        if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+    )
+    decoders = [_decoder_for(hints[f.name], f.metadata) for f in fields]
+    name = cls.__name__
+    n = len(fields)
+
+    def decode_fields(v: Any, path: str) -> Any:
+        # v is [TAG, *fields]; trailing optional fields may be omitted by older peers.
+        count = len(v) - 1
+        if count < required or count > n:
+            _fail(path or name, f"{name} takes {required}..{n} fields, got {count}")
+        kwargs = {}
+        for i in range(count):
+            fname = names[i]
+            kwargs[fname] = decoders[i](v[i + 1], f"{path or name}.{fname}")
+        return cls(**kwargs)
+
+    fields_getters = [f.name for f in fields]
+    tag = cls.TAG  # type: ignore[attr-defined]
+    field_encoders: list[_Encoder | None] = []
+    for f in fields:
+        tp = hints[f.name]
+        field_encoders.append(_encoder_for(tp))
+
+    def encode_fields(obj: Any) -> Any:
+        out: list[Any] = [tag]
+        for fname, enc in zip(fields_getters, field_encoders, strict=True):
+            value = getattr(obj, fname)
+            out.append(enc(value) if enc is not None and value is not None else value)
+        return out
+
+    _DECODERS[cls] = decode_fields
+    _ENCODERS[cls] = encode_fields
+    if tag in _BY_TAG and _BY_TAG[tag] is not cls:
+        raise TypeError(f"duplicate message tag {tag} ({_BY_TAG[tag].__name__}, {name})")
+    _BY_TAG[tag] = cls
+
+
+def _encoder_for(tp: Any) -> _Encoder | None:
+    origin = get_origin(tp)
+    if origin in (Union, types.UnionType):
+        rest = tuple(a for a in get_args(tp) if a is not type(None))
+        if rest and all(dataclasses.is_dataclass(a) for a in rest):
+            return _encode_any
+        if len(rest) == 1:
+            return _encoder_for(rest[0])
+        return None
+    if origin is tuple:
+        item = _encoder_for(get_args(tp)[0])
+        if item is None:
+            return list
+        return lambda v: [item(x) for x in v]
+    if dataclasses.is_dataclass(tp):
+        return _encode_any
+    return None
+
+
+def _encode_any(obj: Any) -> Any:
+    return _ENCODERS[type(obj)](obj)
+
+
+def register(cls: type[T]) -> type[T]:
+    """Make a message dataclass known to the codec (it needs a unique integer ``TAG``)."""
+    _build(cls)
+    return cls
+
+
+for _cls in (
+    *m.ACTIONS,
+    m.BitangentView,
+    m.MarkerView,
+    *m.RESULTS,
+    m.Delivered,
+    m.Command,
+    m.Reply,
+    m.Status,
+):
+    if _cls not in _DECODERS:
+        _build(_cls)
+
+
+def encode(msg: Any) -> bytes:
+    """Serialise a top-level message: ``[SCHEMA_VERSION, TAG, ...fields]``."""
+    body = _ENCODERS[type(msg)](msg)
+    body.insert(0, m.SCHEMA_VERSION)
+    return msgpack.packb(body, use_bin_type=True)  # type: ignore[no-any-return]
+
+
+def decode(payload: bytes | bytearray | memoryview, expect: type[T] | None = None) -> T:
+    """Parse and validate a top-level message; raise :class:`DecodeError` on anything wrong.
+
+    With ``expect``, a well-formed message of another type is also an error.
+    """
+    if len(payload) > MAX_PAYLOAD:
+        raise DecodeError(f"payload of {len(payload)} bytes is over {MAX_PAYLOAD}")
+    try:
+        obj = msgpack.unpackb(
+            payload,
+            raw=False,
+            use_list=True,
+            strict_map_key=True,
+        )
+    except Exception as exc:  # msgpack raises several unrelated types on garbage
+        raise DecodeError(f"not msgpack: {type(exc).__name__}") from None
+    if not isinstance(obj, list) or len(obj) < 2:
+        raise DecodeError("expected [version, tag, ...]")
+    version = obj[0]
+    if version != m.SCHEMA_VERSION or isinstance(version, bool):
+        raise DecodeError(f"schema version {version!r}, this side speaks {m.SCHEMA_VERSION}")
+    tag = obj[1]
+    cls = _BY_TAG.get(tag) if isinstance(tag, int) and not isinstance(tag, bool) else None
+    if cls is None:
+        raise DecodeError(f"unknown message tag {tag!r}")
+    if expect is not None and cls is not expect:
+        raise DecodeError(f"expected {expect.__name__}, got {cls.__name__}")
+    try:
+        return _DECODERS[cls](obj[1:], "")  # type: ignore[no-any-return]
+    except DecodeError:
+        raise
+    except (TypeError, ValueError, RecursionError) as exc:
+        raise DecodeError(f"{cls.__name__}: {exc}") from None
+
+
+def to_jsonable(msg: Any) -> Any:
+    """A JSON-friendly dict view of a message (bytes become hex), for logs and dumps."""
+    if dataclasses.is_dataclass(msg) and not isinstance(msg, type):
+        out: dict[str, Any] = {"type": type(msg).__name__}
+        for f in dataclasses.fields(msg):
+            out[f.name] = to_jsonable(getattr(msg, f.name))
+        return out
+    if isinstance(msg, (list, tuple)):
+        return [to_jsonable(x) for x in msg]
+    if isinstance(msg, (bytes, bytearray)):
+        return {"hex": bytes(msg).hex()}
+    return msg

@@ -1,0 +1,248 @@
+"""Wire message types: frozen dataclasses, one per concept of the paper's robot model (Sec 2).
+
+Robots send a :class:`Command` wrapping one *action*; the oracle answers with a :class:`Reply`
+wrapping one *result*. Nothing a robot receives carries world coordinates or global vertex
+indices: an :class:`Observation` is local and abstract, as the paper's sensor is -- the bitangents
+at the current vertex sorted by angle, the markers here, the robots here, and (for distinguishable
+obstacles only) obstacle colours.
+
+Field metadata ``{"min": x}`` / ``{"max": x}`` are range checks enforced by the codec on decode.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import ClassVar, Literal, Union
+
+SCHEMA_VERSION = 1
+
+NONNEG = {"min": 0}
+
+MarkerKind = Literal["start", "generic"]
+
+
+# --------------------------------------------------------------------------------------------
+# Actions: robot -> oracle
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class Observe:
+    """Sense the current vertex without moving. Takes no virtual time."""
+
+    TAG: ClassVar[int] = 1
+
+
+@dataclass(frozen=True, slots=True)
+class FollowBoundary:
+    """Follow the boundary counter-clockwise to the next vertex (Sec 3.2, 6.3 item 4)."""
+
+    TAG: ClassVar[int] = 2
+
+
+@dataclass(frozen=True, slots=True)
+class TravelBitangent:
+    """Travel the bitangent with this angular rank at the current vertex."""
+
+    TAG: ClassVar[int] = 3
+    rank: int = field(metadata=NONNEG)
+
+
+@dataclass(frozen=True, slots=True)
+class PlaceMarker:
+    """Place a marker at the current vertex (Sec 4.1).
+
+    ``"start"`` is the robot's unique starting marker (it has one); ``"generic"`` markers are
+    unlimited and carry the placer's id.
+    """
+
+    TAG: ClassVar[int] = 4
+    kind: MarkerKind
+
+
+@dataclass(frozen=True, slots=True)
+class PickMarker:
+    """Pick up a marker at the current vertex: ``owner`` is whose marker it is."""
+
+    TAG: ClassVar[int] = 5
+    kind: MarkerKind
+    owner: int = field(metadata=NONNEG)
+
+
+@dataclass(frozen=True, slots=True)
+class Send:
+    """Send ``data`` to the robots allowed to hear it now (point robots: those at this vertex).
+
+    ``to`` restricts the addressees; ``None`` means everybody who can hear. ``data`` is opaque to
+    the oracle: strategies define its content.
+    """
+
+    TAG: ClassVar[int] = 6
+    data: bytes
+    to: tuple[int, ...] | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Wait:
+    """Wait until a message arrives or ``timeout`` virtual seconds pass (``None``: no timeout)."""
+
+    TAG: ClassVar[int] = 7
+    timeout: float | None = field(default=None, metadata=NONNEG)
+
+
+@dataclass(frozen=True, slots=True)
+class Finish:
+    """The robot is done: it stays where it is and acts no more."""
+
+    TAG: ClassVar[int] = 8
+
+
+Action = Union[Observe, FollowBoundary, TravelBitangent, PlaceMarker, PickMarker, Send, Wait, Finish]
+
+
+# --------------------------------------------------------------------------------------------
+# Results: oracle -> robot
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class BitangentView:
+    """One bitangent at the current vertex as the abstract sensor reports it.
+
+    ``angle`` (radians, ``[0, 2*pi)``) is measured counter-clockwise from the outgoing boundary
+    edge. ``colour`` is the far obstacle's identity, present only for distinguishable obstacles.
+    """
+
+    TAG: ClassVar[int] = 20
+    rank: int = field(metadata=NONNEG)
+    angle: float = field(metadata={"min": 0.0, "max": 6.3})
+    colour: int | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class MarkerView:
+    """A marker lying at the current vertex."""
+
+    TAG: ClassVar[int] = 21
+    kind: MarkerKind
+    owner: int = field(metadata=NONNEG)
+
+
+@dataclass(frozen=True, slots=True)
+class Observation:
+    """What a robot senses at a vertex (Sec 2): local and abstract.
+
+    ``arrival_rank`` is the rank of the bitangent leading back, when the robot just arrived over a
+    bitangent. ``traveled`` is the odometry of the action that led here. ``convex`` tells whether
+    the corner is convex as seen from the free space (Sec 5.1).
+    """
+
+    TAG: ClassVar[int] = 22
+    bitangents: tuple[BitangentView, ...]
+    markers: tuple[MarkerView, ...]
+    robots: tuple[int, ...]
+    colour: int | None = None
+    arrival_rank: int | None = field(default=None, metadata=NONNEG)
+    traveled: float = field(default=0.0, metadata=NONNEG)
+    convex: bool = True
+
+
+@dataclass(frozen=True, slots=True)
+class Done:
+    """An action without a sensing result (place, pick, send) was carried out."""
+
+    TAG: ClassVar[int] = 23
+
+
+@dataclass(frozen=True, slots=True)
+class Delivered:
+    """A robot-to-robot message as it reached its addressee."""
+
+    TAG: ClassVar[int] = 24
+    sender: int = field(metadata=NONNEG)
+    data: bytes = b""
+
+
+@dataclass(frozen=True, slots=True)
+class Messages:
+    """The answer to :class:`Wait`: what arrived (possibly nothing, if it timed out)."""
+
+    TAG: ClassVar[int] = 25
+    messages: tuple[Delivered, ...]
+    timed_out: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class Refused:
+    """The action was illegal and changed nothing. ``code`` is machine-readable."""
+
+    TAG: ClassVar[int] = 26
+    code: str
+    reason: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class Finished:
+    """The robot's :class:`Finish` was accepted."""
+
+    TAG: ClassVar[int] = 27
+
+
+Result = Union[Observation, Done, Messages, Refused, Finished]
+
+
+# --------------------------------------------------------------------------------------------
+# Envelopes
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class Command:
+    """Robot -> oracle. ``(robot, seq)`` makes it idempotent: the oracle applies each seq once."""
+
+    TAG: ClassVar[int] = 40
+    robot: int = field(metadata=NONNEG)
+    seq: int = field(metadata=NONNEG)
+    action: Action
+
+
+@dataclass(frozen=True, slots=True)
+class Reply:
+    """Oracle -> robot: the result of command ``seq``, at virtual ``time``."""
+
+    TAG: ClassVar[int] = 41
+    robot: int = field(metadata=NONNEG)
+    seq: int = field(metadata=NONNEG)
+    time: float = field(metadata=NONNEG)
+    result: Result
+
+
+@dataclass(frozen=True, slots=True)
+class Status:
+    """Oracle -> anyone watching: progress of the run, for progress bars and live views.
+
+    This is *not* sent to robots as sensing; it is the operator's view.
+    """
+
+    TAG: ClassVar[int] = 42
+    time: float = field(metadata=NONNEG)
+    obstacles: int = field(metadata=NONNEG)
+    obstacles_circumnavigated: int = field(metadata=NONNEG)
+    coverage: float = field(metadata={"min": 0.0, "max": 1.0})
+    robots: int = field(metadata=NONNEG)
+    robots_finished: int = field(metadata=NONNEG)
+    actions: int = field(metadata=NONNEG)
+    done: bool = False
+
+
+ACTIONS: tuple[type, ...] = (
+    Observe,
+    FollowBoundary,
+    TravelBitangent,
+    PlaceMarker,
+    PickMarker,
+    Send,
+    Wait,
+    Finish,
+)
+RESULTS: tuple[type, ...] = (Observation, Done, Messages, Refused, Finished)
