@@ -1,0 +1,73 @@
+"""The strategy registry: names to coroutine functions, in the style of ir-sim's behaviours."""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Awaitable, Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from circumnav.agents.robot import Robot
+from circumnav.protocol.errors import UserError
+
+
+@dataclass(frozen=True)
+class StrategyConfig:
+    """What every robot of a run is told before it starts (the same for all robots).
+
+    ``backtrack`` is the paper's backtracking height h (Sec 3.5; 0 means none).
+    ``wait_timeout`` bounds, in virtual seconds, how long a robot waits for team mates at a
+    rendezvous before it carries on alone (fault tolerance; ``None`` waits forever).
+    ``params`` holds strategy-specific settings from the scenario file.
+    """
+
+    backtrack: int = 0
+    wait_timeout: float | None = None
+    params: dict[str, Any] = field(default_factory=dict)
+
+
+Strategy = Callable[[Robot, StrategyConfig], Awaitable[None]]
+
+STRATEGIES: dict[str, Strategy] = {}
+
+# Modules that register strategies when imported; loaded lazily by get_strategy().
+_BUILTIN_MODULES = (
+    "circumnav.agents.strategies.circumnavigate",
+    "circumnav.agents.strategies.distinguishable",
+    "circumnav.agents.strategies.indistinguishable",
+)
+
+
+def register_strategy(name: str) -> Callable[[Strategy], Strategy]:
+    """Decorator: make ``fn`` available as ``--strategy name``."""
+
+    def deco(fn: Strategy) -> Strategy:
+        STRATEGIES[name] = fn
+        return fn
+
+    return deco
+
+
+def _load_builtins() -> None:
+    for mod in _BUILTIN_MODULES:
+        try:
+            importlib.import_module(mod)
+        except ModuleNotFoundError as exc:
+            if exc.name != mod:  # a real import error inside the module must surface
+                raise
+
+
+def get_strategy(name: str) -> Strategy:
+    """The strategy called ``name``; a :class:`UserError` naming the choices otherwise."""
+    _load_builtins()
+    try:
+        return STRATEGIES[name]
+    except KeyError:
+        known = ", ".join(sorted(STRATEGIES)) or "none"
+        raise UserError(f"unknown strategy {name!r} (known: {known})") from None
+
+
+def strategy_names() -> list[str]:
+    """Names of all registered strategies."""
+    _load_builtins()
+    return sorted(STRATEGIES)
