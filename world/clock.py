@@ -1,0 +1,165 @@
+"""When commands are applied and events released: the virtual clock and the realtime clock.
+
+Like simpy's core and its realtime subclass, the two clocks share the world's rules
+(:class:`~circumnav.world.core.WorldCore`) and differ only in how they wait.
+
+* :class:`VirtualClock` (the default) is a discrete-event scheduler with a barrier: time advances
+  only when every live robot is blocked on a request. Commands are then applied in the fixed order
+  (time, robot id, seq) and the next batch of events is released. Robot computation takes no
+  virtual time, and the run is the same whatever the machine's speed or the process scheduling.
+* :class:`RealtimeClock` paces virtual time to the wall clock times a scale factor, with no
+  barrier: commands are applied when they arrive. It is for live demos and true asynchrony.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+from circumnav.protocol import messages as m
+from circumnav.world.core import WorldCore
+from circumnav.world.robots import Phase
+
+
+class Clock:
+    """Base class: buffers nothing, releases nothing. Subclasses decide the timing."""
+
+    #: True if the clock itself needs a wall-clock timer (see :meth:`wall_delay`).
+    timed = False
+
+    def __init__(self, core: WorldCore):
+        self.core = core
+
+    def submit(self, robot: int, seq: int, action: m.Action) -> None:
+        """A new command from ``robot`` (exactly once per seq)."""
+        raise NotImplementedError
+
+    def step(self) -> list[m.Reply]:
+        """Release whatever can be released now; return the replies to send."""
+        raise NotImplementedError
+
+    def wall_delay(self) -> float | None:
+        """Seconds until :meth:`step` has something to do by itself; ``None``: only on input."""
+        return None
+
+    def now(self) -> float:
+        """The current virtual time, as far as this clock can tell."""
+        raise NotImplementedError
+
+    def crash(self, robot: int) -> None:
+        """Take ``robot`` out of the run (its process died or it was crashed on purpose)."""
+        self.core.crash(robot, self.now())
+
+
+class VirtualClock(Clock):
+    """Discrete-event time with a barrier and conservative lookahead (see ``WorldCore.pop_batch``)."""
+
+    def __init__(self, core: WorldCore, lookahead: float | None = None):
+        super().__init__(core)
+        if lookahead is None:
+            lookahead = core.env.min_edge_length() / core.speed
+        # A lookahead of zero is always safe: only events tied at the earliest time go together.
+        self.lookahead = max(0.0, lookahead)
+        self._buffer: list[tuple[float, int, int, m.Action]] = []
+        self._now = 0.0
+        self.batches = 0
+        # Robots whose next command the barrier waits for; kept as a set so that the barrier
+        # test is O(1) on every message.
+        self.computing: set[int] = {r.id for r in core.robots.values() if r.phase is Phase.COMPUTING}
+        #: Called with the robot id just before each buffered command is applied (recording).
+        self.on_apply: Callable[[int], None] | None = None
+
+    def submit(self, robot: int, seq: int, action: m.Action) -> None:
+        state = self.core.robots[robot]
+        state.phase = Phase.BLOCKED
+        self.computing.discard(robot)
+        self._buffer.append((state.local_time, robot, seq, action))
+
+    def crash(self, robot: int) -> None:
+        self.computing.discard(robot)
+        self._buffer = [c for c in self._buffer if c[1] != robot]
+        super().crash(robot)
+
+    def barrier_reached(self) -> bool:
+        """True when no live robot is still computing its next command."""
+        return not self.computing
+
+    def step(self) -> list[m.Reply]:
+        if not self.barrier_reached():
+            return []
+        core = self.core
+        if self._buffer:
+            self._buffer.sort(key=lambda c: (c[0], c[1], c[2]))
+            for _, robot, seq, action in self._buffer:
+                if core.robots[robot].live:
+                    if self.on_apply is not None:
+                        self.on_apply(robot)
+                    core.apply(robot, seq, action)
+            self._buffer.clear()
+        batch = core.pop_batch(self.lookahead)
+        if not batch:
+            return []
+        self.batches += 1
+        replies = core.release(batch)
+        for reply in replies:
+            if not isinstance(reply.result, m.Finished):
+                self.computing.add(reply.robot)
+        self._now = max(self._now, max(r.time for r in replies))
+        return replies
+
+    def stalled(self) -> bool:
+        """Every live robot waits for a message that nobody can send: the run cannot go on."""
+        return (
+            self.barrier_reached()
+            and not self._buffer
+            and self.core.next_due() is None
+            and bool(self.core.live_robots)
+        )
+
+    def now(self) -> float:
+        return self._now
+
+
+class RealtimeClock(Clock):
+    """Virtual time = wall seconds since start x ``scale``; commands apply on arrival."""
+
+    timed = True
+
+    def __init__(self, core: WorldCore, scale: float = 1.0, wall: Callable[[], float] = time.monotonic):
+        super().__init__(core)
+        if not scale > 0:
+            raise ValueError("the realtime scale must be positive")
+        self.scale = scale
+        self._wall = wall
+        self._t0: float | None = None
+
+    def start(self) -> None:
+        """Start the clock at virtual time 0."""
+        self._t0 = self._wall()
+
+    def now(self) -> float:
+        if self._t0 is None:
+            return 0.0
+        return (self._wall() - self._t0) * self.scale
+
+    def submit(self, robot: int, seq: int, action: m.Action) -> None:
+        if self._t0 is None:
+            self.start()
+        state = self.core.robots[robot]
+        # The command happens now, never before the robot's previous reply.
+        state.local_time = max(state.local_time, self.now())
+        self.core.apply(robot, seq, action)
+
+    def step(self) -> list[m.Reply]:
+        batch = self.core.pop_batch(0.0, until=self.now())
+        replies: list[m.Reply] = []
+        while batch:
+            replies.extend(self.core.release(batch))
+            batch = self.core.pop_batch(0.0, until=self.now())
+        return replies
+
+    def wall_delay(self) -> float | None:
+        due = self.core.next_due()
+        if due is None:
+            return None
+        return max(0.0, (due - self.now()) / self.scale)

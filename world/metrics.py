@@ -1,0 +1,125 @@
+"""The run's measures (Sec 6): cumulative distance, execution time, coverage, and the rest.
+
+Computed from the oracle's truth at the end of a run and written to ``metrics.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import deque
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+from circumnav.world.core import WorldCore
+from circumnav.world.environment import Environment
+from circumnav.world.robots import Phase
+
+
+def reachable_obstacles(env: Environment) -> set[int]:
+    """Obstacles (and the boundary, as -1) reachable from the start over bitangents (Lemma 1)."""
+    start = env.obstacle_of(env.start_vertex)
+    seen = {start}
+    queue = deque([start])
+    while queue:
+        o = queue.popleft()
+        for v in env.obstacle_vertices(o):
+            for b in env.bitangents_at(v):
+                t = env.obstacle_of(b.target)
+                if t not in seen:
+                    seen.add(t)
+                    queue.append(t)
+    return seen
+
+
+def count_bitangents(env: Environment) -> int:
+    """Number of undirected bitangents (and corner segments) in the environment."""
+    pairs = set()
+    for v in range(env.n_vertices):
+        for b in env.bitangents_at(v):
+            pairs.add((min(v, b.target), max(v, b.target)))
+    return len(pairs)
+
+
+def distance_by(core: WorldCore, t: float) -> float:
+    """Cumulative distance all robots had covered at virtual time ``t`` (moves interpolated)."""
+    total = 0.0
+    for robot in core.robots.values():
+        for dep, arr, length in robot.moves:
+            if arr <= t:
+                total += length
+            elif dep < t:
+                total += length * (t - dep) / (arr - dep)
+    return total
+
+
+def compute_metrics(
+    core: WorldCore,
+    *,
+    coverage: float,
+    wall_seconds: float,
+    settings: Mapping[str, Any],
+    messages: Mapping[str, int] | None = None,
+    lower_bounds: Mapping[str, float] | None = None,
+    extra: Mapping[str, Any] | None = None,
+    reachable: Callable[[Environment], set[int]] = reachable_obstacles,
+) -> dict[str, Any]:
+    """Every measure of the run as a JSON-ready dict (the keys ``metrics.json`` promises)."""
+    env = core.env
+    robots = list(core.robots.values())
+    reach = {o for o in reachable(env) if o >= 0}
+    circ = set(core.circumnavigated_at)
+    all_done = reach <= circ
+    finished = [r for r in robots if r.phase is Phase.FINISHED]
+    crashed = [r for r in robots if r.phase is Phase.CRASHED]
+    survivors_finished = all(r.phase is not Phase.COMPUTING and r.phase is not Phase.BLOCKED for r in robots)
+    t_all = max((core.circumnavigated_at[o] for o in reach), default=0.0) if all_done else None
+    finish_times = [r.finish_time for r in robots if r.finish_time is not None]
+    execution_time = max(finish_times, default=0.0) if survivors_finished else max(
+        (r.local_time for r in robots), default=0.0
+    )
+    distances = [r.distance for r in robots]
+    cumulative = math.fsum(distances)
+    counters = core.counters
+    msg = {"sent": counters.sent, "delivered": counters.delivered, "dropped": counters.dropped}
+    if messages:
+        msg.update(messages)
+    out: dict[str, Any] = {
+        "complete": bool(all_done and len(finished) + len(crashed) == len(robots) and len(finished) > 0),
+        "obstacles": env.n_obstacles,
+        "obstacles_reachable": len(reach),
+        "obstacles_circumnavigated": len(circ),
+        "coverage": coverage,
+        "cumulative_distance": cumulative,
+        "robot_distance": distances,
+        "execution_time": execution_time,
+        "time_all_obstacles_circumnavigated": t_all,
+        "distance_all_obstacles_circumnavigated": distance_by(core, t_all) if t_all is not None else None,
+        "bitangents": count_bitangents(env),
+        "bitangents_traveled": len(core.bitangents_traveled),
+        "messages": msg,
+        "collisions": 0,
+        "actions": counters.actions,
+        "refused": counters.refused,
+        "refusals": dict(counters.refusals),
+        "robots_finished": len(finished),
+        "robots_crashed": sorted(r.id for r in crashed),
+        "wall_seconds": wall_seconds,
+    }
+    for k in ("seed", "robots", "strategy", "backtrack", "clock", "map"):
+        if k in settings:
+            out[k] = settings[k]
+    if lower_bounds:
+        out["lower_bounds"] = dict(lower_bounds)
+        total = lower_bounds.get("total")
+        if total:
+            out["distance_ratio"] = cumulative / total
+    if extra:
+        out.update(extra)
+    return out
+
+
+def write_metrics(metrics: Mapping[str, Any], path: Path) -> None:
+    """Write ``metrics.json`` (sorted keys, so diffs between runs read well)."""
+    path.write_text(json.dumps(metrics, indent=2, sort_keys=True) + "\n")
