@@ -1,0 +1,183 @@
+"""The real transport: one Eclipse Zenoh session per process, bridged into asyncio.
+
+Zenoh runs subscriber callbacks on its own threads. Each callback here does the least it can --
+copy the key and payload out of the sample and push them onto a :class:`LoopBridge` -- and the
+handlers proper run later on the loop thread (see :mod:`circumnav.protocol.bridge`).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+from typing import Any
+
+import zenoh
+from circumnav.protocol.bridge import Delivery, LoopBridge
+from circumnav.protocol.errors import UserError
+from circumnav.protocol.transport import (
+    DataHandler,
+    LivelinessHandler,
+    Subscription,
+    Token,
+    Transport,
+    TransportConfig,
+)
+from circumnav.protocol.zenoh_config import build_zenoh_config, zenoh_error_line
+
+log = logging.getLogger(__name__)
+
+
+class _ZenohSubscription(Subscription):
+    def __init__(self, delivery: Delivery, subscriber: Any, owner: ZenohTransport) -> None:
+        self._delivery = delivery
+        self._subscriber = subscriber
+        self._owner = owner
+
+    def undeclare(self) -> None:
+        if not self._delivery.active:
+            return
+        self._delivery.active = False  # also discards samples already queued on the bridge
+        self._owner._forget(self)
+        with contextlib.suppress(zenoh.ZError):  # the session is already closed
+            self._subscriber.undeclare()
+
+
+class _ZenohToken(Token):
+    def __init__(self, token: zenoh.LivelinessToken, owner: ZenohTransport) -> None:
+        self._token: zenoh.LivelinessToken | None = token
+        self._owner = owner
+
+    def undeclare(self) -> None:
+        if self._token is None:
+            return
+        token, self._token = self._token, None
+        self._owner._forget(self)
+        with contextlib.suppress(zenoh.ZError):
+            token.undeclare()
+
+
+def _zenoh_call(what: str, key: str, fn: Any, *args: Any, **kwargs: Any) -> Any:
+    try:
+        return fn(*args, **kwargs)
+    except zenoh.ZError as exc:
+        # Keys come from circumnav.protocol.keys, so a bad one is a programming error.
+        raise ValueError(f"zenoh {what} {key!r}: {zenoh_error_line(exc)}") from None
+
+
+class ZenohTransport(Transport):
+    """A :class:`Transport` over one Zenoh session. Create it with :meth:`open`."""
+
+    def __init__(self, session: zenoh.Session, loop: asyncio.AbstractEventLoop) -> None:
+        self._session = session
+        self._loop = loop
+        self._bridge = LoopBridge(loop)
+        self._publishers: dict[str, zenoh.Publisher] = {}
+        self._live: set[Subscription | Token] = set()
+        self._closed = False
+
+    @classmethod
+    def open(
+        cls, cfg: TransportConfig, loop: asyncio.AbstractEventLoop | None = None
+    ) -> ZenohTransport:
+        """Open a session per ``cfg``; bad configuration raises ``UserError``."""
+        if loop is None:
+            try:
+                loop = asyncio.get_running_loop()
+            except RuntimeError:
+                raise RuntimeError(
+                    "open_transport needs a loop: pass one or call it from a coroutine"
+                ) from None
+        config = build_zenoh_config(cfg)
+        try:
+            session = zenoh.open(config)
+        except zenoh.ZError as exc:  # e.g. the listen port is taken
+            raise UserError(f"cannot open zenoh session: {zenoh_error_line(exc)}") from None
+        return cls(session, loop)
+
+    @property
+    def session(self) -> zenoh.Session:
+        """The underlying session, for what this interface does not cover."""
+        return self._session
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise RuntimeError("transport is closed")
+
+    def _forget(self, thing: Subscription | Token) -> None:
+        self._live.discard(thing)
+
+    def put(self, key: str, payload: bytes) -> None:
+        self._check_open()
+        pub = self._publishers.get(key)
+        if pub is None:
+            # BLOCK, not Zenoh's default DROP: under load DROP loses messages silently.
+            pub = _zenoh_call(
+                "publisher",
+                key,
+                self._session.declare_publisher,
+                key,
+                congestion_control=zenoh.CongestionControl.BLOCK,
+            )
+            self._publishers[key] = pub
+        pub.put(payload)
+
+    def subscribe(self, key_expr: str, handler: DataHandler) -> Subscription:
+        self._check_open()
+        delivery = Delivery(handler, f"subscriber {key_expr}")
+        push = self._bridge.push
+
+        def on_sample(sample: zenoh.Sample) -> None:  # on a Zenoh thread: keep it minimal
+            push(delivery, str(sample.key_expr), sample.payload.to_bytes())
+
+        sub = _zenoh_call(
+            "subscriber", key_expr, self._session.declare_subscriber, key_expr, on_sample
+        )
+        handle = _ZenohSubscription(delivery, sub, self)
+        self._live.add(handle)
+        return handle
+
+    def declare_token(self, key: str) -> Token:
+        self._check_open()
+        token = _zenoh_call("token", key, self._session.liveliness().declare_token, key)
+        handle = _ZenohToken(token, self)
+        self._live.add(handle)
+        return handle
+
+    def watch_liveliness(
+        self, key_expr: str, handler: LivelinessHandler, history: bool = True
+    ) -> Subscription:
+        self._check_open()
+        delivery = Delivery(handler, f"liveliness {key_expr}")
+        push = self._bridge.push
+        put_kind = zenoh.SampleKind.PUT
+
+        def on_change(sample: zenoh.Sample) -> None:
+            push(delivery, str(sample.key_expr), sample.kind == put_kind)
+
+        sub = _zenoh_call(
+            "liveliness subscriber",
+            key_expr,
+            self._session.liveliness().declare_subscriber,
+            key_expr,
+            on_change,
+            history=history,
+        )
+        handle = _ZenohSubscription(delivery, sub, self)
+        self._live.add(handle)
+        return handle
+
+    async def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        self._bridge.close()
+        for thing in list(self._live):
+            thing.undeclare()
+        for pub in self._publishers.values():
+            with contextlib.suppress(zenoh.ZError):
+                pub.undeclare()
+        self._publishers.clear()
+        # Closing flushes and tears down links; it can take a few milliseconds, so keep it off
+        # the loop thread.
+        await asyncio.to_thread(self._session.close)
