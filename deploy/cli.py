@@ -24,9 +24,16 @@ app = typer.Typer(
 def _attach() -> None:
     # Imported here so that `circumnav --help` stays cheap and a broken optional part
     # cannot stop the others from loading.
-    from circumnav.deploy import map_cli
+    from circumnav.deploy import map_cli, run_cli
 
     app.add_typer(map_cli.app, name="map")
+    run_cli.register(app)
+    try:
+        from circumnav.deploy import log_cli
+    except ImportError:  # pragma: no cover - only while the recording module is being written
+        pass
+    else:
+        app.add_typer(log_cli.app, name="log")
 
 
 def main(argv: list[str] | None = None) -> None:

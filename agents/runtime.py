@@ -1,0 +1,38 @@
+"""Run one robot's strategy to the end, whatever happens inside it.
+
+Used by the agent processes (:mod:`circumnav.agents.host`) and the in-memory harness alike, so a
+strategy behaves the same in both.
+"""
+
+from __future__ import annotations
+
+import logging
+
+from circumnav.agents.robot import ActionRefused, Robot
+from circumnav.agents.strategies import Strategy, StrategyConfig
+
+log = logging.getLogger(__name__)
+
+
+async def run_robot(robot: Robot, strategy: Strategy, config: StrategyConfig) -> bool:
+    """Drive ``robot`` with ``strategy``; make sure it finishes. Returns False if the strategy failed.
+
+    A strategy that returns without finishing is finished for it. One that raises is logged and
+    finished too: a robot that silently stopped acting would hold the virtual clock's barrier
+    forever.
+    """
+    ok = True
+    try:
+        await strategy(robot, config)
+    except ActionRefused as exc:
+        ok = False
+        log.error("robot %d: strategy stopped on a refused action: %s", robot.id, exc)
+    except Exception:
+        ok = False
+        log.exception("robot %d: strategy failed", robot.id)
+    if not robot.finished:
+        try:
+            await robot.finish()
+        except ActionRefused:
+            pass  # already out of the run (crashed by the oracle, for instance)
+    return ok

@@ -1,0 +1,189 @@
+"""``circumnav run``: start the oracle and the agent processes, show progress, summarise.
+
+The oracle and every agent process are separate OS processes talking over Zenoh on loopback (peer
+mode, the oracle listening, the agents connecting, multicast scouting off). This module only
+starts them, watches the oracle's status key for the progress bar and collects the results; the
+run itself is exactly what ``circumnav oracle`` and ``circumnav agents`` do across hosts.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import json
+import os
+import socket
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from circumnav.deploy.scenario import Scenario
+from circumnav.protocol import codec, keys
+from circumnav.protocol import messages as m
+from circumnav.protocol.errors import UserError
+from circumnav.protocol.transport import TransportConfig, open_transport
+
+
+def free_port() -> int:
+    """A TCP port on loopback that nobody listens on right now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def id_ranges(n: int, per_process: int) -> list[tuple[int, int]]:
+    """Split robot ids ``0..n-1`` into inclusive ranges of at most ``per_process`` ids."""
+    return [(a, min(n, a + per_process) - 1) for a in range(0, n, per_process)]
+
+
+def parse_ids(text: str) -> list[int]:
+    """Parse ``"0-9,12,20-21"`` into a sorted list of robot ids."""
+    ids: set[int] = set()
+    for part in text.split(","):
+        part = part.strip()
+        if not part:
+            continue
+        try:
+            if "-" in part:
+                a, b = part.split("-", 1)
+                lo, hi = int(a), int(b)
+                if lo > hi:
+                    raise ValueError
+                ids.update(range(lo, hi + 1))
+            else:
+                ids.add(int(part))
+        except ValueError:
+            raise UserError(f"--ids: {part!r} is not an id or a range like 0-9") from None
+    if not ids or min(ids) < 0:
+        raise UserError("--ids: give at least one non-negative robot id, e.g. 0-9")
+    return sorted(ids)
+
+
+async def _wait_port(port: int, proc: asyncio.subprocess.Process, timeout: float) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if proc.returncode is not None:
+            return
+        try:
+            _, writer = await asyncio.open_connection("127.0.0.1", port)
+            writer.close()
+            with contextlib.suppress(Exception):
+                await writer.wait_closed()
+            return
+        except OSError:
+            await asyncio.sleep(0.05)
+    raise UserError(f"the oracle did not start listening on port {port} within {timeout:.0f} s")
+
+
+@dataclass
+class Launch:
+    """What a launched run produced."""
+
+    metrics: dict[str, Any]
+    out_dir: Path
+    oracle_rc: int
+    agent_rcs: list[int]
+
+
+def _cli() -> list[str]:
+    return [sys.executable, "-m", "circumnav.deploy.cli"]
+
+
+async def launch(
+    scenario: Scenario,
+    map_path: Path,
+    out_dir: Path,
+    *,
+    on_status: Callable[[m.Status], None] | None = None,
+    env: dict[str, str] | None = None,
+    timeout: float | None = None,
+) -> Launch:
+    """Start one oracle and ``ceil(robots / robots_per_process)`` agent processes; wait for the end."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    logs = out_dir / "logs"
+    logs.mkdir(exist_ok=True)
+    port = free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    run_id = f"run{port}{os.getpid() % 1000}"
+    resolved = out_dir / "scenario.yaml"
+    spec = scenario.as_dict()
+    spec["map"] = str(map_path.resolve())
+    resolved.write_text(yaml.safe_dump(spec, sort_keys=True))
+    penv = dict(os.environ if env is None else env)
+    penv.setdefault("PYTHONUNBUFFERED", "1")
+
+    oracle_log = open(logs / "oracle.log", "wb")  # noqa: SIM115 -- closed below
+    oracle = await asyncio.create_subprocess_exec(
+        *_cli(), "oracle", str(resolved), "--listen", endpoint, "--run-id", run_id,
+        "--out", str(out_dir),
+        stdout=oracle_log, stderr=asyncio.subprocess.STDOUT, env=penv,
+    )
+    agents: list[asyncio.subprocess.Process] = []
+    agent_logs = []
+    status_sub = None
+    transport = None
+    try:
+        await _wait_port(port, oracle, 30.0)
+        if oracle.returncode is not None:
+            raise UserError(f"the oracle exited at start (status {oracle.returncode}); see {logs / 'oracle.log'}")
+        for k, (a, b) in enumerate(id_ranges(scenario.robots, scenario.robots_per_process)):
+            f = open(logs / f"agents-{k}.log", "wb")  # noqa: SIM115 -- closed below
+            agent_logs.append(f)
+            args = [
+                *_cli(), "agents", "--ids", f"{a}-{b}", "--connect", endpoint, "--run-id", run_id,
+                "--strategy", scenario.strategy, "--backtrack", str(scenario.backtrack),
+            ]
+            if scenario.wait_timeout is not None:
+                args += ["--wait-timeout", str(scenario.wait_timeout)]
+            agents.append(
+                await asyncio.create_subprocess_exec(
+                    *args, stdout=f, stderr=asyncio.subprocess.STDOUT, env=penv
+                )
+            )
+        if on_status is not None:
+            transport = open_transport(TransportConfig(connect=(endpoint,)), asyncio.get_running_loop())
+
+            def on_status_payload(_key: str, payload: bytes) -> None:
+                try:
+                    on_status(codec.decode(payload, m.Status))
+                except Exception:
+                    pass  # a progress bar must never break a run
+
+            status_sub = transport.subscribe(keys.oracle_status(run_id), on_status_payload)
+        try:
+            await asyncio.wait_for(oracle.wait(), timeout)
+        except TimeoutError:
+            oracle.kill()
+            await oracle.wait()
+            raise UserError(f"the run did not finish within {timeout:.0f} s; see {logs}") from None
+        # Agents end by themselves once their robots have finished; give stragglers a moment.
+        rcs = []
+        for p in agents:
+            try:
+                rcs.append(await asyncio.wait_for(p.wait(), 15.0))
+            except TimeoutError:
+                p.kill()
+                rcs.append(await p.wait())
+    finally:
+        if status_sub is not None:
+            status_sub.undeclare()
+        if transport is not None:
+            await transport.close()
+        for p in [oracle, *agents]:
+            if p.returncode is None:
+                p.kill()
+                with contextlib.suppress(Exception):
+                    await p.wait()
+        oracle_log.close()
+        for f in agent_logs:
+            f.close()
+    if oracle.returncode != 0 or not (out_dir / "metrics.json").exists():
+        tail = (logs / "oracle.log").read_text(errors="replace").strip().splitlines()[-1:] or ["?"]
+        raise UserError(f"the oracle failed (status {oracle.returncode}): {tail[0]}")
+    metrics = json.loads((out_dir / "metrics.json").read_text())
+    return Launch(metrics, out_dir, oracle.returncode or 0, rcs)

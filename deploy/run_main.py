@@ -1,0 +1,161 @@
+"""The bodies of ``circumnav run``, ``circumnav oracle`` and ``circumnav agents``."""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from pathlib import Path
+from typing import Any
+
+from circumnav.deploy.scenario import Scenario, resolve_map
+from circumnav.protocol import messages as m
+from circumnav.protocol.errors import UserError
+from circumnav.protocol.transport import TransportConfig
+
+
+def _transport_cfg(
+    mode: str, listen: tuple[str, ...], connect: tuple[str, ...], zenoh_config: Path | None
+) -> TransportConfig:
+    if mode not in ("peer", "client", "router"):
+        raise UserError(f"--mode must be peer, client or router, got {mode!r}")
+    return TransportConfig(
+        mode=mode,  # type: ignore[arg-type]
+        listen=listen,
+        connect=connect,
+        config_file=str(zenoh_config) if zenoh_config is not None else None,
+    )
+
+
+def _out_dir(s: Scenario) -> Path:
+    if s.out:
+        return Path(s.out)
+    return Path("runs") / f"{s.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def _settings(s: Scenario, run_id: str) -> Any:
+    from circumnav.deploy.sim import default_distinguishable
+    from circumnav.world.session import RunSettings
+
+    return RunSettings(
+        robots=s.robots,
+        strategy=s.strategy,
+        backtrack=s.backtrack,
+        seed=s.seed,
+        distinguishable=default_distinguishable(s.strategy),
+        clock=s.clock,
+        realtime_scale=s.realtime_scale,
+        speed=s.speed,
+        sensor_range=s.sensor_range,
+        wait_timeout=s.wait_timeout,
+        run_id=run_id,
+    )
+
+
+def serve_oracle(
+    s: Scenario,
+    *,
+    run_id: str,
+    listen: tuple[str, ...],
+    connect: tuple[str, ...],
+    mode: str,
+    zenoh_config: Path | None,
+    join_timeout: float,
+) -> dict[str, Any]:
+    """Run the oracle process until the run ends."""
+    from circumnav.protocol import keys
+    from circumnav.world.service import ServiceOptions, serve
+
+    keys.check_run_id(run_id)
+    map_ = resolve_map(s)
+    cfg = _transport_cfg(mode, listen, connect, zenoh_config)
+    out = _out_dir(s)
+    return asyncio.run(
+        serve(map_, _settings(s, run_id), cfg, out, ServiceOptions(join_timeout=join_timeout))
+    )
+
+
+def host_agents(
+    ids_text: str,
+    *,
+    run_id: str,
+    connect: tuple[str, ...],
+    listen: tuple[str, ...],
+    mode: str,
+    zenoh_config: Path | None,
+    strategy: str,
+    backtrack: int,
+    wait_timeout: float | None,
+    oracle_timeout: float,
+) -> None:
+    """Run an agent process hosting the robots ``ids_text``."""
+    from circumnav.agents.host import host_robots
+    from circumnav.agents.strategies import StrategyConfig, get_strategy
+    from circumnav.deploy.launch import parse_ids
+    from circumnav.protocol import keys
+
+    ids = parse_ids(ids_text)
+    keys.check_run_id(run_id)
+    get_strategy(strategy)  # a bad name is a user error before anything starts
+    cfg = _transport_cfg(mode, listen, connect, zenoh_config)
+    config = StrategyConfig(backtrack=backtrack, wait_timeout=wait_timeout)
+    try:
+        asyncio.run(
+            host_robots(
+                ids, run=run_id, strategy=strategy, config=config, transport_cfg=cfg,
+                oracle_timeout=oracle_timeout,
+            )
+        )
+    except TimeoutError:
+        raise UserError(f"no oracle for run {run_id!r} appeared within {oracle_timeout:.0f} s") from None
+
+
+def run_scenario(s: Scenario, *, progress: bool = True) -> dict[str, Any]:
+    """``circumnav run``: resolve the map, launch the processes, show progress, print a summary."""
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from circumnav.agents.strategies import get_strategy
+    from circumnav.deploy.launch import launch
+    from circumnav.deploy.summary import summary_table
+    from circumnav.world.maps.io import save_map
+
+    get_strategy(s.strategy)
+    map_ = resolve_map(s)
+    out = _out_dir(s)
+    out.mkdir(parents=True, exist_ok=True)
+    map_path = out / "map.json"
+    save_map(map_, map_path)
+    console = Console(stderr=True)
+    n_obstacles = len(map_.obstacles)
+
+    if not progress:
+        result = asyncio.run(launch(s, map_path, out))
+    else:
+        with Progress(
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            TextColumn("{task.completed}/{task.total} obstacles"),
+            TextColumn("t={task.fields[vtime]:.1f}"),
+            TextColumn("coverage {task.fields[coverage]:.1%}"),
+            TextColumn("{task.fields[finished]}/{task.fields[robots]} finished"),
+            TimeElapsedColumn(),
+            console=console,
+            transient=False,
+        ) as bar:
+            task = bar.add_task(
+                s.name, total=n_obstacles, vtime=0.0, coverage=0.0, finished=0, robots=s.robots
+            )
+
+            def on_status(st: m.Status) -> None:
+                bar.update(
+                    task,
+                    completed=st.obstacles_circumnavigated,
+                    vtime=st.time,
+                    coverage=st.coverage,
+                    finished=st.robots_finished,
+                )
+
+            result = asyncio.run(launch(s, map_path, out, on_status=on_status))
+            bar.update(task, completed=result.metrics.get("obstacles_circumnavigated", 0))
+    Console().print(summary_table(result.metrics, out))
+    return result.metrics

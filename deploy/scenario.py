@@ -1,0 +1,181 @@
+"""Scenario files: one YAML file is a whole experiment (in the style of ir-sim's world files).
+
+Example::
+
+    map: {generate: grid, obstacles: 36, seed: 1}   # or a path, or an embedded map dict
+    robots: 10
+    strategy: distinguishable
+    backtrack: 1
+    seed: 7
+    clock: virtual            # or realtime
+    realtime_scale: 1.0
+    robots_per_process: 50
+    out: runs/grid36
+
+Command-line flags override the file. Every problem is a :class:`ScenarioError` naming the file
+and the key.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from circumnav.protocol.errors import MapError, ScenarioError
+
+BUNDLED = Path(__file__).parent / "scenarios"
+DEFAULT_SCENARIO = BUNDLED / "default.yaml"
+
+_KEYS = {
+    "map",
+    "robots",
+    "strategy",
+    "backtrack",
+    "seed",
+    "clock",
+    "realtime_scale",
+    "robots_per_process",
+    "out",
+    "speed",
+    "sensor_range",
+    "wait_timeout",
+    "name",
+    "faults",
+}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A resolved experiment: everything ``circumnav run`` needs."""
+
+    map: Any = field(default_factory=lambda: {"generate": "grid", "obstacles": 16, "seed": 0})
+    robots: int = 4
+    strategy: str = "distinguishable"
+    backtrack: int = 0
+    seed: int = 0
+    clock: str = "virtual"
+    realtime_scale: float = 1.0
+    robots_per_process: int = 50
+    out: str | None = None
+    speed: float = 1.0
+    sensor_range: float | None = None
+    wait_timeout: float | None = None
+    name: str = "scenario"
+    faults: dict[str, Any] | None = None
+    base_dir: str = "."
+
+    def with_overrides(self, **kw: Any) -> Scenario:
+        """A copy with every non-``None`` keyword applied, then checked."""
+        changes = {k: v for k, v in kw.items() if v is not None}
+        return check(replace(self, **changes), source="command line")
+
+    def as_dict(self) -> dict[str, Any]:
+        """The YAML-ready view (written into the run folder)."""
+        d = asdict(self)
+        d.pop("base_dir")
+        return d
+
+
+def _int(d: dict[str, Any], key: str, source: str, lo: int, hi: int | None = None) -> None:
+    if key in d:
+        v = d[key]
+        if not isinstance(v, int) or isinstance(v, bool) or v < lo or (hi is not None and v > hi):
+            rng = f">= {lo}" if hi is None else f"in {lo}..{hi}"
+            raise ScenarioError(f"{source}: {key} must be an integer {rng}, got {v!r}")
+
+
+def _num(d: dict[str, Any], key: str, source: str, *, positive: bool, optional: bool = False) -> None:
+    if key in d:
+        v = d[key]
+        if v is None and optional:
+            return
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+        if not ok or (positive and v <= 0) or v < 0:
+            want = "a positive number" if positive else "a non-negative number"
+            raise ScenarioError(f"{source}: {key} must be {want}, got {v!r}")
+
+
+def check(s: Scenario, *, source: str) -> Scenario:
+    """Validate a scenario's values; raise :class:`ScenarioError` naming the bad key."""
+    d = asdict(s)
+    _int(d, "robots", source, 1, 100_000)
+    _int(d, "backtrack", source, 0, 1000)
+    _int(d, "seed", source, 0, 2**63 - 1)
+    _int(d, "robots_per_process", source, 1, 100_000)
+    _num(d, "realtime_scale", source, positive=True)
+    _num(d, "speed", source, positive=True)
+    _num(d, "sensor_range", source, positive=True, optional=True)
+    _num(d, "wait_timeout", source, positive=True, optional=True)
+    if s.clock not in ("virtual", "realtime"):
+        raise ScenarioError(f"{source}: clock must be 'virtual' or 'realtime', got {s.clock!r}")
+    if not isinstance(s.strategy, str) or not s.strategy:
+        raise ScenarioError(f"{source}: strategy must be a name, got {s.strategy!r}")
+    return s
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read a YAML scenario file (the map is resolved later, by :func:`resolve_map`)."""
+    p = Path(path)
+    source = str(path)
+    try:
+        text = p.read_text()
+    except FileNotFoundError:
+        raise ScenarioError(f"{source}: no such file") from None
+    except OSError as exc:
+        raise ScenarioError(f"{source}: cannot read: {exc.strerror}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ScenarioError(f"{source}: not valid YAML{where}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{source}: a scenario must be a mapping of settings")
+    unknown = sorted(set(map(str, data)) - _KEYS)
+    if unknown:
+        raise ScenarioError(f"{source}: unknown setting {unknown[0]!r} (known: {', '.join(sorted(_KEYS))})")
+    base = Scenario()
+    kwargs = {k: v for k, v in data.items() if k in _KEYS}
+    kwargs.setdefault("name", p.stem)
+    try:
+        s = replace(base, **kwargs, base_dir=str(p.parent.resolve()))
+    except TypeError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None
+    return check(s, source=source)
+
+
+def resolve_map(s: Scenario) -> Any:
+    """Turn the scenario's ``map`` value into a :class:`~circumnav.world.maps.model.Map`.
+
+    ``map`` is a path (relative to the scenario file), an embedded map dict, or
+    ``{generate: KIND, obstacles: N, seed: S}``.
+    """
+    value = s.map
+    if isinstance(value, dict) and "generate" in value:
+        from circumnav.world.maps.generators import generate
+
+        extra = set(value) - {"generate", "obstacles", "seed"}
+        if extra:
+            raise ScenarioError(f"map: unknown generator setting {sorted(extra)[0]!r}")
+        kind = value["generate"]
+        n = value.get("obstacles")
+        seed = value.get("seed", s.seed)
+        if n is not None and (not isinstance(n, int) or isinstance(n, bool) or n < 1):
+            raise ScenarioError(f"map: obstacles must be a positive integer, got {n!r}")
+        if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+            raise ScenarioError(f"map: seed must be a non-negative integer, got {seed!r}")
+        try:
+            return generate(str(kind), obstacles=n, seed=seed) if n is not None else generate(str(kind), seed=seed)
+        except MapError:
+            raise
+        except (KeyError, ValueError) as exc:
+            raise ScenarioError(f"map: {exc}") from None
+    from circumnav.world.maps.io import map_from_scenario_value
+
+    return map_from_scenario_value(value, s.base_dir)

@@ -1,0 +1,71 @@
+"""In-process harness: the real oracle and the real strategies, without Zenoh.
+
+Every command and reply still goes through the wire codec and the oracle's dedup rules; only the
+transport is replaced by direct calls. It is for unit tests and quick experiments. The
+integration tests and ``circumnav run`` use real processes over real Zenoh.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from typing import Any
+
+from circumnav.agents.link import ReliableLink
+from circumnav.agents.robot import Robot
+from circumnav.agents.runtime import run_robot
+from circumnav.agents.strategies import StrategyConfig, get_strategy
+from circumnav.world.session import RunSettings, WorldSession
+
+
+def default_distinguishable(strategy: str) -> bool:
+    """Obstacle colours are sensed unless the strategy is the indistinguishable one."""
+    return strategy != "indistinguishable"
+
+
+def simulate(
+    map_: Any,
+    strategy: str,
+    robots: int,
+    *,
+    backtrack: int = 0,
+    seed: int = 0,
+    distinguishable: bool | None = None,
+    wait_timeout: float | None = None,
+    recorder: Any = None,
+) -> dict[str, Any]:
+    """Run ``strategy`` with ``robots`` robots on ``map_`` in this process; return the metrics."""
+    settings = RunSettings(
+        robots=robots,
+        strategy=strategy,
+        backtrack=backtrack,
+        seed=seed,
+        distinguishable=default_distinguishable(strategy) if distinguishable is None else distinguishable,
+        wait_timeout=wait_timeout,
+    )
+    return asyncio.run(_simulate(map_, settings, recorder))
+
+
+async def _simulate(map_: Any, settings: RunSettings, recorder: Any) -> dict[str, Any]:
+    fn = get_strategy(settings.strategy)
+    links: dict[int, ReliableLink] = {}
+    session = WorldSession(map_, settings, send=lambda rid, p: links[rid].on_reply(p), recorder=recorder)
+    oracle = session.oracle
+    run = oracle.run_id
+    from circumnav.protocol import keys
+
+    # No loss in memory, so retransmission never fires; the long timeout keeps it that way
+    # even when a big batch takes a while to compute.
+    for rid in range(settings.robots):
+        key = keys.robot_cmd(run, rid)
+        links[rid] = ReliableLink(
+            rid, (lambda k: lambda p: oracle.on_command(k, p))(key), retransmit=60.0
+        )
+    config = StrategyConfig(backtrack=settings.backtrack, wait_timeout=settings.wait_timeout)
+    t0 = time.perf_counter()
+    results = await asyncio.gather(
+        *(run_robot(Robot(rid, links[rid]), fn, config) for rid in range(settings.robots))
+    )
+    metrics = session.metrics(wall_seconds=time.perf_counter() - t0)
+    metrics["strategy_failures"] = sum(1 for ok in results if not ok)
+    return metrics

@@ -1,0 +1,73 @@
+"""``final.png``: the map, each robot's true path in its own colour, and the markers left."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from circumnav.world.environment import BOUNDARY  # noqa: E402
+
+
+def draw_run(session: Any, path: Path, *, title: str | None = None) -> None:
+    """Draw a finished (or stopped) run of ``session`` (a WorldSession) into ``path``."""
+    env = session.env
+    core = session.core
+    fig, ax = plt.subplots(figsize=(8, 8), dpi=110)
+    try:
+        from circumnav.world.maps.draw import draw_map
+
+        draw_map(ax, session.map, env=env, bitangents=False)
+    except ImportError:
+        for o in range(env.n_obstacles):
+            xy = [env.position(v) for v in env.obstacle_vertices(o)]
+            ax.fill(*zip(*xy, strict=True), color="0.25", zorder=1)
+    n = len(core.robots)
+    cmap = plt.get_cmap("hsv" if n > 10 else "tab10")
+    # Offsets keep the paths of robots that share an edge apart, so every colour stays visible.
+    span = _span(env)
+    for i, robot in enumerate(core.robots.values()):
+        pts = [env.position(v) for _, v in robot.path]
+        if len(pts) < 2:
+            continue
+        off = (i / max(1, n) - 0.5) * span * 0.004
+        xs = [p[0] + off for p in pts]
+        ys = [p[1] + off for p in pts]
+        ax.plot(xs, ys, color=cmap(i / max(1, n) if n > 10 else i % 10), lw=1.0, alpha=0.8, zorder=3)
+    for v, markers in core.markers.items():
+        x, y = env.position(v)
+        for mk in markers:
+            ax.plot(x, y, marker="*" if mk.kind == "start" else "o", ms=8 if mk.kind == "start" else 4,
+                    color="gold" if mk.kind == "start" else "tab:green", mec="k", mew=0.4, zorder=4)
+    for robot in core.robots.values():
+        x, y = env.position(robot.vertex)
+        ax.plot(x, y, "o", ms=3, color="k", zorder=5)
+    sx, sy = env.position(env.start_vertex)
+    ax.plot(sx, sy, "s", ms=9, mfc="none", mec="red", mew=1.5, zorder=6, label="start")
+    m = session.metrics(wall_seconds=0.0) if title is None else None
+    if title is None and m is not None:
+        title = (
+            f"{m.get('strategy')} - {m.get('robots')} robots - h={m.get('backtrack')} - "
+            f"{m['obstacles_circumnavigated']}/{m['obstacles']} obstacles - "
+            f"distance {m['cumulative_distance']:.1f} - time {m['execution_time']:.1f}"
+        )
+    ax.set_title(title or "", fontsize=9)
+    ax.set_aspect("equal")
+    ax.axis("off")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _span(env: Any) -> float:
+    xs, ys = [], []
+    for v in range(env.n_vertices):
+        if env.obstacle_of(v) != BOUNDARY or True:
+            x, y = env.position(v)
+            xs.append(x)
+            ys.append(y)
+    return max(max(xs) - min(xs), max(ys) - min(ys), 1e-9)

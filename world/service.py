@@ -1,0 +1,160 @@
+"""The world oracle as a service on a Zenoh network (``circumnav oracle``).
+
+It listens for commands on every robot's command key, answers on each robot's reply key,
+announces itself with a liveliness token, watches the robots' tokens (a robot whose process dies
+is taken out of the virtual clock's barrier, so a crash never hangs a run), publishes progress,
+records every message, and at the end writes ``metrics.json`` and ``final.png`` into the run
+folder.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+import json
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from circumnav.protocol import codec, keys
+from circumnav.protocol import messages as m
+from circumnav.protocol.recording import Recorder
+from circumnav.protocol.transport import Transport, TransportConfig, open_transport
+from circumnav.world.clock import RealtimeClock
+from circumnav.world.metrics import write_metrics
+from circumnav.world.session import RunSettings, WorldSession
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ServiceOptions:
+    """How the oracle process behaves, apart from the run's settings."""
+
+    #: Wall seconds to wait for every robot to send its first command before starting without it.
+    join_timeout: float = 60.0
+    #: Wall seconds between progress publications.
+    status_period: float = 0.25
+    #: Draw final.png at the end.
+    picture: bool = True
+    #: Give up (and write what we have) after this many wall seconds; ``None``: never.
+    wall_limit: float | None = None
+
+
+async def serve(
+    map_: Any,
+    settings: RunSettings,
+    transport_cfg: TransportConfig,
+    out_dir: Path,
+    options: ServiceOptions = ServiceOptions(),
+    *,
+    on_status: Callable[[m.Status], None] | None = None,
+    transport: Transport | None = None,
+) -> dict[str, Any]:
+    """Run the oracle until every robot has finished or crashed; return the metrics."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    loop = asyncio.get_running_loop()
+    own_transport = transport is None
+    tr = transport if transport is not None else open_transport(transport_cfg, loop)
+    recorder = Recorder(
+        out_dir / "recording.mcap",
+        metadata={
+            "settings": json.dumps(settings.as_dict(), sort_keys=True),
+            "map": getattr(map_, "name", "") or "",
+            "schema_version": str(m.SCHEMA_VERSION),
+        },
+    )
+    run = settings.run_id
+    keys.check_run_id(run)
+    session = WorldSession(
+        map_, settings, send=lambda rid, p: tr.put(keys.robot_obs(run, rid), p), recorder=recorder
+    )
+    oracle = session.oracle
+    wake = asyncio.Event()
+
+    def on_cmd(key: str, payload: bytes) -> None:
+        oracle.on_command(key, payload)
+        if oracle.done or isinstance(session.clock, RealtimeClock):
+            wake.set()
+
+    def on_alive(key: str, alive: bool) -> None:
+        rid = keys.robot_of_key(key)
+        if rid is None or rid not in session.core.robots:
+            return
+        if not alive:
+            oracle.robot_lost(rid)
+            wake.set()
+
+    subs = [
+        tr.subscribe(keys.all_robot_cmds(run), on_cmd),
+        tr.watch_liveliness(keys.all_robots_alive(run), on_alive, history=True),
+    ]
+    token = tr.declare_token(keys.oracle_alive(run))
+    if isinstance(session.clock, RealtimeClock):
+        session.clock.start()
+    started = time.monotonic()
+    last_status = 0.0
+    status_key = keys.oracle_status(run)
+    try:
+        while not oracle.done:
+            delay = options.status_period
+            if isinstance(session.clock, RealtimeClock):
+                due = session.clock.wall_delay()
+                if due is not None:
+                    delay = min(delay, due)
+            try:
+                await asyncio.wait_for(wake.wait(), timeout=max(delay, 0.0005))
+            except TimeoutError:
+                pass
+            wake.clear()
+            if isinstance(session.clock, RealtimeClock):
+                oracle.pump()
+            now = time.monotonic()
+            if now - started > options.join_timeout:
+                for rid, robot in session.core.robots.items():
+                    if not robot.joined and robot.live:
+                        log.warning("oracle: robot %d never joined; starting without it", rid)
+                        oracle.robot_lost(rid)
+            if options.wall_limit is not None and now - started > options.wall_limit:
+                log.error("oracle: wall-time limit of %.0f s reached; stopping the run", options.wall_limit)
+                break
+            if now - last_status >= options.status_period:
+                last_status = now
+                status = _status(session)
+                tr.put(status_key, codec.encode(status))
+                if on_status is not None:
+                    on_status(status)
+        final = _status(session)
+        final = dataclasses.replace(final, done=True)
+        payload = codec.encode(final)
+        tr.put(status_key, payload)
+        recorder.record("event", status_key, payload, final.time)
+        if on_status is not None:
+            on_status(final)
+        metrics = session.metrics(wall_seconds=time.monotonic() - started)
+        metrics["run_id"] = run
+        write_metrics(metrics, out_dir / "metrics.json")
+        if options.picture:
+            try:
+                from circumnav.world.picture import draw_run
+
+                draw_run(session, out_dir / "final.png")
+            except Exception:  # a picture must never cost the run its metrics
+                log.exception("oracle: could not draw final.png")
+        return metrics
+    finally:
+        for s in subs:
+            s.undeclare()
+        token.undeclare()
+        recorder.close()
+        if own_transport:
+            await tr.close()
+
+
+def _status(session: WorldSession) -> m.Status:
+    status = session.oracle.status()
+    coverage = min(1.0, max(0.0, session.coverage_now()))
+    return dataclasses.replace(status, coverage=coverage)

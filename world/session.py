@@ -1,0 +1,150 @@
+"""One run of the world oracle, assembled: map -> environment -> core -> clock -> oracle.
+
+:class:`RunSettings` is the oracle's share of a scenario. :class:`WorldSession` wires the parts
+together and computes the metrics at the end; the Zenoh service and the in-memory harness both
+use it, so the two paths cannot drift apart.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from circumnav.world.clock import Clock, RealtimeClock, VirtualClock
+from circumnav.world.core import WorldCore
+from circumnav.world.environment import Environment
+from circumnav.world.metrics import compute_metrics
+from circumnav.world.oracle import Oracle, RecordSink
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """Settings that change what happens in a run (all recorded with it)."""
+
+    robots: int = 1
+    strategy: str = "circumnavigate"
+    backtrack: int = 0
+    seed: int = 0
+    distinguishable: bool = True
+    clock: str = "virtual"
+    realtime_scale: float = 1.0
+    speed: float = 1.0
+    sensor_range: float | None = None
+    wait_timeout: float | None = None
+    run_id: str = ""
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready view."""
+        return asdict(self)
+
+
+def _build_environment(map_: Any) -> Environment:
+    if hasattr(map_, "bitangents_at"):
+        return map_  # already an environment
+    from circumnav.world.geometry.environment import build_environment
+
+    return build_environment(map_)  # type: ignore[return-value]
+
+
+def default_run_id(settings: RunSettings, map_name: str) -> str:
+    """A run id derived from the settings, so reruns of one scenario share it (deterministic)."""
+    text = repr((map_name, settings.robots, settings.strategy, settings.backtrack, settings.seed))
+    return "r" + hashlib.sha1(text.encode()).hexdigest()[:10]
+
+
+class WorldSession:
+    """The oracle of one run, with its environment, clock, coverage tracker and metrics."""
+
+    def __init__(
+        self,
+        map_: Any,
+        settings: RunSettings,
+        *,
+        send: Callable[[int, bytes], None],
+        recorder: RecordSink | None = None,
+    ):
+        self.settings = settings
+        self.map = map_
+        self.env = _build_environment(map_)
+        self.coverage = _coverage_tracker(self.env, settings.sensor_range)
+        self.core = WorldCore(
+            self.env,
+            settings.robots,
+            distinguishable=settings.distinguishable,
+            speed=settings.speed,
+            seed=settings.seed,
+            on_visit=self.coverage.visit if self.coverage is not None else None,
+        )
+        clock: Clock
+        if settings.clock == "virtual":
+            clock = VirtualClock(self.core)
+        elif settings.clock == "realtime":
+            clock = RealtimeClock(self.core, scale=settings.realtime_scale)
+        else:
+            raise ValueError(f"unknown clock {settings.clock!r}")
+        self.clock = clock
+        run_id = settings.run_id or default_run_id(settings, getattr(map_, "name", "") or "")
+        self.oracle = Oracle(self.core, clock, run_id=run_id, send=send, recorder=recorder)
+        self.started = time.perf_counter()
+
+    def coverage_now(self) -> float:
+        """Fraction of the free area seen so far."""
+        return self.coverage.coverage() if self.coverage is not None else 0.0
+
+    def lower_bounds(self) -> dict[str, float] | None:
+        """Lower bounds on the cumulative distance (perimeters plus a spanning tree)."""
+        try:
+            from circumnav.world.geometry.bounds import lower_bounds
+        except ImportError:
+            return None
+        return dict(lower_bounds(self.env))
+
+    def metrics(self, *, wall_seconds: float | None = None, extra: dict[str, Any] | None = None) -> dict[str, Any]:
+        """The run's measures, as written to ``metrics.json``."""
+        s = self.settings
+        stats = self.oracle.stats
+        more: dict[str, Any] = {
+            "stalled": self.oracle.stalled,
+            "distinguishable": s.distinguishable,
+            "wire": {
+                "received": stats.received,
+                "bad": stats.bad,
+                "duplicates": stats.duplicates,
+                "resent": stats.resent,
+                "replies": stats.replies,
+            },
+        }
+        if isinstance(self.clock, VirtualClock):
+            more["batches"] = self.clock.batches
+        if extra:
+            more.update(extra)
+        return compute_metrics(
+            self.core,
+            coverage=self.coverage_now(),
+            wall_seconds=wall_seconds if wall_seconds is not None else time.perf_counter() - self.started,
+            settings={
+                "seed": s.seed,
+                "robots": s.robots,
+                "strategy": s.strategy,
+                "backtrack": s.backtrack,
+                "clock": s.clock,
+                "map": getattr(self.map, "name", None),
+            },
+            lower_bounds=self.lower_bounds(),
+            extra=more,
+        )
+
+
+def _coverage_tracker(env: Environment, sensor_range: float | None) -> Any:
+    try:
+        from circumnav.world.geometry.coverage import CoverageTracker
+    except ImportError:
+        log.warning("coverage is not available: circumnav.world.geometry.coverage is missing")
+        return None
+    return CoverageTracker(env, sensor_range=sensor_range)
