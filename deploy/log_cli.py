@@ -26,6 +26,13 @@ app = typer.Typer(help="Inspect run recordings (MCAP).", no_args_is_help=True, a
 _DICT_KINDS = frozenset({"event", "fault"})
 
 
+@app.callback()
+def _group() -> None:
+    """Inspect run recordings (MCAP)."""
+    # A callback keeps `dump` a sub-command: with a single command, Typer would otherwise make
+    # the app *be* that command, and `circumnav log dump FILE` would not parse.
+
+
 def _plain(value: Any) -> Any:
     """msgpack-decoded data made JSON-friendly (bytes become hex, like codec.to_jsonable)."""
     if isinstance(value, dict):
