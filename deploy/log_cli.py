@@ -5,8 +5,8 @@
     {"vtime": 1.5, "wall": 1718000000.1, "kind": "rx", "key": "circumnav/run/robot/3/cmd",
      "message": {"type": "Command", "robot": 3, ...}}
 
-Wire messages are decoded with the codec; ``event`` and ``fault`` entries are msgpack dicts;
-anything undecodable is shown as ``{"raw_hex": ...}``.
+Payloads are decoded with the codec; ``event`` and ``fault`` entries that are not wire messages
+are shown as the msgpack dicts they are; anything else is shown as ``{"raw_hex": ...}``.
 """
 
 from __future__ import annotations
@@ -46,6 +46,10 @@ def _plain(value: Any) -> Any:
 
 def decode_payload(record: Record) -> Any:
     """The JSON view of a record's payload (see the module docstring)."""
+    try:
+        return codec.to_jsonable(codec.decode(record.payload))
+    except DecodeError:
+        pass
     if record.kind in _DICT_KINDS:
         try:
             data = msgpack.unpackb(record.payload, raw=False, strict_map_key=False)
@@ -53,11 +57,6 @@ def decode_payload(record: Record) -> Any:
             data = None
         if isinstance(data, dict):
             return _plain(data)
-    else:
-        try:
-            return codec.to_jsonable(codec.decode(record.payload))
-        except DecodeError:
-            pass
     return {"raw_hex": record.payload.hex()}
 
 

@@ -45,6 +45,8 @@ class LoopBridge:
         self._queue: deque[tuple[Delivery, str, Any]] = deque()
         self._scheduled = False
         self._closed = False
+        #: Times a producer woke the loop; far fewer than items pushed when the bridge works.
+        self.wakeups = 0
 
     def push(self, delivery: Delivery, key: str, value: Any) -> None:
         """Queue one item; safe to call from any thread."""
@@ -56,6 +58,7 @@ class LoopBridge:
         # flag *before* it starts popping.
         if not self._scheduled:
             self._scheduled = True
+            self.wakeups += 1
             try:
                 self._loop.call_soon_threadsafe(self._drain)
             except RuntimeError:  # the loop is closed: the process is shutting down

@@ -94,9 +94,10 @@ class Recorder:
         self._file.flush()
 
     def record(
-        self, kind: Kind, key: str, payload: bytes, vtime: float, wall: float | None = None
+        self, kind: str, key: str, payload: bytes, vtime: float, wall: float | None = None
     ) -> None:
-        """Append one message. ``wall`` defaults to now (``time.time()``)."""
+        """Append one message; ``kind`` is one of :data:`KINDS` (checked), ``wall`` defaults
+        to now (``time.time()``)."""
         if self._closed:
             raise RuntimeError(f"recorder {self.path} is closed")
         if kind not in KINDS:

@@ -48,27 +48,14 @@ async def test_in_order_per_producer_from_threads_on_the_loop_thread() -> None:
 
 
 async def test_wakes_loop_once_per_burst() -> None:
-    loop = asyncio.get_running_loop()
-    wakeups = 0
-    real = loop.call_soon_threadsafe
-
-    def counting(*args, **kwargs):  # type: ignore[no-untyped-def]
-        nonlocal wakeups
-        wakeups += 1
-        return real(*args, **kwargs)
-
-    loop.call_soon_threadsafe = counting  # type: ignore[method-assign]
-    try:
-        bridge = LoopBridge(loop)
-        got: list[int] = []
-        delivery = Delivery(lambda k, v: got.append(v), "test")
-        for i in range(1000):
-            bridge.push(delivery, "k", i)
-        await asyncio.sleep(0)
-        assert got == list(range(1000))
-        assert wakeups == 1
-    finally:
-        del loop.call_soon_threadsafe
+    bridge = LoopBridge(asyncio.get_running_loop())
+    got: list[int] = []
+    delivery = Delivery(lambda k, v: got.append(v), "test")
+    for i in range(1000):
+        bridge.push(delivery, "k", i)
+    await asyncio.sleep(0)
+    assert got == list(range(1000))
+    assert bridge.wakeups == 1
 
 
 async def test_handler_exception_is_logged_and_delivery_continues(

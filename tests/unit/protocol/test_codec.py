@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 TOP_LEVEL: tuple[type, ...] = (*m.ACTIONS, *m.RESULTS, m.Delivered, m.Command, m.Reply, m.Status)
 NESTED: tuple[type, ...] = (m.BitangentView, m.MarkerView)
 ALL: tuple[type, ...] = TOP_LEVEL + NESTED
-TAGS = sorted({cls.TAG for cls in ALL})
+TAGS = sorted({cls.TAG for cls in ALL})  # type: ignore[attr-defined]
 
 _MAX_INT = 2**63 - 1
 
