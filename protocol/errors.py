@@ -25,7 +25,9 @@ class MapError(UserError):
     The message names the file (when known), the obstacle index and the problem.
     """
 
-    def __init__(self, problem: str, *, source: str | None = None, obstacle: int | str | None = None):
+    def __init__(
+        self, problem: str, *, source: str | None = None, obstacle: int | str | None = None
+    ):
         self.problem = problem
         self.source = source
         self.obstacle = obstacle
@@ -52,7 +54,7 @@ class ProtocolError(CircumnavError):
 
 
 class DecodeError(ProtocolError):
-    """A payload is not a valid message of the current schema (bad msgpack, type, range, version)."""
+    """A payload is not a valid message of this schema (bad msgpack, type, range, version)."""
 
     def __init__(self, detail: str):
         super().__init__("decode", detail)

@@ -12,7 +12,7 @@ Field metadata ``{"min": x}`` / ``{"max": x}`` are range checks enforced by the 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import ClassVar, Literal, Union
+from typing import ClassVar, Literal
 
 SCHEMA_VERSION = 1
 
@@ -97,7 +97,9 @@ class Finish:
     TAG: ClassVar[int] = 8
 
 
-Action = Union[Observe, FollowBoundary, TravelBitangent, PlaceMarker, PickMarker, Send, Wait, Finish]
+Action = (
+    Observe | FollowBoundary | TravelBitangent | PlaceMarker | PickMarker | Send | Wait | Finish
+)
 
 
 # --------------------------------------------------------------------------------------------
@@ -188,7 +190,7 @@ class Finished:
     TAG: ClassVar[int] = 27
 
 
-Result = Union[Observation, Done, Messages, Refused, Finished]
+Result = Observation | Done | Messages | Refused | Finished
 
 
 # --------------------------------------------------------------------------------------------
