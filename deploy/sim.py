@@ -14,7 +14,9 @@ from typing import Any
 from circumnav.agents.link import ReliableLink
 from circumnav.agents.robot import Robot
 from circumnav.agents.runtime import run_robot
-from circumnav.agents.strategies import StrategyConfig, get_strategy
+from circumnav.agents.strategies import Strategy, StrategyConfig, get_strategy
+from circumnav.protocol import keys
+from circumnav.world.clock import VirtualClock
 from circumnav.world.session import RunSettings, WorldSession
 
 
@@ -25,7 +27,7 @@ def default_distinguishable(strategy: str) -> bool:
 
 def simulate(
     map_: Any,
-    strategy: str,
+    strategy: str | Strategy,
     robots: int,
     *,
     backtrack: int = 0,
@@ -33,27 +35,37 @@ def simulate(
     distinguishable: bool | None = None,
     wait_timeout: float | None = None,
     recorder: Any = None,
+    clock: str = "virtual",
+    lookahead: float | None = None,
+    run_id: str = "sim",
 ) -> dict[str, Any]:
-    """Run ``strategy`` with ``robots`` robots on ``map_`` in this process; return the metrics."""
+    """Run ``strategy`` (a name or a coroutine function) with ``robots`` robots on ``map_`` in
+    this process; return the metrics. ``lookahead`` overrides the virtual clock's (tests)."""
+    name = strategy if isinstance(strategy, str) else getattr(strategy, "__name__", "custom")
     settings = RunSettings(
         robots=robots,
-        strategy=strategy,
+        strategy=name,
         backtrack=backtrack,
         seed=seed,
-        distinguishable=default_distinguishable(strategy) if distinguishable is None else distinguishable,
+        distinguishable=default_distinguishable(name) if distinguishable is None else distinguishable,
         wait_timeout=wait_timeout,
+        clock=clock,
+        run_id=run_id,
     )
-    return asyncio.run(_simulate(map_, settings, recorder))
+    fn = get_strategy(strategy) if isinstance(strategy, str) else strategy
+    return asyncio.run(_simulate(map_, settings, fn, recorder, lookahead))
 
 
-async def _simulate(map_: Any, settings: RunSettings, recorder: Any) -> dict[str, Any]:
-    fn = get_strategy(settings.strategy)
+async def _simulate(
+    map_: Any, settings: RunSettings, fn: Strategy, recorder: Any, lookahead: float | None
+) -> dict[str, Any]:
     links: dict[int, ReliableLink] = {}
     session = WorldSession(map_, settings, send=lambda rid, p: links[rid].on_reply(p), recorder=recorder)
     oracle = session.oracle
+    if lookahead is not None:
+        assert isinstance(session.clock, VirtualClock)
+        session.clock.lookahead = lookahead
     run = oracle.run_id
-    from circumnav.protocol import keys
-
     # No loss in memory, so retransmission never fires; the long timeout keeps it that way
     # even when a big batch takes a while to compute.
     for rid in range(settings.robots):

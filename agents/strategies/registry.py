@@ -58,7 +58,13 @@ def _load_builtins() -> None:
 
 
 def get_strategy(name: str) -> Strategy:
-    """The strategy called ``name``; a :class:`UserError` naming the choices otherwise."""
+    """The strategy called ``name``; a :class:`UserError` naming the choices otherwise.
+
+    ``package.module:function`` names a user's own strategy coroutine, imported on demand, so
+    researchers can plug in a strategy without touching this package.
+    """
+    if ":" in name:
+        return _import_strategy(name)
     _load_builtins()
     try:
         return STRATEGIES[name]
@@ -71,3 +77,15 @@ def strategy_names() -> list[str]:
     """Names of all registered strategies."""
     _load_builtins()
     return sorted(STRATEGIES)
+
+
+def _import_strategy(spec: str) -> Strategy:
+    mod_name, _, attr = spec.partition(":")
+    try:
+        mod = importlib.import_module(mod_name)
+    except ImportError as exc:
+        raise UserError(f"strategy {spec!r}: cannot import {mod_name!r} ({exc})") from None
+    fn = getattr(mod, attr, None)
+    if fn is None or not callable(fn):
+        raise UserError(f"strategy {spec!r}: {mod_name} has no callable {attr!r}")
+    return fn  # type: ignore[no-any-return]
