@@ -1,0 +1,248 @@
+"""Exploration of distinguishable obstacles (Sec 3): scout, share, split, and backtrack.
+
+Every robot runs this same program; a team is a set of robots standing on one vertex that moved
+together since they were formed. At each obstacle:
+
+1. the team's lowest id is the scout (Sec 3.2): it circumnavigates with its starting marker and
+   pushes every obstacle it sees for the first time onto its stack ``D_i`` (:mod:`stack`), with the
+   route to it counted from the team's vertex (:mod:`route`); the others wait on that vertex;
+2. the scout picks its marker up, splits the team over the unexplored obstacles (Sec 3.3,
+   :mod:`assignment`), marks the chosen ones as assigned and tells the team (:mod:`share`) -- its
+   stack and the split are the team's common knowledge from then on;
+3. each new team walks its route to its obstacle and starts again.
+
+With backtracking height ``h > 0`` (Sec 3.5) a team that has explored an obstacle at depth ``h`` of
+the current round (or has nothing left to explore) walks back to the root and waits there for
+every robot that left the root with it; they merge their stacks and a new round starts from the
+root. A robot finishes when it knows of no unexplored obstacle. See ``docs/algorithms.md``.
+"""
+
+from __future__ import annotations
+
+import logging
+
+from circumnav.agents.robot import ActionRefused, Robot
+from circumnav.agents.strategies import share
+from circumnav.agents.strategies.assignment import select_targets, split_evenly, team_of
+from circumnav.agents.strategies.registry import StrategyConfig, register_strategy
+from circumnav.agents.strategies.rendezvous import hear, listen, muster
+from circumnav.agents.strategies.route import ROOT, Node, NodeId, RouteError, Travel, plan
+from circumnav.agents.strategies.scout import DEFAULT_LIMIT, Circuit, circumnavigate
+from circumnav.agents.strategies.stack import Stack
+from circumnav.agents.strategies.walk import Position, execute
+from circumnav.protocol.messages import Observation
+
+log = logging.getLogger(__name__)
+
+
+class Explorer:
+    """One robot's state for the distinguishable strategy."""
+
+    def __init__(self, robot: Robot, config: StrategyConfig, team: list[int], colour: int):
+        self.robot = robot
+        self.me = robot.id
+        self.h = max(0, int(config.backtrack))
+        self.timeout = config.wait_timeout
+        self.limit = int(config.params.get("max_circuit", DEFAULT_LIMIT))
+        self.stack = Stack.rooted(colour)
+        self.pos = Position(ROOT, 0)
+        # Sec 3.5: the robots that left the root with this one, who it waits for at the gathering.
+        self.group = sorted(team)
+        self.round = 0
+        self.travels = 0  # bitangents travelled this round: the team's shared token
+        self.depth = 0  # depth of the current node in this round's tree
+        self._serial = 0
+
+    # ---- the main loop -----------------------------------------------------------------------
+
+    async def run(self) -> None:
+        team = self.group
+        while True:
+            assignment = await self.explore(team)
+            target = assignment.get(self.me)
+            if target is None:
+                if self.h == 0:
+                    break
+                assignment = await self.gather()
+                target = assignment.get(self.me)
+                if target is None:
+                    break
+            team = team_of(assignment, target)
+            await self.go_to(target)
+            self.depth += 1
+        log.debug("robot %d: nothing left to explore", self.me)
+
+    # ---- one obstacle --------------------------------------------------------------------------
+
+    async def explore(self, team: list[int]) -> share.Assignment:
+        """Explore the current obstacle with ``team``; the split the scout decided."""
+        team = sorted(team)
+        while True:
+            scout = team[0]
+            if scout == self.me:
+                return await self._scout(team)
+            token = (self.round, self.travels)
+
+            def from_scout(
+                sender: int, msg: share.Message, scout: int = scout, token: tuple[int, int] = token
+            ) -> bool:
+                return (
+                    sender == scout
+                    and isinstance(msg, share.Explored)
+                    and (msg.round, msg.travels) == token
+                )
+
+            msg = await hear(self.robot, from_scout, self.timeout)
+            if isinstance(msg, share.Explored):
+                self.stack.merge(msg.stack)
+                return {r: t for r, t in msg.assignment.items() if r in team}
+            # The scout did not come back in time: carry on without it, the next id scouts.
+            log.warning("robot %d: scout %d did not report; carrying on without it", self.me, scout)
+            team = team[1:]
+
+    async def _scout(self, team: list[int]) -> share.Assignment:
+        obs = self.robot.observation or await self.robot.observe()
+        colour = self._here_colour(obs)
+        circuit = await circumnavigate(self.robot, limit=self.limit)
+        self._record(circuit, colour)
+        assignment = self._split(team)
+        others = [r for r in team if r != self.me]
+        if others:
+            msg = share.Explored(self.round, self.travels, self.stack, assignment)
+            await self.robot.send(share.encode(msg), to=others)
+        return assignment
+
+    def _here_colour(self, obs: Observation) -> int:
+        node = self.stack.nodes[self.pos.node]
+        if obs.colour is not None and obs.colour != node.colour:
+            # The route led elsewhere (it should not): explore what is really here.
+            log.warning(
+                "robot %d: expected obstacle %d, found %d", self.me, node.colour, obs.colour
+            )
+            node.colour = obs.colour
+            if obs.colour not in self.stack.order:
+                self.stack.order.append(obs.colour)
+        return node.colour
+
+    def _record(self, circuit: Circuit, colour: int) -> None:
+        """Push the obstacles seen for the first time, each with its route (Sec 3.2)."""
+        for offset, views in enumerate(circuit.views):
+            for view in views:  # sorted by angle: only the first occurrence of an obstacle counts
+                c = view.colour
+                if c is None or c == colour or self.stack.knows(c):
+                    continue
+                self._serial += 1
+                nid = (self.me + 1, self._serial)
+                self.stack.push(Node(nid, self.pos.node, offset, view.rank, c))
+        self.stack.mark_explored(self.pos.node, circuit.size)
+
+    def _split(self, team: list[int]) -> share.Assignment:
+        """Sec 3.3, or nothing when the round has reached the backtracking height (Sec 3.5)."""
+        if self.h > 0 and self.depth >= self.h:
+            return {}
+        return self._assign(team, self.pos.node)
+
+    def _assign(self, team: list[int], at: NodeId) -> share.Assignment:
+        reachable: list[tuple[int, NodeId]] = []
+        for c in self.stack.unexplored():
+            nid = self.stack.node_for(c, at)
+            if nid is not None:
+                reachable.append((c, nid))
+        chosen = select_targets(reachable, len(team))
+        split = split_evenly(team, chosen)
+        # Sec 3.3: before leaving, mark what the other teams will visit.
+        self.stack.assigned.update(c for c, _ in split.values())
+        return {r: nid for r, (_, nid) in split.items()}
+
+    # ---- moving --------------------------------------------------------------------------------
+
+    async def go_to(self, target: NodeId) -> None:
+        """Walk the recorded route to ``target``, recording the way back on each new node."""
+        steps = plan(self.stack.nodes, self.pos.node, self.pos.offset, target)
+        entered = await execute(self.robot, steps, self.pos)
+        self.travels += sum(isinstance(s, Travel) for s in steps)
+        for nid, back in entered:
+            node = self.stack.nodes[nid]
+            if node.back < 0:
+                node.back = back
+
+    # ---- backtracking (Sec 3.5) ----------------------------------------------------------------
+
+    async def gather(self) -> share.Assignment:
+        """Return to the root, merge with everybody of the group, and get the next split."""
+        await self.go_to(ROOT)
+        leader = self.group[0]
+        others = [r for r in self.group if r != self.me]
+        if others:
+            await self.robot.send(share.encode(share.Arrive(self.round, self.stack)), to=others)
+        if leader == self.me:
+            return await self._lead(others)
+        while True:
+            batch = await listen(self.robot, self.timeout)
+            if batch is None:
+                log.warning("robot %d: leader %d did not come; going on alone", self.me, leader)
+                return await self._lead([])
+            for sender, msg in batch:
+                if sender != leader:
+                    continue
+                if isinstance(msg, share.Arrive) and msg.round == self.round:
+                    # The leader came after us and did not hear our arrival: tell it again.
+                    reply = share.Arrive(self.round, self.stack)
+                    await self.robot.send(share.encode(reply), to=[leader])
+                elif isinstance(msg, share.Go) and msg.round == self.round:
+                    if self.me not in msg.group:
+                        return await self._lead([])
+                    self.stack = msg.stack
+                    self._new_round(sorted(msg.group))
+                    return msg.assignment
+
+    async def _lead(self, expected: list[int]) -> share.Assignment:
+        pending = set(expected)
+        here = [self.me]
+        while pending:
+            batch = await listen(self.robot, self.timeout)
+            if batch is None:
+                log.warning("robot %d: %s did not come back to the root", self.me, sorted(pending))
+                break
+            for sender, msg in batch:
+                if isinstance(msg, share.Arrive) and msg.round == self.round and sender in pending:
+                    self.stack.merge(msg.stack)
+                    pending.discard(sender)
+                    here.append(sender)
+        # Everything assigned in the last round was explored by the robots now here, or by one
+        # that is missing: in both cases it is safe (complete) to assign it afresh.
+        self.stack.assigned.clear()
+        self.stack.prune(ROOT)
+        old_round = self.round
+        self._new_round(sorted(here))
+        assignment = self._assign(self.group, ROOT)
+        if len(self.group) > 1:
+            go = share.Go(old_round, self.stack, assignment, self.group)
+            await self.robot.send(share.encode(go), to=[r for r in self.group if r != self.me])
+        return assignment
+
+    def _new_round(self, group: list[int]) -> None:
+        self.group = group
+        self.round += 1
+        self.travels = 0
+        self.depth = 0
+
+
+@register_strategy("distinguishable")
+async def distinguishable(robot: Robot, config: StrategyConfig) -> None:
+    """Sec 3: explore an environment whose obstacles can be told apart (colours)."""
+    team = await muster(robot)
+    obs = robot.observation or await robot.observe()
+    if obs.colour is None:
+        # Nothing to tell obstacles apart: Sec 4's strategy needs no colours at all.
+        from circumnav.agents.strategies.indistinguishable import indistinguishable
+
+        log.info("robot %d: obstacles are not distinguishable, using Sec 4", robot.id)
+        await indistinguishable(robot, config, team)
+        return
+    try:
+        await Explorer(robot, config, team, obs.colour).run()
+    except (RouteError, ActionRefused) as exc:
+        log.error("robot %d: stopped: %s", robot.id, exc)
+    if not robot.finished:
+        await robot.finish()

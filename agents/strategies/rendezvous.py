@@ -1,0 +1,91 @@
+"""Waiting at a rendezvous for the messages of team mates, with an upper bound on the wait.
+
+Point robots hear each other only on the same vertex at the same instant (Sec 2), so a robot that
+expects a report waits where it is. ``timeout`` is :attr:`StrategyConfig.wait_timeout`: ``None``
+waits as long as it takes (safe when the robot waited for is known to be alive and on its way, as
+a scout or a gathering team mate always is); a number bounds the wait, after which the caller
+carries on without the missing robot.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+
+from circumnav.agents.robot import Robot
+from circumnav.agents.strategies import share
+
+log = logging.getLogger(__name__)
+
+# How long every robot stands still at the start before looking who is there (virtual seconds).
+MUSTER_DELAY = 1e-6
+
+Accept = Callable[[int, share.Message], bool]
+
+
+async def listen(robot: Robot, timeout: float | None) -> list[tuple[int, share.Message]] | None:
+    """The next batch of valid messages, or ``None`` when ``timeout`` passed with nothing heard.
+
+    Anything that does not decode as one of our messages is dropped here, with a log line.
+    """
+    start = robot.time
+    while True:
+        remaining = None if timeout is None else max(0.0, start + timeout - robot.time)
+        batch = await robot.wait(remaining)
+        if not batch:
+            if timeout is None:
+                continue
+            return None
+        out: list[tuple[int, share.Message]] = []
+        for sender, data in batch:
+            msg = share.decode(data)
+            if msg is None:
+                log.info("robot %d: ignored a message from %s it cannot parse", robot.id, sender)
+                continue
+            out.append((sender, msg))
+        if out:
+            return out
+        if timeout is not None and robot.time >= start + timeout:
+            return None
+
+
+async def hear(robot: Robot, accept: Accept, timeout: float | None) -> share.Message | None:
+    """Wait for the first message that ``accept`` takes; ``None`` after ``timeout`` without one.
+
+    Messages not accepted (stray, late, from other teams) are dropped: the timeout counts from
+    the call, so a stream of them cannot keep the robot waiting longer than ``timeout``.
+    """
+    start = robot.time
+    while True:
+        remaining = None if timeout is None else max(0.0, start + timeout - robot.time)
+        if remaining is not None and remaining <= 0.0:
+            return None
+        batch = await listen(robot, remaining)
+        if batch is None:
+            return None
+        for sender, msg in batch:
+            if accept(sender, msg):
+                return msg
+
+
+async def muster(robot: Robot) -> list[int]:
+    """The team at the start vertex: this robot and every robot standing there (Sec 3.1, 4.1).
+
+    All robots start on the start vertex at time 0, but within one instant the order in which
+    their first actions are served is the oracle's business: a scout might already be on its way
+    when a slower robot looks round. So every robot stands still until ``2 * MUSTER_DELAY`` and
+    counts who is present at ``MUSTER_DELAY``, an instant at which nobody can have left.
+    """
+    await robot.observe()
+    await _pause(robot, MUSTER_DELAY)
+    obs = await robot.observe()
+    await _pause(robot, 2 * MUSTER_DELAY)
+    return sorted({robot.id, *obs.robots})
+
+
+async def _pause(robot: Robot, until: float) -> None:
+    # Stand still until virtual time ``until``; nobody talks at the start, anything heard is noise.
+    while robot.time < until:
+        batch = await robot.wait(until - robot.time)
+        if batch:
+            log.info("robot %d: ignored %d message(s) at the start", robot.id, len(batch))

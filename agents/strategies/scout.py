@@ -1,0 +1,68 @@
+"""The scout's circumnavigation of the current obstacle (Sec 3.2, Sec 4.3, Algorithm 1 line 3).
+
+The scout places its unique starting marker at the vertex where the team stands, follows the
+boundary counter-clockwise recording the bitangents at every vertex, and stops when it sees its
+marker again -- the only way a robot without positions can tell it has gone all the way round.
+It then picks the marker up. The vertex count of the obstacle falls out of the walk: it is the
+number of steps taken.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+
+from circumnav.agents.robot import Robot
+from circumnav.protocol.messages import BitangentView, MarkerView
+
+log = logging.getLogger(__name__)
+
+# A scout that has walked this many vertices without meeting its marker assumes it was taken.
+DEFAULT_LIMIT = 100_000
+
+Alarm = Callable[[Iterable[MarkerView]], bool]
+
+
+@dataclass
+class Circuit:
+    """What the scout saw: ``views[i]`` are the bitangents at the vertex ``i`` steps from start.
+
+    ``alarmed`` tells whether ``alarm`` fired at some vertex (Sec 4.3, case 2); ``complete`` is
+    false only if the marker was never found again within the step limit.
+    """
+
+    size: int
+    views: list[tuple[BitangentView, ...]] = field(default_factory=list)
+    alarmed: bool = False
+    complete: bool = True
+
+
+async def circumnavigate(
+    robot: Robot, alarm: Alarm | None = None, limit: int = DEFAULT_LIMIT
+) -> Circuit:
+    """Walk once around the current obstacle as its scout; the robot ends where it started.
+
+    ``alarm`` is asked about the other robots' markers at every vertex after the first (the
+    caller checks the first vertex itself, before placing the marker, so that it can give up
+    without walking at all).
+    """
+    obs = robot.observation or await robot.observe()
+    views = [obs.bitangents]
+    await robot.place_marker("start")
+    mine = MarkerView("start", robot.id)
+    alarmed = False
+    steps = 0
+    while True:
+        obs = await robot.follow_boundary()
+        steps += 1
+        if alarm is not None and alarm(m for m in obs.markers if m != mine):
+            alarmed = True
+        if mine in obs.markers:
+            break
+        views.append(obs.bitangents)
+        if steps >= limit:
+            log.warning("robot %d: starting marker not found after %d vertices", robot.id, steps)
+            return Circuit(steps, views, alarmed, complete=False)
+    await robot.pick_marker("start")
+    return Circuit(steps, views, alarmed)

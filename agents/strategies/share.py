@@ -1,0 +1,164 @@
+"""What team mates tell each other at a rendezvous: compact lists of ints, validated on receipt.
+
+Point robots talk only when they stand on the same vertex (Sec 2), so every message here is said
+at a rendezvous: the scout back at the team's vertex (Sec 3.2, Sec 4.3 case 1), a robot arriving
+at the root gathering (Sec 3.5), the gathering's leader sending the teams off. Each message starts
+with a tag (distinct across strategies) and a *token* -- the sender's round and travel count,
+which its team mates share because they have moved together since the team was formed -- so that a
+late or stray message is recognised and ignored. Decoders return ``None`` for anything they cannot
+parse: a bad message from another robot never crashes a strategy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from circumnav.agents.strategies.route import NodeId
+from circumnav.agents.strategies.stack import Stack
+
+EXPLORED = 31  # distinguishable: scout -> team, after circumnavigating (Sec 3.2-3.3)
+ARRIVE = 32  # distinguishable: a robot at the root gathering -> the others (Sec 3.5)
+GO = 33  # distinguishable: the gathering's leader -> everybody gathered (Sec 3.5)
+NODE = 41  # indistinguishable: scout -> team, case 1 of Sec 4.3 (the node N_c)
+ABANDON = 42  # indistinguishable: scout -> team, case 2 of Sec 4.3
+
+Assignment = dict[int, NodeId]
+
+
+@dataclass(frozen=True)
+class Explored:
+    """The scout's report: its stack after the circumnavigation and the split of the team."""
+
+    round: int
+    travels: int
+    stack: Stack
+    assignment: Assignment
+
+
+@dataclass(frozen=True)
+class Arrive:
+    """A robot reached the gathering at the root and tells what it knows."""
+
+    round: int
+    stack: Stack
+
+
+@dataclass(frozen=True)
+class Go:
+    """The gathering's leader: the merged stack, who gathered, and the new split."""
+
+    round: int
+    stack: Stack
+    assignment: Assignment
+    group: list[int]
+
+
+@dataclass(frozen=True)
+class NodeReport:
+    """Case 1 of Sec 4.3: the obstacle's vertex count and its bitangents ``(offset, rank)``."""
+
+    travels: int
+    size: int
+    bitangents: list[tuple[int, int]]
+
+
+@dataclass(frozen=True)
+class Abandon:
+    """Case 2 of Sec 4.3: the obstacle was explored (or is being explored) by someone else."""
+
+    travels: int
+
+
+Message = Explored | Arrive | Go | NodeReport | Abandon
+
+
+def _flat_assignment(a: Assignment) -> list[int]:
+    out: list[int] = []
+    for r in sorted(a):
+        out += [r, a[r][0], a[r][1]]
+    return out
+
+
+def encode(msg: Message) -> list[Any]:
+    """The wire form of ``msg`` (nested lists of ints, msgpack-able)."""
+    if isinstance(msg, Explored):
+        return [
+            EXPLORED,
+            msg.round,
+            msg.travels,
+            msg.stack.encode(),
+            _flat_assignment(msg.assignment),
+        ]
+    if isinstance(msg, Arrive):
+        return [ARRIVE, msg.round, msg.stack.encode()]
+    if isinstance(msg, Go):
+        return [
+            GO,
+            msg.round,
+            msg.stack.encode(),
+            _flat_assignment(msg.assignment),
+            list(msg.group),
+        ]
+    if isinstance(msg, NodeReport):
+        flat: list[int] = []
+        for q, j in msg.bitangents:
+            flat += [q, j]
+        return [NODE, msg.travels, msg.size, flat]
+    return [ABANDON, msg.travels]
+
+
+def _is_ints(x: Any) -> bool:
+    return isinstance(x, list | tuple) and all(type(v) is int for v in x)
+
+
+def _assignment(flat: Any, stack: Stack) -> Assignment | None:
+    if not _is_ints(flat) or len(flat) % 3:
+        return None
+    out: Assignment = {}
+    for i in range(0, len(flat), 3):
+        r, a, b = flat[i : i + 3]
+        if (a, b) not in stack.nodes or r in out:
+            return None
+        out[r] = (a, b)
+    return out
+
+
+def decode(data: Any) -> Message | None:
+    """The message in ``data``, or ``None`` if it is not one of ours or is malformed."""
+    try:
+        return _decode(data)
+    except (TypeError, ValueError, KeyError, IndexError):
+        return None
+
+
+def _decode(data: Any) -> Message | None:
+    if not isinstance(data, list | tuple) or not data or type(data[0]) is not int:
+        return None
+    tag = data[0]
+    if tag == EXPLORED and len(data) == 5 and type(data[1]) is int and type(data[2]) is int:
+        stack = Stack.decode(data[3])
+        if stack is None:
+            return None
+        assignment = _assignment(data[4], stack)
+        return None if assignment is None else Explored(data[1], data[2], stack, assignment)
+    if tag == ARRIVE and len(data) == 3 and type(data[1]) is int:
+        stack = Stack.decode(data[2])
+        return None if stack is None else Arrive(data[1], stack)
+    if tag == GO and len(data) == 5 and type(data[1]) is int and _is_ints(data[4]):
+        stack = Stack.decode(data[2])
+        if stack is None:
+            return None
+        assignment = _assignment(data[3], stack)
+        return None if assignment is None else Go(data[1], stack, assignment, list(data[4]))
+    if tag == NODE and len(data) == 4 and _is_ints(data[:3]) and _is_ints(data[3]):
+        _, travels, size, flat = data
+        if size <= 0 or len(flat) % 2:
+            return None
+        items = [(flat[i], flat[i + 1]) for i in range(0, len(flat), 2)]
+        if any(not (0 <= q < size) or j < 0 for q, j in items):
+            return None
+        return NodeReport(travels, size, items)
+    if tag == ABANDON and len(data) == 2 and type(data[1]) is int:
+        return Abandon(data[1])
+    return None

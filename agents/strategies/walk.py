@@ -1,0 +1,69 @@
+"""Carrying out a route on the robot, checking each step against what the sensor reports."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+
+from circumnav.agents.robot import ActionRefused, Robot
+from circumnav.agents.strategies.route import Follow, NodeId, RouteError, Step, Travel
+from circumnav.protocol.messages import Observation
+
+log = logging.getLogger(__name__)
+
+
+async def follow(robot: Robot, count: int) -> Observation | None:
+    """Follow the boundary ``count`` vertices counter-clockwise; the last observation."""
+    obs = robot.observation
+    for _ in range(count):
+        obs = await robot.follow_boundary()
+    return obs
+
+
+async def travel(robot: Robot, rank: int) -> Observation | None:
+    """Travel the bitangent of ``rank`` if the sensor shows one; ``None`` (and stay) otherwise.
+
+    A rank comes from a recorded or shared route; checking it against the current observation
+    means a stale or corrupt route makes the robot stop, not crash.
+    """
+    obs = robot.observation
+    if obs is None or not 0 <= rank < len(obs.bitangents):
+        log.warning("robot %d: no bitangent of rank %d here", robot.id, rank)
+        return None
+    try:
+        return await robot.travel(rank)
+    except ActionRefused as exc:
+        log.warning("robot %d: travel refused: %s", robot.id, exc)
+        return None
+
+
+class Position:
+    """Where a robot stands on the tree: a node and the vertex offset from its arrival vertex."""
+
+    def __init__(self, node: NodeId, offset: int = 0):
+        self.node = node
+        self.offset = offset
+
+    def __repr__(self) -> str:
+        return f"Position({self.node}, {self.offset})"
+
+
+async def execute(robot: Robot, steps: Sequence[Step], pos: Position) -> list[tuple[NodeId, int]]:
+    """Walk ``steps`` from ``pos`` (updated as the robot moves).
+
+    Returns ``(node, arrival_rank)`` for every child node entered over a bitangent, so the caller
+    can record how to come back (Sec 4.2). Raises :class:`RouteError` if a step cannot be made.
+    """
+    entered: list[tuple[NodeId, int]] = []
+    for step in steps:
+        if isinstance(step, Follow):
+            await follow(robot, step.count)
+            pos.offset = step.to
+        elif isinstance(step, Travel):
+            obs = await travel(robot, step.rank)
+            if obs is None:
+                raise RouteError(f"cannot travel rank {step.rank}")
+            pos.node, pos.offset = step.node, step.offset
+            if step.down and obs.arrival_rank is not None:
+                entered.append((step.node, obs.arrival_rank))
+    return entered
