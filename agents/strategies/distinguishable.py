@@ -25,7 +25,7 @@ from circumnav.agents.robot import ActionRefused, Robot
 from circumnav.agents.strategies import share
 from circumnav.agents.strategies.assignment import select_targets, split_evenly, team_of
 from circumnav.agents.strategies.registry import StrategyConfig, register_strategy
-from circumnav.agents.strategies.rendezvous import hear, listen, muster
+from circumnav.agents.strategies.rendezvous import hear, listen, muster, tell
 from circumnav.agents.strategies.route import ROOT, Node, NodeId, RouteError, Travel, plan
 from circumnav.agents.strategies.scout import DEFAULT_LIMIT, Circuit, circumnavigate
 from circumnav.agents.strategies.stack import Stack
@@ -109,7 +109,7 @@ class Explorer:
         others = [r for r in team if r != self.me]
         if others:
             msg = share.Explored(self.round, self.travels, self.stack, assignment)
-            await self.robot.send(share.encode(msg), to=others)
+            await tell(self.robot, share.encode(msg), others)
         return assignment
 
     def _here_colour(self, obs: Observation) -> int:

@@ -32,7 +32,7 @@ from circumnav.agents.robot import ActionRefused, Robot
 from circumnav.agents.strategies import share
 from circumnav.agents.strategies.assignment import distribute
 from circumnav.agents.strategies.registry import StrategyConfig, register_strategy
-from circumnav.agents.strategies.rendezvous import hear, muster
+from circumnav.agents.strategies.rendezvous import hear, muster, tell
 from circumnav.agents.strategies.scout import DEFAULT_LIMIT, circumnavigate
 from circumnav.agents.strategies.walk import follow, travel
 from circumnav.protocol.messages import MarkerView
@@ -144,7 +144,7 @@ class Scheduler:
                 report = share.NodeReport(self.travels, circuit.size, items)
         if others:
             msg: share.Message = report if report is not None else share.Abandon(self.travels)
-            await self.robot.send(share.encode(msg), to=others)
+            await tell(self.robot, share.encode(msg), others)
         return report
 
     def _frame(self, team: list[int], report: share.NodeReport, back: int | None) -> Frame:

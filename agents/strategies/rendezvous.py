@@ -10,7 +10,8 @@ carries on without the missing robot.
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from typing import Any
 
 from circumnav.agents.robot import Robot
 from circumnav.agents.strategies import share
@@ -89,3 +90,19 @@ async def _pause(robot: Robot, until: float) -> None:
         batch = await robot.wait(until - robot.time)
         if batch:
             log.info("robot %d: ignored %d message(s) at the start", robot.id, len(batch))
+
+
+async def tell(robot: Robot, data: Any, to: Sequence[int], *, patience: int = 3) -> None:
+    """Say ``data`` to the team mates ``to`` once they stand on this vertex.
+
+    Team mates that moved in lockstep with this robot arrive at the same instant, but the oracle
+    may serve this robot's actions of that instant before their arrival: a scout that gives up
+    at once (Sec 4.3, a generic marker at the arrival vertex) would talk to an empty vertex. So
+    if some of them are not here yet, it waits a moment (at most ``patience`` times) first.
+    """
+    for _ in range(patience):
+        obs = await robot.observe()
+        if set(to) <= set(obs.robots):
+            break
+        await _pause(robot, robot.time + MUSTER_DELAY)
+    await robot.send(data, to=list(to))
