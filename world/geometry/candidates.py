@@ -20,18 +20,17 @@ Three filters, all safe:
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
-
 from circumnav.world.geometry.layout import VertexLayout
 from circumnav.world.geometry.predicates import orient_points
+from numpy.typing import NDArray
 
-_BINS = 256
+_BINS = 2048
 _BIN_WIDTH = 2.0 * np.pi / _BINS
 _ANGLE_MARGIN = 1e-9
 _GRAZE_TOL = 1e-9
 # Above this many edges a source only looks at its nearest edges: they do nearly all the
 # blocking, and the exact stage catches whatever they miss.
-_NEAR_EDGES = 300
+_NEAR_EDGES = 600
 _BLOCK_ELEMENTS = 400_000
 
 IntArray = NDArray[np.int64]
@@ -119,7 +118,7 @@ def _graze_suspects(
     """Pairs ``(candidate index, vertex)`` where the vertex may lie on the candidate segment:
     nearly the same angle from the source, and nearer."""
     pts = layout.points
-    rows, width = edges.shape
+    rows, _width = edges.shape
     valid = edges >= 0
     verts = np.where(valid, edges, 0)
     dv = pts[verts] - pts[sources][:, None, :]
@@ -160,7 +159,11 @@ def candidate_pairs(layout: VertexLayout) -> tuple[IntArray, IntArray]:
     for start in range(0, sources.size, block):
         src = sources[start : start + block]
         is_corner = corner[src]
-        mask = np.where(is_corner[:, None], (eligible & on_obstacle)[None, :], eligible[None, :] & (ids[None, :] > src[:, None]))
+        mask = np.where(
+            is_corner[:, None],
+            (eligible & on_obstacle)[None, :],
+            eligible[None, :] & (ids[None, :] > src[:, None]),
+        )
         r = np.arange(src.size)
         plain = ~is_corner
         mask[r[plain], layout.nxt[src[plain]]] = False

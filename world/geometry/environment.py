@@ -7,10 +7,9 @@ a list or dict look-up.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
-
 from circumnav.world.environment import BOUNDARY, Bitangent
 from circumnav.world.geometry.bitangents import (
     KIND_BITANGENT,
@@ -164,7 +163,7 @@ class GeometricEnvironment:
         bs = self.bitangent_set
         return [
             (int(u), int(w), KIND_CORNER if c else KIND_BITANGENT)
-            for u, w, c in zip(bs.u, bs.w, bs.corner)
+            for u, w, c in zip(bs.u, bs.w, bs.corner, strict=False)
         ]
 
     def obstacle_graph(self) -> dict[tuple[int, int], float]:

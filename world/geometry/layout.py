@@ -6,14 +6,13 @@ on nested tuples, so that it can be vectorised with numpy.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
-from numpy.typing import NDArray
-
 from circumnav.world.environment import BOUNDARY
 from circumnav.world.geometry.predicates import orient_points
+from numpy.typing import NDArray
 
 Point = tuple[float, float]
 

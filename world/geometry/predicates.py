@@ -89,14 +89,23 @@ def orient_array(
     idx = np.flatnonzero(unsure)
     # If both differences and both products were exact, fl(detleft - detright) has the exact
     # sign: rounding is monotonic and a difference of two floats rounds to 0 only when equal.
-    exact = (
-        _diff_is_exact(ax[idx], cx[idx], acx[idx])
-        & _diff_is_exact(by[idx], cy[idx], bcy[idx])
-        & _diff_is_exact(ay[idx], cy[idx], acy[idx])
-        & _diff_is_exact(bx[idx], cx[idx], bcx[idx])
-        & _product_is_exact(acx[idx], bcy[idx], detleft[idx])
-        & _product_is_exact(acy[idx], bcx[idx], detright[idx])
+    dx1 = _diff_is_exact(ax[idx], cx[idx], acx[idx])
+    dy2 = _diff_is_exact(by[idx], cy[idx], bcy[idx])
+    dy1 = _diff_is_exact(ay[idx], cy[idx], acy[idx])
+    dx2 = _diff_is_exact(bx[idx], cx[idx], bcx[idx])
+    # A product is exact if a factor is an exact zero (shared endpoints: c == a or c == b), or
+    # if both factors are exact and so is their product.
+    left_ok = (
+        ((acx[idx] == 0) & dx1)
+        | ((bcy[idx] == 0) & dy2)
+        | (dx1 & dy2 & _product_is_exact(acx[idx], bcy[idx], detleft[idx]))
     )
+    right_ok = (
+        ((acy[idx] == 0) & dy1)
+        | ((bcx[idx] == 0) & dx2)
+        | (dy1 & dx2 & _product_is_exact(acy[idx], bcx[idx], detright[idx]))
+    )
+    exact = left_ok & right_ok
     for i in idx[~exact]:
         signs[i] = orient_exact(
             float(ax[i]), float(ay[i]), float(bx[i]), float(by[i]), float(cx[i]), float(cy[i])

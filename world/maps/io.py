@@ -74,12 +74,14 @@ def map_from_dict(d: Any, *, source: str | None = None, name: str | None = None)
         boundary = _ring(d["boundary"], source=source, where="boundary")
     start = d.get("start", {"obstacle": 0, "vertex": 0})
     if not isinstance(start, dict):
-        raise MapError("'start' must be an object {\"obstacle\": i, \"vertex\": j}", source=source)
+        raise MapError('\'start\' must be an object {"obstacle": i, "vertex": j}', source=source)
     for key in ("obstacle", "vertex"):
         if key not in start:
             raise MapError(f"required key 'start.{key}' missing", source=source)
-    obstacle = BOUNDARY if start["obstacle"] == "boundary" else _index(
-        start["obstacle"], source=source, what="start obstacle"
+    obstacle = (
+        BOUNDARY
+        if start["obstacle"] == "boundary"
+        else _index(start["obstacle"], source=source, what="start obstacle")
     )
     vertex = _index(start["vertex"], source=source, what="start vertex")
     map_name = d.get("name", name or (Path(source).stem if source else "map"))
@@ -90,7 +92,9 @@ def map_from_dict(d: Any, *, source: str | None = None, name: str | None = None)
     return m
 
 
-def map_from_geojson(d: dict[str, Any], *, source: str | None = None, name: str | None = None) -> Map:
+def map_from_geojson(
+    d: dict[str, Any], *, source: str | None = None, name: str | None = None
+) -> Map:
     """Build and validate a map from a GeoJSON FeatureCollection of Polygons."""
     features = d.get("features")
     if not isinstance(features, list):
@@ -243,10 +247,10 @@ def save_map(m: Map, path: str | Path) -> None:
 
 __all__ = [
     "load_map",
-    "save_map",
     "map_from_dict",
-    "map_to_dict",
     "map_from_geojson",
-    "map_to_geojson",
     "map_from_scenario_value",
+    "map_to_dict",
+    "map_to_geojson",
+    "save_map",
 ]

@@ -8,8 +8,8 @@ start still names the same point). It does not check that the map is valid; see
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Iterable, Sequence
 
 from circumnav.world.environment import BOUNDARY
 
@@ -35,7 +35,7 @@ def _as_ring(points: Iterable[Sequence[float]]) -> Ring:
 def _ccw(ring: Ring) -> tuple[Ring, bool]:
     """The ring in counter-clockwise order, and whether it had to be reversed."""
     if len(ring) >= 3 and signed_area(ring) < 0:
-        return (ring[0],) + tuple(reversed(ring[1:])), True
+        return (ring[0], *tuple(reversed(ring[1:]))), True
     return ring, False
 
 

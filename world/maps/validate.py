@@ -8,16 +8,15 @@ there is one, and the start must be a vertex. Every failure raises one
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from fractions import Fraction
-from typing import Sequence
 
 import numpy as np
 import shapely
-from shapely.geometry import Polygon
-
 from circumnav.protocol.errors import MapError
 from circumnav.world.environment import BOUNDARY
 from circumnav.world.maps.model import Map
+from shapely.geometry import Polygon
 
 Where = int | str
 
@@ -81,7 +80,7 @@ def _check_disjoint(polys: list[Polygon], source: str | None) -> None:
         return
     tree = shapely.STRtree(polys)
     left, right = tree.query(np.asarray(polys, dtype=object), predicate="intersects")
-    pairs = sorted((int(a), int(b)) for a, b in zip(left, right) if a < b)
+    pairs = sorted((int(a), int(b)) for a, b in zip(left, right, strict=False) if a < b)
     if not pairs:
         return
     a, b = pairs[0]
