@@ -138,7 +138,7 @@ async def test_random_worlds_complete(seed: int, robots: int, backtrack: int) ->
     assert_sound(result, world)
     # Bounded messages: a shared stack grows with the obstacles, not with time.
     m = len(world.sizes)
-    assert max(result.message_sizes, default=0) <= 64 + 48 * m * robots
+    assert max(result.message_sizes, default=0) <= 64 + 48 * m  # ~39 bytes per obstacle seen
 
 
 async def test_deterministic() -> None:

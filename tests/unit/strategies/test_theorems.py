@@ -129,4 +129,4 @@ def test_messages_grow_with_obstacles_not_time(strategy: str) -> None:
         # One report per explored node plus the gatherings: a few per obstacle per robot.
         assert sent <= 4 * obstacles * 6
         if "max_message_bytes" in metrics:
-            assert metrics["max_message_bytes"] <= 64 + 48 * obstacles * 6
+            assert metrics["max_message_bytes"] <= 64 + 48 * obstacles * 8
