@@ -1,0 +1,161 @@
+"""Visibility polygons among the obstacles (Lemma 2, Theorem 2).
+
+The visibility polygon of a point is computed exactly up to float rounding of the hit points:
+between two consecutive *critical directions* (the directions of the vertices) the nearest edge
+along a ray does not change, so the polygon's vertices are the nearest hits just before and just
+after each critical direction. For a point on an obstacle vertex only the directions into free
+space count. All rays of one point are handled as one numpy array.
+
+A map without a boundary is closed by its *frame*: the vertices' bounding box grown by 10% of
+its width (height) on each side. With a sensor range the polygon is clipped to a disc
+approximated by a 256-gon (:func:`sensor_disc`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+from circumnav.world.environment import BOUNDARY
+from circumnav.world.geometry.layout import VertexLayout
+from numpy.typing import NDArray
+from shapely.geometry import Point, Polygon
+
+FRAME_MARGIN = 0.10
+DISC_QUAD_SEGMENTS = 64
+
+
+def frame(layout: VertexLayout) -> NDArray[np.float64]:
+    """The frame rectangle (ccw) of a boundary-less map; the boundary itself if there is one."""
+    if layout.has_boundary:
+        return layout.points[list(layout.polygon_vertices(BOUNDARY))]
+    lo = layout.points.min(axis=0)
+    hi = layout.points.max(axis=0)
+    pad = np.maximum((hi - lo) * FRAME_MARGIN, 1e-9)
+    lo, hi = lo - pad, hi + pad
+    return np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])
+
+
+def free_region(layout: VertexLayout) -> Polygon:
+    """Free space: inside the boundary (or frame), outside every obstacle."""
+    outer = Polygon(frame(layout))
+    holes = [
+        Polygon(layout.points[list(layout.polygon_vertices(k))]) for k in range(layout.n_obstacles)
+    ]
+    return outer.difference(shapely.unary_union(holes)) if holes else outer
+
+
+def sensor_disc(center: tuple[float, float], radius: float) -> Polygon:
+    """The sensor's range as a 256-gon inscribed in the circle (slightly under-estimates)."""
+    return Point(center).buffer(radius, quad_segs=DISC_QUAD_SEGMENTS)
+
+
+class VisibilityIndex:
+    """Edge arrays of a map (plus the frame), ready for many visibility queries."""
+
+    def __init__(self, layout: VertexLayout):
+        self.layout = layout
+        p, q = layout.edge_endpoints()
+        self.incident_of = [layout.prv, np.arange(layout.n_vertices)]
+        if not layout.has_boundary:
+            f = frame(layout)
+            p = np.vstack([p, f])
+            q = np.vstack([q, np.roll(f, -1, axis=0)])
+        self.p = p
+        self.q = q
+        self.vertices = p  # every vertex (and frame corner) starts exactly one edge
+
+    def polygon(
+        self,
+        point: tuple[float, float],
+        vertex: int | None = None,
+        sensor_range: float | None = None,
+    ) -> Polygon:
+        """Visibility polygon of ``point``; pass ``vertex`` when the point is that vertex."""
+        x = np.asarray(point, dtype=np.float64)
+        keep = np.ones(self.p.shape[0], dtype=bool)
+        if vertex is not None:
+            keep[vertex] = False
+            keep[int(self.layout.prv[vertex])] = False
+        p, q = self.p[keep], self.q[keep]
+        dirs = self.vertices[keep] - x
+        dirs = dirs[np.any(dirs != 0, axis=1)]
+        cone = None
+        if vertex is not None:
+            lay = self.layout
+            d_next = lay.points[lay.nxt[vertex]] - x
+            d_prev = lay.points[lay.prv[vertex]] - x
+            # Free space is right of a ccw obstacle's edges and left of the ccw boundary's.
+            first, last = (d_next, d_prev) if lay.owner[vertex] == BOUNDARY else (d_prev, d_next)
+            cone = (first, last)
+            dirs = np.vstack([first, dirs, last])
+        ang = np.mod(np.arctan2(dirs[:, 1], dirs[:, 0]), 2 * np.pi)
+        if cone is not None:
+            a0 = ang[0]
+            rel = np.mod(ang - a0, 2 * np.pi)
+            width = rel[-1] if rel[-1] > 0 else 2 * np.pi
+            rel[0], rel[-1] = 0.0, width
+            inside = (rel >= 0) & (rel <= width)
+            inside[1:-1] &= (rel[1:-1] > 0) & (rel[1:-1] < width)
+            dirs, rel = dirs[inside], rel[inside]
+            order = np.argsort(rel, kind="stable")
+        else:
+            order = np.argsort(ang, kind="stable")
+        dirs = dirs[order]
+        r_minus, r_plus = self._limits(x, dirs, p, q)
+        # No hit at all only happens on the solid side of a cone limit, which is dropped below.
+        r_minus = np.where(np.isfinite(r_minus), r_minus, 0.0)
+        r_plus = np.where(np.isfinite(r_plus), r_plus, 0.0)
+        pts_minus = x + dirs * r_minus[:, None]
+        pts_plus = x + dirs * r_plus[:, None]
+        ring = np.empty((2 * dirs.shape[0], 2))
+        ring[0::2] = pts_minus
+        ring[1::2] = pts_plus
+        if cone is not None:
+            ring = np.vstack([x[None, :], ring[1:-1]])
+        poly = Polygon(ring)
+        if not poly.is_valid:
+            poly = shapely.make_valid(poly).buffer(0)
+        if sensor_range is not None:
+            poly = poly.intersection(sensor_disc((float(x[0]), float(x[1])), sensor_range))
+        return poly
+
+    @staticmethod
+    def _limits(
+        x: NDArray[np.float64],
+        dirs: NDArray[np.float64],
+        p: NDArray[np.float64],
+        q: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Nearest hit (in units of each direction's length) just clockwise and just
+        counter-clockwise of each direction."""
+        px, py = p[None, :, 0] - x[0], p[None, :, 1] - x[1]
+        qx, qy = q[None, :, 0] - x[0], q[None, :, 1] - x[1]
+        dx, dy = dirs[:, 0:1], dirs[:, 1:2]
+        sp = dx * py - dy * px
+        sq = dx * qy - dy * qx
+        ex, ey = qx - px, qy - py
+        denom = dx * ey - dy * ex
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (px * ey - py * ex) / denom
+            # An endpoint exactly on the ray: its distance along the ray, even when parallel.
+            tp = (px * dx + py * dy) / (dx * dx + dy * dy)
+            tq = (qx * dx + qy * dy) / (dx * dx + dy * dy)
+        t = np.where(sp == 0, tp, np.where(sq == 0, tq, t))
+        proper = ((sp < 0) & (sq > 0)) | ((sp > 0) & (sq < 0))
+        ccw = proper | ((sp == 0) & (sq > 0)) | ((sq == 0) & (sp > 0))
+        cw = proper | ((sp == 0) & (sq < 0)) | ((sq == 0) & (sp < 0))
+        ahead = t > 0
+        big = np.inf
+        r_plus = np.where(ccw & ahead, t, big).min(axis=1)
+        r_minus = np.where(cw & ahead, t, big).min(axis=1)
+        return r_minus, r_plus
+
+
+def visibility_polygon(
+    layout: VertexLayout,
+    point: tuple[float, float],
+    vertex: int | None = None,
+    sensor_range: float | None = None,
+) -> Polygon:
+    """One-off visibility polygon; use :class:`VisibilityIndex` for many queries."""
+    return VisibilityIndex(layout).polygon(point, vertex=vertex, sensor_range=sensor_range)
