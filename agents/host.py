@@ -12,7 +12,7 @@ import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from circumnav.agents.link import ReliableLink
+from circumnav.agents.link import ReliableLink, Retransmitter
 from circumnav.agents.robot import Robot
 from circumnav.agents.runtime import run_robot
 from circumnav.agents.strategies import StrategyConfig, get_strategy
@@ -77,9 +77,13 @@ async def host_robots(
             links[rid] = link
             subs.append(tr.subscribe(keys.robot_obs(run, rid), (lambda ln: lambda _k, p: ln.on_reply(p))(link)))
             tokens.append(tr.declare_token(keys.robot_alive(run, rid)))
-        results = await asyncio.gather(
-            *(run_robot(Robot(rid, links[rid]), fn, config) for rid in ids)
-        )
+        resender = asyncio.create_task(Retransmitter(links.values()).run())
+        try:
+            results = await asyncio.gather(
+                *(run_robot(Robot(rid, links[rid]), fn, config) for rid in ids)
+            )
+        finally:
+            resender.cancel()
         return HostResult(
             robots=len(ids),
             failures=sum(1 for ok in results if not ok),

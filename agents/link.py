@@ -12,7 +12,9 @@ from __future__ import annotations
 
 import asyncio
 import logging
-from collections.abc import Callable
+import math
+import time
+from collections.abc import Callable, Iterable
 
 from circumnav.protocol import codec
 from circumnav.protocol import messages as m
@@ -25,7 +27,9 @@ class ReliableLink:
     """One robot's :class:`~circumnav.agents.robot.Link`, over any ``put`` function.
 
     ``put(payload)`` publishes on the robot's command key; the owner feeds every payload that
-    arrives on the robot's reply key to :meth:`on_reply`.
+    arrives on the robot's reply key to :meth:`on_reply`. Retransmission is driven from outside
+    by a :class:`Retransmitter` shared by every link of a process (one timer for hundreds of
+    robots, instead of one per request); without one, the link simply waits.
     """
 
     def __init__(
@@ -34,12 +38,15 @@ class ReliableLink:
         put: Callable[[bytes], None],
         *,
         retransmit: float = 0.25,
-        max_retransmit: float = 2.0,
+        max_retransmit: float = 4.0,
     ):
         self.robot_id = robot_id
         self._put = put
         self._seq = -1
         self._waiting: asyncio.Future[m.Reply] | None = None
+        self._payload = b""
+        self._due = math.inf
+        self._delay = retransmit
         self.retransmit = retransmit
         self.max_retransmit = max_retransmit
         self.retransmissions = 0
@@ -58,22 +65,46 @@ class ReliableLink:
             return
         fut = self._waiting
         if reply.seq == self._seq and fut is not None and not fut.done():
+            self._due = math.inf
             fut.set_result(reply)
         # else: a duplicate of an old reply (we retransmitted): drop it.
 
     async def request(self, action: m.Action) -> m.Reply:
-        """Send ``action`` and return the reply, retransmitting until it comes."""
+        """Send ``action`` and return the reply (the retransmitter resends it as needed)."""
         self._seq += 1
-        payload = codec.encode(m.Command(self.robot_id, self._seq, action))
-        loop = asyncio.get_running_loop()
-        fut: asyncio.Future[m.Reply] = loop.create_future()
+        self._payload = codec.encode(m.Command(self.robot_id, self._seq, action))
+        fut: asyncio.Future[m.Reply] = asyncio.get_running_loop().create_future()
         self._waiting = fut
-        delay = self.retransmit
-        self._put(payload)
+        self._delay = self.retransmit
+        self._due = time.monotonic() + self._delay
+        self._put(self._payload)
+        return await fut
+
+    def poll(self, now: float) -> None:
+        """Retransmit the pending command if its reply is overdue (exponential back-off).
+
+        In virtual-clock mode a reply can take long for good reasons (the barrier waits for the
+        rest of the team), so the delay doubles up to ``max_retransmit``: a pending duplicate
+        costs the oracle almost nothing, and a lost reply is also re-sent by the oracle itself.
+        """
+        if now >= self._due:
+            self.retransmissions += 1
+            self._put(self._payload)
+            self._delay = min(self._delay * 2, self.max_retransmit)
+            self._due = now + self._delay
+
+
+class Retransmitter:
+    """Polls a set of links and retransmits overdue commands; one per process."""
+
+    def __init__(self, links: Iterable[ReliableLink], period: float = 0.05):
+        self._links = list(links)
+        self._period = period
+
+    async def run(self) -> None:
+        """Poll forever (cancel the task to stop)."""
         while True:
-            try:
-                return await asyncio.wait_for(asyncio.shield(fut), delay)
-            except TimeoutError:
-                self.retransmissions += 1
-                self._put(payload)
-                delay = min(delay * 2, self.max_retransmit)
+            await asyncio.sleep(self._period)
+            now = time.monotonic()
+            for link in self._links:
+                link.poll(now)

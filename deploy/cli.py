@@ -6,6 +6,7 @@ escapes a command is printed as one line on stderr with exit status 2 and no tra
 
 from __future__ import annotations
 
+import os
 import sys
 
 import typer
@@ -38,6 +39,10 @@ def _attach() -> None:
 
 def main(argv: list[str] | None = None) -> None:
     """Run the command line; user errors exit with status 2 and one line on stderr."""
+    # Zenoh's threads and the asyncio thread hand the GIL back and forth on every message; with
+    # CPython's default 5 ms switch interval a waiting thread can sit idle for whole milliseconds
+    # (the convoy effect), which the virtual clock's barrier pays on every batch.
+    sys.setswitchinterval(float(os.environ.get("CIRCUMNAV_SWITCH_INTERVAL", "0.0002")))
     _attach()
     try:
         app(args=argv, standalone_mode=False)

@@ -65,13 +65,13 @@ async def _simulate(
     if lookahead is not None:
         assert isinstance(session.clock, VirtualClock)
         session.clock.lookahead = lookahead
+        session.clock.distances = None
     run = oracle.run_id
-    # No loss in memory, so retransmission never fires; the long timeout keeps it that way
-    # even when a big batch takes a while to compute.
+    # No loss in memory: the links need no retransmitter.
     for rid in range(settings.robots):
         key = keys.robot_cmd(run, rid)
         links[rid] = ReliableLink(
-            rid, (lambda k: lambda p: oracle.on_command(k, p))(key), retransmit=60.0
+            rid, (lambda k: lambda p: oracle.on_command(k, p))(key)
         )
     config = StrategyConfig(backtrack=settings.backtrack, wait_timeout=settings.wait_timeout)
     t0 = time.perf_counter()

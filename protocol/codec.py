@@ -56,6 +56,8 @@ def _range_check(meta: typing.Mapping[str, Any]) -> Callable[[Any, str], None] |
 
 
 def _decoder_for(tp: Any, meta: typing.Mapping[str, Any]) -> _Decoder:
+    if tp == tuple[m.BitangentView, ...]:
+        return _decode_bitangents
     origin = get_origin(tp)
     if origin in (Union, types.UnionType):
         args = get_args(tp)
@@ -211,6 +213,8 @@ def _build(cls: type) -> None:
 
 
 def _encoder_for(tp: Any) -> _Encoder | None:
+    if tp == tuple[m.BitangentView, ...]:
+        return _encode_bitangents
     origin = get_origin(tp)
     if origin in (Union, types.UnionType):
         rest = tuple(a for a in get_args(tp) if a is not type(None))
@@ -227,6 +231,49 @@ def _encoder_for(tp: Any) -> _Encoder | None:
     if dataclasses.is_dataclass(tp):
         return _encode_any
     return None
+
+
+# The bitangent list is most of every observation, so it travels in columns -- angles, then
+# colours (or nil) -- with the rank implied by the position. This is several times cheaper to
+# encode and decode than one nested array per bitangent, and the oracle sends the same (static)
+# list of a vertex many times, so its columns are cached by identity.
+_BT_CACHE: dict[int, tuple[Any, list[Any]]] = {}
+
+
+def _encode_bitangents(views: Any) -> list[Any]:
+    hit = _BT_CACHE.get(id(views))
+    if hit is not None and hit[0] is views:
+        return hit[1]
+    colours = [b.colour for b in views]
+    out = [[b.angle for b in views], None if all(c is None for c in colours) else colours]
+    if len(_BT_CACHE) > 100_000:
+        _BT_CACHE.clear()
+    _BT_CACHE[id(views)] = (views, out)
+    return out
+
+
+_ANGLE_MAX = dict(dataclasses.fields(m.BitangentView)[1].metadata)["max"]
+
+
+def _decode_bitangents(v: Any, path: str) -> Any:
+    if not isinstance(v, list) or len(v) != 2:
+        _fail(path, "expected [angles, colours]")
+    angles, colours = v
+    if not isinstance(angles, list) or len(angles) > MAX_ITEMS:
+        _fail(path, "angles must be a list")
+    for a in angles:
+        if type(a) is not float or not 0.0 <= a <= _ANGLE_MAX:
+            _fail(path, f"angle {a!r} is not a number in [0, {_ANGLE_MAX}]")
+    if colours is None:
+        view = m.BitangentView
+        return tuple([view(i, a, None) for i, a in enumerate(angles)])
+    if not isinstance(colours, list) or len(colours) != len(angles):
+        _fail(path, "colours must be a list as long as the angles")
+    for c in colours:
+        if c is not None and (type(c) is not int or c < 0):
+            _fail(path, f"colour {c!r} is not a non-negative int")
+    view = m.BitangentView
+    return tuple([view(i, a, c) for i, (a, c) in enumerate(zip(angles, colours, strict=True))])
 
 
 def _encode_any(obj: Any) -> Any:

@@ -118,7 +118,7 @@ class BitangentView:
     TAG: ClassVar[int] = 20
     rank: int = field(metadata=NONNEG)
     angle: float = field(metadata={"min": 0.0, "max": 6.3})
-    colour: int | None = None
+    colour: int | None = field(default=None, metadata=NONNEG)
 
 
 @dataclass(frozen=True, slots=True)
@@ -143,7 +143,7 @@ class Observation:
     bitangents: tuple[BitangentView, ...]
     markers: tuple[MarkerView, ...]
     robots: tuple[int, ...]
-    colour: int | None = None
+    colour: int | None = field(default=None, metadata=NONNEG)
     arrival_rank: int | None = field(default=None, metadata=NONNEG)
     traveled: float = field(default=0.0, metadata=NONNEG)
     convex: bool = True

@@ -33,12 +33,14 @@ from mcap.writer import CompressionType, Writer
 
 log = logging.getLogger(__name__)
 
-Kind = Literal["rx", "tx", "rx-dup", "rx-bad", "fault", "event"]
+Kind = Literal["rx", "tx", "rx-dup", "tx-dup", "rx-bad", "fault", "event", "status"]
 #: What each kind of record means.
 KINDS: dict[str, str] = {
     "rx": "a command received and applied",
-    "tx": "a reply or status sent",
+    "tx": "a reply sent",
     "rx-dup": "a duplicate command received (not applied again)",
+    "tx-dup": "a cached reply sent again (answering a duplicate, or a lost reply re-sent)",
+    "status": "a progress status published for operators",
     "rx-bad": "an undecodable payload received",
     "fault": "a fault injected by the transport (payload: msgpack dict)",
     "event": "oracle bookkeeping such as a robot joining or crashing (payload: msgpack dict)",

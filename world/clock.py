@@ -18,6 +18,7 @@ from collections.abc import Callable
 
 from circumnav.protocol import messages as m
 from circumnav.world.core import WorldCore
+from circumnav.world.lookahead import travel_times
 from circumnav.world.robots import Phase
 
 
@@ -56,6 +57,8 @@ class VirtualClock(Clock):
 
     def __init__(self, core: WorldCore, lookahead: float | None = None):
         super().__init__(core)
+        #: Shortest travel times between vertices: the per-pair lookahead (``None``: uniform).
+        self.distances = travel_times(core.env, core.speed) if lookahead is None else None
         if lookahead is None:
             lookahead = core.env.min_edge_length() / core.speed
         # A lookahead of zero is always safe: only events tied at the earliest time go together.
@@ -96,7 +99,10 @@ class VirtualClock(Clock):
                         self.on_apply(robot)
                     core.apply(robot, seq, action)
             self._buffer.clear()
-        batch = core.pop_batch(self.lookahead)
+        if self.distances is not None:
+            batch = core.pop_batch_by_distance(self.distances)
+        else:
+            batch = core.pop_batch(self.lookahead)
         if not batch:
             return []
         self.batches += 1
@@ -113,7 +119,7 @@ class VirtualClock(Clock):
             self.barrier_reached()
             and not self._buffer
             and self.core.next_due() is None
-            and bool(self.core.live_robots)
+            and self.core.n_live > 0
         )
 
     def now(self) -> float:

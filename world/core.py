@@ -18,11 +18,13 @@ import logging
 import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from circumnav.protocol import messages as m
 from circumnav.world.environment import BOUNDARY, Environment
+from circumnav.world.lookahead import releasable
 from circumnav.world.radio import Radio, RendezvousRadio
 from circumnav.world.robots import Pending, Phase, RobotState
 
@@ -67,6 +69,9 @@ class WorldCore:
             i: RobotState(id=i, vertex=start, path=[(0.0, start)]) for i in range(n_robots)
         }
         self.at_vertex: dict[int, set[int]] = {start: set(self.robots)}
+        #: Robots neither finished nor crashed, and robots finished (kept as counts: O(1) checks).
+        self.n_live = n_robots
+        self.n_finished = 0
         self.markers: dict[int, list[m.MarkerView]] = {}
         self.radio: Radio = radio if radio is not None else RendezvousRadio(self.at_vertex)
         self.counters = Counters()
@@ -254,6 +259,33 @@ class WorldCore:
             heapq.heappop(events)
         return None
 
+    def pop_batch_by_distance(self, dist: Any) -> list[int]:
+        """Pop every event that no earlier event can influence in time (see :mod:`.lookahead`)."""
+        events = self._events
+        valid: list[tuple[float, int, int, int]] = []
+        while events:
+            entry = heapq.heappop(events)
+            p = self.robots[entry[1]].pending
+            if p is not None and p.token == entry[3]:
+                valid.append(entry)
+        if not valid:
+            return []
+        valid.sort()
+        times = np.fromiter((e[0] for e in valid), dtype=np.float64, count=len(valid))
+        verts = np.fromiter(
+            (self.robots[e[1]].pending.vertex for e in valid),  # type: ignore[union-attr]
+            dtype=np.int64,
+            count=len(valid),
+        )
+        ok = releasable(times, verts, dist)
+        chosen = []
+        for entry, free in zip(valid, ok, strict=True):
+            if free:
+                chosen.append(entry[1])
+            else:
+                heapq.heappush(events, entry)
+        return chosen
+
     def pop_batch(self, lookahead: float, until: float | None = None) -> list[int]:
         """Pop the events that can be released together without changing the outcome.
 
@@ -312,7 +344,12 @@ class WorldCore:
                     result = self.observation(robot, traveled=p.length)
             robot.local_time = p.due
             robot.pending = None
-            robot.phase = Phase.FINISHED if isinstance(result, m.Finished) else Phase.COMPUTING
+            if isinstance(result, m.Finished):
+                robot.phase = Phase.FINISHED
+                self.n_live -= 1
+                self.n_finished += 1
+            else:
+                robot.phase = Phase.COMPUTING
             replies.append(m.Reply(rid, p.seq, p.due, result))
         return replies
 
@@ -361,6 +398,7 @@ class WorldCore:
         robot.pending = None
         robot.moving = False
         robot.phase = Phase.CRASHED
+        self.n_live -= 1
         robot.finish_time = t if t is not None else robot.local_time
 
     # ------------------------------------------------------------------ summaries

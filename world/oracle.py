@@ -151,6 +151,26 @@ class Oracle:
             robot = self.core.robots[rid]
             self._rec("rx", keys.robot_cmd(self.run_id, rid), raw, robot.local_time)
 
+    def resend_overdue(self) -> int:
+        """Re-send the latest reply of every robot the barrier is waiting for.
+
+        Called when the virtual clock has made no progress for a while: a reply lost on the way
+        would otherwise hold the barrier until the robot's own retransmission back-off expires.
+        A robot that already has the reply ignores the copy.
+        """
+        clock = self.clock
+        if not isinstance(clock, VirtualClock):
+            return 0
+        n = 0
+        for rid in sorted(clock.computing):
+            robot = self.core.robots[rid]
+            if robot.cached_reply is not None:
+                self._send(rid, robot.cached_reply)
+                self._rec("tx-dup", keys.robot_obs(self.run_id, rid), robot.cached_reply, robot.local_time)
+                self.stats.resent += 1
+                n += 1
+        return n
+
     def robot_lost(self, rid: int) -> None:
         """A robot's process is gone (liveliness lost, or it never joined): take it out."""
         robot = self.core.robots.get(rid)
@@ -193,13 +213,13 @@ class Oracle:
     @property
     def done(self) -> bool:
         """No robot can act any more: all finished or crashed, or the run is stalled."""
-        return self.stalled or not self.core.live_robots
+        return self.stalled or self.core.n_live == 0
 
     def status(self) -> m.Status:
         """The operator's view of the run, for progress bars and live views."""
         core = self.core
         done_obstacles, n_obstacles = core.obstacle_progress()
-        finished = sum(1 for r in core.robots.values() if r.phase is Phase.FINISHED)
+        finished = core.n_finished
         return m.Status(
             time=self.execution_time(),
             obstacles=n_obstacles,

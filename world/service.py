@@ -42,6 +42,8 @@ class ServiceOptions:
     picture: bool = True
     #: Give up (and write what we have) after this many wall seconds; ``None``: never.
     wall_limit: float | None = None
+    #: Wall seconds without progress after which the replies the barrier waits on are re-sent.
+    nudge_after: float = 0.3
 
 
 async def serve(
@@ -98,6 +100,7 @@ async def serve(
     started = time.monotonic()
     last_status = 0.0
     status_key = keys.oracle_status(run)
+    progress_mark = (-1, 0.0)
     try:
         while not oracle.done:
             delay = options.status_period
@@ -121,17 +124,26 @@ async def serve(
             if options.wall_limit is not None and now - started > options.wall_limit:
                 log.error("oracle: wall-time limit of %.0f s reached; stopping the run", options.wall_limit)
                 break
+            replies = oracle.stats.replies
+            if replies != progress_mark[0]:
+                progress_mark = (replies, now)
+            elif now - progress_mark[1] > options.nudge_after:
+                oracle.resend_overdue()
+                progress_mark = (replies, now)
             if now - last_status >= options.status_period:
                 last_status = now
                 status = _status(session)
-                tr.put(status_key, codec.encode(status))
+                payload = codec.encode(status)
+                tr.put(status_key, payload)
+                recorder.record("status", status_key, payload, status.time)
+                recorder.flush()
                 if on_status is not None:
                     on_status(status)
         final = _status(session)
         final = dataclasses.replace(final, done=True)
         payload = codec.encode(final)
         tr.put(status_key, payload)
-        recorder.record("event", status_key, payload, final.time)
+        recorder.record("status", status_key, payload, final.time)
         if on_status is not None:
             on_status(final)
         metrics = session.metrics(wall_seconds=time.monotonic() - started)

@@ -25,6 +25,11 @@ _MAX_INT = 2**63 - 1
 
 def _for_type(tp: Any, meta: typing.Mapping[str, Any]) -> st.SearchStrategy[Any]:
     """A strategy for valid values of one annotated field (honouring min/max metadata)."""
+    if tp == tuple[m.BitangentView, ...]:
+        # A vertex's bitangents are sorted: element i has rank i (the codec sends ranks implied).
+        return st.lists(message(m.BitangentView), max_size=4).map(
+            lambda bs: tuple(dataclasses.replace(b, rank=i) for i, b in enumerate(bs))
+        )
     origin = get_origin(tp)
     if origin in (Union, types.UnionType):
         args = get_args(tp)
@@ -186,6 +191,6 @@ def test_hostile_payloads(payload: bytes) -> None:
 
 
 def test_too_many_items_is_refused() -> None:
-    payload = msgpack.packb([m.SCHEMA_VERSION, m.Observation.TAG, [], [], list(range(100_001))])
+    payload = msgpack.packb([m.SCHEMA_VERSION, m.Observation.TAG, [[], None], [], list(range(100_001))])
     with pytest.raises(DecodeError, match="more than"):
         codec.decode(payload)

@@ -69,13 +69,15 @@ class Collect:
 @given(seed=st.integers(0, 10_000), robots=st.integers(1, 7), size=st.integers(1, 3))
 def test_batched_release_equals_one_instant_at_a_time(seed: int, robots: int, size: int) -> None:
     world = lattice(size)
-    fast, slow = Collect(), Collect()
+    # Per-pair travel-time lookahead (the default), the uniform shortest-edge lookahead, and none.
+    fast, uniform, slow = Collect(), Collect(), Collect()
     a = simulate(world, chatty(40, seed), robots, seed=seed, recorder=fast)
+    u = simulate(world, chatty(40, seed), robots, seed=seed, recorder=uniform, lookahead=1.0)
     b = simulate(world, chatty(40, seed), robots, seed=seed, recorder=slow, lookahead=0.0)
-    assert fast.by_robot == slow.by_robot
-    assert a["cumulative_distance"] == b["cumulative_distance"]
-    assert a["messages"] == b["messages"]
-    assert a["batches"] <= b["batches"]
+    assert fast.by_robot == slow.by_robot == uniform.by_robot
+    assert a["cumulative_distance"] == b["cumulative_distance"] == u["cumulative_distance"]
+    assert a["messages"] == b["messages"] == u["messages"]
+    assert a["batches"] <= u["batches"] <= b["batches"]
 
 
 def test_batching_actually_batches() -> None:
