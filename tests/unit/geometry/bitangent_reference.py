@@ -104,7 +104,10 @@ def reference_bitangents(
                 bit.add(key)
                 continue
             # Sec 5.1: convex boundary corner -> obstacle vertex supported at the obstacle end.
-            for (kc, ic), (ko, io), c, o in (((k1, i1), (k2, i2), u, w), ((k2, i2), (k1, i1), w, u)):
+            for (kc, ic), (ko, io), c, o in (
+                ((k1, i1), (k2, i2), u, w),
+                ((k2, i2), (k1, i1), w, u),
+            ):
                 if kc == n_obs and ko < n_obs and outer is not None:
                     convex = _side(outer[ic - 1], c, outer[(ic + 1) % len(outer)]) > 0
                     if convex and supports(ko, io, c) and free(c, o):

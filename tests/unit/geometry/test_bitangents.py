@@ -6,14 +6,13 @@ import math
 
 import numpy as np
 from bitangent_reference import reference_bitangents
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-
 from circumnav.world.environment import BOUNDARY
 from circumnav.world.geometry.environment import build_environment
 from circumnav.world.maps import shapes
 from circumnav.world.maps.model import Map
 from circumnav.world.maps.validate import validate_map
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 Ring = list[tuple[float, float]]
 
@@ -33,7 +32,9 @@ def fast_sets(m: Map) -> tuple[set[frozenset], set[frozenset]]:
 
 def check_against_reference(m: Map) -> None:
     fast = fast_sets(m)
-    ref = reference_bitangents([list(r) for r in m.obstacles], list(m.boundary) if m.boundary else None)
+    ref = reference_bitangents(
+        [list(r) for r in m.obstacles], list(m.boundary) if m.boundary else None
+    )
     assert fast[0] == ref[0], (fast[0] ^ ref[0], m)
     assert fast[1] == ref[1], (fast[1] ^ ref[1], m)
 
@@ -99,9 +100,7 @@ def test_room_corner_segments_reach_inner_obstacles() -> None:
 @st.composite
 def triangle(draw: st.DrawFn, cx: float) -> Ring:
     pts = draw(
-        st.lists(
-            st.tuples(st.floats(cx - 1, cx + 1), st.floats(-1, 1)), min_size=3, max_size=3
-        )
+        st.lists(st.tuples(st.floats(cx - 1, cx + 1), st.floats(-1, 1)), min_size=3, max_size=3)
     )
     (ax, ay), (bx, by), (qx, qy) = pts
     area = (bx - ax) * (qy - ay) - (by - ay) * (qx - ax)
@@ -150,7 +149,12 @@ def lattice_map(draw: st.DrawFn) -> Map:
             ring = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
         elif kind == "tri":
             pts = draw(
-                st.lists(st.tuples(st.integers(0, 3), st.integers(0, 3)), min_size=3, max_size=3, unique=True)
+                st.lists(
+                    st.tuples(st.integers(0, 3), st.integers(0, 3)),
+                    min_size=3,
+                    max_size=3,
+                    unique=True,
+                )
             )
             (ax, ay), (bx, by), (qx, qy) = pts
             if (bx - ax) * (qy - ay) - (by - ay) * (qx - ax) == 0:
@@ -217,7 +221,9 @@ def float_map(draw: st.DrawFn) -> Map:
 
         room = Polygon(boundary)
         obstacles = [o for o in obstacles if room.contains_properly(Polygon(o).buffer(1e-6))]
-    m = Map(obstacles=tuple(obstacles), boundary=boundary, start=(BOUNDARY, 0) if boundary else (0, 0))
+    m = Map(
+        obstacles=tuple(obstacles), boundary=boundary, start=(BOUNDARY, 0) if boundary else (0, 0)
+    )
     validate_map(m)
     return m
 
@@ -236,6 +242,8 @@ def test_matches_reference_on_random_maps(m: Map) -> None:
 
 def test_matches_reference_on_a_dense_lattice() -> None:
     obstacles = tuple(
-        tuple((float(x), float(y)) for x, y in square(3 * i, 3 * j, 1 + (i + j) % 2)) for i in range(4) for j in range(4)
+        tuple((float(x), float(y)) for x, y in square(3 * i, 3 * j, 1 + (i + j) % 2))
+        for i in range(4)
+        for j in range(4)
     )
     check_against_reference(Map(obstacles=obstacles))

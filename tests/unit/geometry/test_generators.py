@@ -1,0 +1,94 @@
+"""Generators: validity, determinism, Lemma 1 connectivity and each kind's promised property."""
+
+from __future__ import annotations
+
+import pytest
+import shapely
+from shapely.geometry import Polygon
+
+from circumnav.world.environment import BOUNDARY
+from circumnav.world.geometry.environment import build_environment
+from circumnav.world.maps.generators import GENERATORS, ROOM_GAP, generate
+from circumnav.world.maps.validate import validate_map
+
+KINDS = sorted(GENERATORS)
+
+
+def connected(env, nodes) -> bool:  # type: ignore[no-untyped-def]
+    adj: dict[int, set[int]] = {k: set() for k in nodes}
+    for i, j in env.obstacle_graph():
+        adj[i].add(j)
+        adj[j].add(i)
+    seen = {nodes[0]}
+    todo = [nodes[0]]
+    while todo:
+        for nb in adj[todo.pop()] - seen:
+            seen.add(nb)
+            todo.append(nb)
+    return len(seen) == len(nodes)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+@pytest.mark.parametrize("n", [1, 7, 20])
+def test_valid_deterministic_connected(kind: str, n: int) -> None:
+    m = generate(kind, obstacles=n, seed=5)
+    validate_map(m)
+    assert m == generate(kind, obstacles=n, seed=5)
+    if kind not in ("grid", "world"):  # grid and world ignore the seed's layout, not its shapes
+        assert m != generate(kind, obstacles=n, seed=6) or n == 1
+    if kind != "world" or n >= 11:
+        assert m.n_obstacles == n
+    env = build_environment(m)
+    assert connected(env, env.nodes())  # Lemma 1 (and, for rooms, through corner segments)
+
+
+def test_grid_neighbours_see_each_other() -> None:
+    m = generate("grid", obstacles=30, seed=1)
+    env = build_environment(m)
+    graph = env.obstacle_graph()
+    cols = 6
+    for k in range(30):
+        if k % cols < cols - 1 and k + 1 < 30:
+            assert (k, k + 1) in graph
+        if k + cols < 30:
+            assert (k, k + cols) in graph
+
+
+def test_few_has_fewer_bitangents_per_perimeter_than_grid() -> None:
+    def density(kind: str) -> float:
+        env = build_environment(generate(kind, obstacles=16, seed=2))
+        return len(env.bitangent_pairs()) / sum(env.perimeter(k) for k in env.nodes())
+
+    assert density("few") < density("grid") / 3
+
+
+@pytest.mark.parametrize("n", [2, 9, 25])
+def test_chain_obstacle_graph_is_a_path(n: int) -> None:
+    env = build_environment(generate("chain", obstacles=n, seed=n))
+    assert set(env.obstacle_graph()) == {(k, k + 1) for k in range(n - 1)}
+
+
+def test_world_hides_obstacles_from_america() -> None:
+    env = build_environment(generate("world", obstacles=15, seed=0))
+    assert env.obstacle_of(env.start_vertex) == 0
+    direct = {j for (i, j) in env.obstacle_graph() if i == 0}
+    assert 0 < len(direct) < env.n_obstacles - 1
+
+
+def test_random_keeps_a_gap() -> None:
+    m = generate("random", obstacles=40, seed=3)
+    polys = [Polygon(r) for r in m.obstacles]
+    tree = shapely.STRtree(polys)
+    for i, poly in enumerate(polys):
+        for j in tree.query(poly.buffer(1.0)):
+            if j != i:
+                assert poly.distance(polys[j]) >= 1.0 - 1e-9
+
+
+def test_room_obstacles_keep_away_from_walls() -> None:
+    m = generate("room", obstacles=12, seed=4)
+    assert m.start[0] == BOUNDARY
+    wall = Polygon(m.boundary).exterior
+    assert all(Polygon(r).distance(wall) >= ROOM_GAP - 1e-9 for r in m.obstacles)
+    env = build_environment(m)
+    assert any(not env.is_convex(v) for v in env.obstacle_vertices(BOUNDARY))  # non-convex room

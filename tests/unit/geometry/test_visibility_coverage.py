@@ -1,0 +1,77 @@
+"""Visibility polygons against ray sampling; coverage reaches 1 (Lemma 2 / Theorem 2)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import LineString, Point
+
+from circumnav.world.geometry.bounds import lower_bound
+from circumnav.world.geometry.coverage import CoverageTracker
+from circumnav.world.geometry.environment import build_environment
+from circumnav.world.geometry.visibility import VisibilityIndex, free_region, frame
+from circumnav.world.maps.generators import generate
+
+
+def first_hit(walls, x: np.ndarray, d: np.ndarray, far: float) -> float:  # type: ignore[no-untyped-def]
+    ray = LineString([tuple(x), tuple(x + d * far)])
+    hit = ray.intersection(walls)
+    return float(Point(x).distance(hit)) if not hit.is_empty else far
+
+
+@pytest.mark.parametrize("kind", ["random", "room", "few"])
+def test_visibility_matches_ray_sampling(kind: str) -> None:
+    m = generate(kind, obstacles=6, seed=11)
+    env = build_environment(m)
+    free = free_region(env.layout)
+    walls = free.boundary
+    index = VisibilityIndex(env.layout)
+    rng = np.random.default_rng(0)
+    xmin, ymin, xmax, ymax = free.bounds
+    far = 4 * math.hypot(xmax - xmin, ymax - ymin)
+    checked = 0
+    while checked < 8:
+        x = np.array([rng.uniform(xmin, xmax), rng.uniform(ymin, ymax)])
+        if not free.contains(Point(x)):
+            continue
+        checked += 1
+        vis = index.polygon((float(x[0]), float(x[1])))
+        for a in rng.uniform(0, 2 * math.pi, 20):
+            d = np.array([math.cos(a), math.sin(a)])
+            assert first_hit(walls, x, d, far) == pytest.approx(first_hit(vis.exterior, x, d, far), abs=1e-6)
+
+
+@pytest.mark.parametrize("kind", ["grid", "few", "chain", "random", "world"])
+def test_coverage_is_complete_once_every_vertex_is_visited(kind: str) -> None:
+    env = build_environment(generate(kind, obstacles=10, seed=1))
+    tracker = CoverageTracker(env)
+    values = []
+    for v in range(env.n_vertices):
+        tracker.visit(v)
+        if v % 7 == 0:
+            values.append(tracker.coverage())
+    assert all(b >= a - 1e-12 for a, b in zip(values, values[1:], strict=False))  # monotone
+    assert tracker.coverage() == pytest.approx(1.0, abs=1e-6)
+
+
+def test_sensor_range_limits_coverage() -> None:
+    env = build_environment(generate("random", obstacles=4, seed=2))
+    tracker = CoverageTracker(env, sensor_range=1.0)
+    tracker.visit(env.start_vertex)
+    assert 0 < tracker.coverage() <= math.pi * 1.0 / tracker.free_area + 1e-9
+
+
+def test_frame_is_bbox_grown_by_ten_percent() -> None:
+    env = build_environment(generate("grid", obstacles=4, seed=0))
+    f = frame(env.layout)
+    assert f.min(axis=0).tolist() == pytest.approx([-1 - 0.6, -1 - 0.6])
+
+
+def test_lower_bound_parts() -> None:
+    env = build_environment(generate("grid", obstacles=4, seed=0))
+    b = lower_bound(env)
+    assert b.perimeters == pytest.approx(sum(env.perimeter(k) for k in range(4)))
+    assert b.components == 1 and b.spanning_tree > 0
+    assert b.total == pytest.approx(b.perimeters + b.spanning_tree)
