@@ -6,18 +6,27 @@ without one, inside the frame (bounding box grown by 10% on each side), minus th
 
 from __future__ import annotations
 
+import time
+
 import shapely
 from circumnav.world.geometry.environment import GeometricEnvironment
 from circumnav.world.geometry.visibility import VisibilityIndex, free_region
 from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
 
 
 class CoverageTracker:
-    """Union of the visibility polygons of visited vertices, updated lazily.
+    """What is still unseen, shrunk lazily as robots visit vertices.
 
-    :meth:`visit` is O(1) for a vertex seen before; the first visit computes (once, cached) the
-    vertex's visibility polygon. :meth:`coverage` unions the polygons visited since the last
-    call into the running union, so calling it a few times per second stays cheap.
+    :meth:`visit` only notes the vertex (O(1)): it runs inside the oracle's hot path. The work --
+    each new vertex's visibility polygon (computed once, cached) cut out of the unseen region --
+    happens in :meth:`update`, which a caller can give a time budget so that progress reports
+    never stall the run; :meth:`coverage` finishes all pending work and is exact.
+
+    Keeping the *unseen* region rather than the union of what was seen is what makes this
+    cheap: with an unbounded sensor the first few vertices already see most of the free space,
+    the unseen region becomes small, and each later visibility polygon is clipped to its
+    bounding box before the difference.
     """
 
     def __init__(self, env: GeometricEnvironment, sensor_range: float | None = None):
@@ -28,8 +37,8 @@ class CoverageTracker:
         self.free_area = float(self.free.area)
         self._cache: dict[int, Polygon] = {}
         self._visited: set[int] = set()
-        self._pending: list[Polygon] = []
-        self._union: Polygon | None = None
+        self._pending: list[int] = []
+        self._unseen: BaseGeometry = self.free
 
     def visibility(self, vertex: int) -> Polygon:
         """The (cached) visibility polygon of a vertex."""
@@ -42,26 +51,53 @@ class CoverageTracker:
         return poly
 
     def visit(self, vertex: int) -> None:
-        """Record that a robot stood at ``vertex``."""
+        """Record that a robot stood at ``vertex`` (cheap: the geometry waits for update())."""
         if vertex in self._visited:
             return
         self._visited.add(vertex)
-        self._pending.append(self.visibility(vertex))
+        self._pending.append(vertex)
 
     @property
     def visited(self) -> frozenset[int]:
         return frozenset(self._visited)
 
-    def seen(self) -> Polygon:
-        """The region sensed so far."""
-        if self._pending:
-            parts = self._pending if self._union is None else [self._union, *self._pending]
-            self._union = shapely.unary_union(parts)
-            self._pending = []
-        return self._union if self._union is not None else Polygon()
+    @property
+    def pending(self) -> int:
+        """Visited vertices not yet accounted for."""
+        return len(self._pending)
 
-    def coverage(self) -> float:
-        """Fraction of the free area sensed so far, in ``[0, 1]``."""
+    def update(self, budget: float | None = None) -> None:
+        """Account for pending visits, for at most ``budget`` seconds (``None``: all of them)."""
+        deadline = None if budget is None else time.perf_counter() + budget
+        while self._pending:
+            if deadline is not None and time.perf_counter() > deadline:
+                return
+            vertex = self._pending.pop()
+            if self._unseen.is_empty or self._unseen.area <= 0.0:
+                continue
+            seen = shapely.clip_by_rect(self.visibility(vertex), *self._unseen.bounds)
+            try:
+                self._unseen = self._unseen.difference(seen)
+            except shapely.errors.GEOSException:
+                # Visibility polygons touch themselves at vertices; GEOS occasionally objects.
+                self._unseen = shapely.make_valid(self._unseen).difference(shapely.make_valid(seen))
+
+    def unseen(self) -> BaseGeometry:
+        """The free region nobody has sensed yet (exact: finishes pending work)."""
+        self.update()
+        return self._unseen
+
+    def seen(self) -> BaseGeometry:
+        """The region sensed so far."""
+        return self.free.difference(self.unseen())
+
+    def coverage(self, budget: float | None = None) -> float:
+        """Fraction of the free area sensed so far, in ``[0, 1]``.
+
+        With a ``budget`` the answer may lag behind the latest visits (it is a lower bound);
+        without one it is exact.
+        """
         if self.free_area <= 0:
             return 1.0
-        return min(1.0, float(self.seen().area) / self.free_area)
+        self.update(budget)
+        return max(0.0, min(1.0, 1.0 - float(self._unseen.area) / self.free_area))

@@ -147,7 +147,7 @@ def world(n: int, rng: np.random.Generator) -> Map:
     _names, rings = _world_data()
     if n < len(rings):
         areas = [Polygon(r).area for r in rings]
-        keep = [0, *sorted(range(1, len(rings)), key=lambda k: -areas[k])[:max(n - 1, 0)]]
+        keep = [0, *sorted(range(1, len(rings)), key=lambda k: -areas[k])[: max(n - 1, 0)]]
         rings = [rings[k] for k in sorted(keep)]
     land = shapely.unary_union([Polygon(r).buffer(2.0) for r in rings])
     islands: list[Ring] = []

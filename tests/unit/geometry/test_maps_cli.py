@@ -50,8 +50,11 @@ def test_round_trip_json_geojson_and_clockwise_input(tmp_path: Path) -> None:
 def test_scenario_values(tmp_path: Path) -> None:
     save_map(generate("grid", obstacles=4), tmp_path / "g.json")
     assert map_from_scenario_value("g.json", tmp_path).n_obstacles == 4
-    embedded = {"obstacles": [sq(0, 0)], "boundary": [[-2, -2], [3, -2], [3, 3], [-2, 3]],
-                "start": {"obstacle": "boundary", "vertex": 2}}
+    embedded = {
+        "obstacles": [sq(0, 0)],
+        "boundary": [[-2, -2], [3, -2], [3, 3], [-2, 3]],
+        "start": {"obstacle": "boundary", "vertex": 2},
+    }
     m = map_from_scenario_value(embedded, tmp_path)
     assert m.start == (BOUNDARY, 2)
     scenario = write(tmp_path, "s.yaml", "map: g.json\nrobots: 4\n")
@@ -61,27 +64,59 @@ def test_scenario_values(tmp_path: Path) -> None:
 BAD = {
     "not_json": ("{nope", "not JSON"),
     "no_obstacles_key": ({"boundary": None}, "required key 'obstacles' missing"),
-    "wrong_type": ({"obstacles": [[[0, 0], [1, "x"], [1, 1]]]}, "obstacle 0: vertex 1 y is not a number"),
+    "wrong_type": (
+        {"obstacles": [[[0, 0], [1, "x"], [1, 1]]]},
+        "obstacle 0: vertex 1 y is not a number",
+    ),
     "two_vertices": ({"obstacles": [[[0, 0], [1, 0]]]}, "obstacle 0: has 2 vertices"),
     "nan": ('{"obstacles": [[[0, 0], [1, NaN], [1, 1]]]}', "obstacle 0: vertex 1 is not finite"),
-    "infinity": ('{"obstacles": [[[0, 0], [1, 0], [1, Infinity]]]}', "obstacle 0: vertex 2 is not finite"),
-    "repeat_consecutive": ({"obstacles": [[[0, 0], [1, 0], [1, 0], [1, 1]]]}, "obstacle 0: vertex 2 repeats vertex 1"),
-    "repeat_far": ({"obstacles": [[[0, 0], [2, 0], [1, 1], [2, 2], [0, 2], [1, 1]]]}, "obstacle 0: vertex 5 repeats vertex 2"),
-    "bow_tie": ({"obstacles": [[[0, 0], [3, 0], [0, 2], [2, 3]]]}, "obstacle 0: is not a simple polygon"),
+    "infinity": (
+        '{"obstacles": [[[0, 0], [1, 0], [1, Infinity]]]}',
+        "obstacle 0: vertex 2 is not finite",
+    ),
+    "repeat_consecutive": (
+        {"obstacles": [[[0, 0], [1, 0], [1, 0], [1, 1]]]},
+        "obstacle 0: vertex 2 repeats vertex 1",
+    ),
+    "repeat_far": (
+        {"obstacles": [[[0, 0], [2, 0], [1, 1], [2, 2], [0, 2], [1, 1]]]},
+        "obstacle 0: vertex 5 repeats vertex 2",
+    ),
+    "bow_tie": (
+        {"obstacles": [[[0, 0], [3, 0], [0, 2], [2, 3]]]},
+        "obstacle 0: is not a simple polygon",
+    ),
     "zero_area": ({"obstacles": [[[0, 0], [1, 0], [2, 0]]]}, "obstacle 0: has zero area"),
     "touching": ({"obstacles": [sq(0, 0), sq(1, 0)]}, "obstacle 0: touches obstacle 1"),
     "overlapping": ({"obstacles": [sq(0, 0), sq(0.5, 0.5)]}, "obstacle 0: overlaps obstacle 1"),
-    "outside_boundary": ({"obstacles": [sq(5, 5)], "boundary": [[0, 0], [3, 0], [3, 3], [0, 3]]}, "obstacle 0: lies outside the boundary"),
-    "touching_boundary": ({"obstacles": [sq(0, 0)], "boundary": [[0, 0], [3, 0], [3, 3], [0, 3]]}, "obstacle 0: touches the boundary"),
-    "start_not_vertex": ({"obstacles": [sq(0, 0)], "start": {"obstacle": 0, "vertex": 4}}, "start vertex 4 is not a vertex"),
-    "start_no_obstacle": ({"obstacles": [sq(0, 0)], "start": {"obstacle": 3, "vertex": 0}}, "start obstacle 3 does not exist"),
-    "start_no_boundary": ({"obstacles": [sq(0, 0)], "start": {"obstacle": "boundary", "vertex": 0}}, "no boundary"),
+    "outside_boundary": (
+        {"obstacles": [sq(5, 5)], "boundary": [[0, 0], [3, 0], [3, 3], [0, 3]]},
+        "obstacle 0: lies outside the boundary",
+    ),
+    "touching_boundary": (
+        {"obstacles": [sq(0, 0)], "boundary": [[0, 0], [3, 0], [3, 3], [0, 3]]},
+        "obstacle 0: touches the boundary",
+    ),
+    "start_not_vertex": (
+        {"obstacles": [sq(0, 0)], "start": {"obstacle": 0, "vertex": 4}},
+        "start vertex 4 is not a vertex",
+    ),
+    "start_no_obstacle": (
+        {"obstacles": [sq(0, 0)], "start": {"obstacle": 3, "vertex": 0}},
+        "start obstacle 3 does not exist",
+    ),
+    "start_no_boundary": (
+        {"obstacles": [sq(0, 0)], "start": {"obstacle": "boundary", "vertex": 0}},
+        "no boundary",
+    ),
     "not_object": ([1, 2], "a map must be a JSON object"),
 }
 
 
 @pytest.mark.parametrize("case", sorted(BAD))
-def test_bad_map_files_exit_2_with_one_line(case: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_bad_map_files_exit_2_with_one_line(
+    case: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     content, message = BAD[case]
     path = write(tmp_path, f"{case}.json", content)
     code, out, err = run_main(["map", "check", str(path)], capsys)
@@ -100,7 +135,9 @@ def test_bad_map_files_exit_2_with_one_line(case: str, tmp_path: Path, capsys: p
         (["map", "show", "/definitely/missing.json", "-o", "x.png"], "no such file"),
     ],
 )
-def test_bad_arguments_exit_2(argv: list[str], message: str, capsys: pytest.CaptureFixture[str]) -> None:
+def test_bad_arguments_exit_2(
+    argv: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     code, _, err = run_main(argv, capsys)
     assert code == 2 and message in err and err.count("\n") == 1, err
 

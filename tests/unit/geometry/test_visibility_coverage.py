@@ -40,7 +40,9 @@ def test_visibility_matches_ray_sampling(kind: str) -> None:
         vis = index.polygon((float(x[0]), float(x[1])))
         for a in rng.uniform(0, 2 * math.pi, 20):
             d = np.array([math.cos(a), math.sin(a)])
-            assert first_hit(walls, x, d, far) == pytest.approx(first_hit(vis.exterior, x, d, far), abs=1e-6)
+            assert first_hit(walls, x, d, far) == pytest.approx(
+                first_hit(vis.exterior, x, d, far), abs=1e-6
+            )
 
 
 @pytest.mark.parametrize("kind", ["grid", "few", "chain", "random", "world"])

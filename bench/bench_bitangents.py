@@ -1,0 +1,73 @@
+"""Benchmark: bitangent computation and coverage tracking. Prints the machine and timings.
+
+python bench/bench_bitangents.py
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+
+from circumnav.world.geometry.coverage import CoverageTracker
+from circumnav.world.geometry.environment import build_environment
+from circumnav.world.maps.generators import generate
+
+
+def machine() -> str:
+    try:
+        import psutil
+
+        ram = f"{psutil.virtual_memory().total / 2**30:.1f} GiB"
+    except ImportError:
+        ram = "unknown"
+    return (
+        f"cores {os.cpu_count()}, RAM {ram}, python {platform.python_version()}, "
+        f"{platform.system()} {platform.machine()}"
+    )
+
+
+def bench_bitangents(kind: str, n: int) -> None:
+    m = generate(kind, obstacles=n, seed=1)
+    t = time.perf_counter()
+    env = build_environment(m)
+    dt = time.perf_counter() - t
+    print(
+        f"{kind:>6} {n:>5} obstacles {env.n_vertices:>6} vertices "
+        f"{len(env.bitangent_pairs()):>7} bitangents  {dt:7.3f} s"
+    )
+
+
+def bench_coverage() -> None:
+    env = build_environment(generate("grid", obstacles=144, seed=1))
+    tracker = CoverageTracker(env)
+    t = time.perf_counter()
+    for v in range(env.n_vertices):
+        tracker.visibility(v)
+    vis = time.perf_counter() - t
+    worst = 0.0
+    t = time.perf_counter()
+    for v in range(env.n_vertices):
+        tracker.visit(v)
+        if v % 12 == 11:  # ~48 reports over the run
+            t0 = time.perf_counter()
+            tracker.coverage()
+            worst = max(worst, time.perf_counter() - t0)
+    total = time.perf_counter() - t
+    print(
+        f"coverage grid 144 ({env.n_vertices} vertices): visibility polygons {vis:.2f} s "
+        f"({1000 * vis / env.n_vertices:.1f} ms each, once per vertex); "
+        f"visit+48 reports {total:.2f} s, worst coverage() {1000 * worst:.1f} ms, "
+        f"final {tracker.coverage():.6f}"
+    )
+
+
+def main() -> None:
+    print(machine())
+    for kind, n in (("grid", 144), ("grid", 225), ("random", 1000)):
+        bench_bitangents(kind, n)
+    bench_coverage()
+
+
+if __name__ == "__main__":
+    main()
