@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Annotated
 
 import typer
 from circumnav.protocol.errors import UserError
@@ -13,10 +14,10 @@ app = typer.Typer(help="Map files: generate, check, bitangents, show.", no_args_
 
 @app.command()
 def generate(
-    kind: str = typer.Argument(..., help="grid, few, chain, world, random or room"),
-    obstacles: int | None = typer.Option(None, "--obstacles", "-n", help="number of obstacles"),
-    seed: int = typer.Option(0, "--seed", "-s", help="random seed"),
-    output: Path = typer.Option(..., "--output", "-o", help="map file (.json or .geojson)"),
+    kind: Annotated[str, typer.Argument(help="grid, few, chain, world, random or room")],
+    output: Annotated[Path, typer.Option("--output", "-o", help="map file (.json or .geojson)")],
+    obstacles: Annotated[int | None, typer.Option("--obstacles", "-n", help="obstacles")] = None,
+    seed: Annotated[int, typer.Option("--seed", "-s", help="random seed")] = 0,
 ) -> None:
     """Generate a map and write it (GeoJSON if the name ends in .geojson)."""
     from circumnav.world.maps.generators import generate as make
@@ -27,7 +28,7 @@ def generate(
 
 
 @app.command()
-def check(file: Path = typer.Argument(..., help="map file")) -> None:
+def check(file: Annotated[Path, typer.Argument(help="map file")]) -> None:
     """Validate a map and print a summary: obstacles, vertices, bitangents, areas, bounds."""
     from circumnav.world.geometry.bounds import lower_bound
     from circumnav.world.geometry.environment import build_environment
@@ -51,7 +52,8 @@ def check(file: Path = typer.Argument(..., help="map file")) -> None:
         + ("" if m.boundary else "  (frame: bbox +10%)")
     )
     typer.echo(
-        f"  lower bound  {bound.total:.6g} = perimeters {bound.perimeters:.6g} + spanning tree {bound.spanning_tree:.6g}"
+        f"  lower bound  {bound.total:.6g} = perimeters {bound.perimeters:.6g}"
+        f" + spanning tree {bound.spanning_tree:.6g}"
     )
     if bound.components > 1:
         typer.echo(f"  warning: obstacle graph has {bound.components} components")
@@ -59,8 +61,8 @@ def check(file: Path = typer.Argument(..., help="map file")) -> None:
 
 @app.command()
 def bitangents(
-    file: Path = typer.Argument(..., help="map file"),
-    as_json: bool = typer.Option(False, "--json", help="print JSON"),
+    file: Annotated[Path, typer.Argument(help="map file")],
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
 ) -> None:
     """List every bitangent once: endpoints and obstacles (boundary = -1)."""
     from circumnav.world.geometry.environment import build_environment
@@ -85,9 +87,9 @@ def bitangents(
 
 @app.command()
 def show(
-    file: Path = typer.Argument(..., help="map file"),
-    output: Path = typer.Option(..., "--output", "-o", help="PNG file"),
-    draw_bitangents: bool = typer.Option(False, "--bitangents", help="draw the bitangents"),
+    file: Annotated[Path, typer.Argument(help="map file")],
+    output: Annotated[Path, typer.Option("--output", "-o", help="PNG file")],
+    draw_bitangents: Annotated[bool, typer.Option("--bitangents", help="draw bitangents")] = False,
 ) -> None:
     """Draw a map to a PNG (start vertex marked)."""
     import matplotlib

@@ -8,7 +8,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from circumnav.deploy.cli import main
 from circumnav.world.environment import BOUNDARY
 from circumnav.world.maps.generators import generate
@@ -119,7 +118,7 @@ def test_bad_map_files_exit_2_with_one_line(
 ) -> None:
     content, message = BAD[case]
     path = write(tmp_path, f"{case}.json", content)
-    code, out, err = run_main(["map", "check", str(path)], capsys)
+    code, _out, err = run_main(["map", "check", str(path)], capsys)
     assert code == 2
     assert err.count("\n") == 1 and message in err and str(path) in err, err
 

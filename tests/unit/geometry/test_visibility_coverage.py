@@ -2,17 +2,17 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
 import pytest
-from shapely.geometry import LineString, Point
-
 from circumnav.world.geometry.bounds import lower_bound
 from circumnav.world.geometry.coverage import CoverageTracker
 from circumnav.world.geometry.environment import build_environment
-from circumnav.world.geometry.visibility import VisibilityIndex, free_region, frame
+from circumnav.world.geometry.visibility import VisibilityIndex, frame, free_region
 from circumnav.world.maps.generators import generate
+from shapely.geometry import LineString, Point
 
 
 def first_hit(walls, x: np.ndarray, d: np.ndarray, far: float) -> float:  # type: ignore[no-untyped-def]
@@ -54,7 +54,7 @@ def test_coverage_is_complete_once_every_vertex_is_visited(kind: str) -> None:
         tracker.visit(v)
         if v % 7 == 0:
             values.append(tracker.coverage())
-    assert all(b >= a - 1e-12 for a, b in zip(values, values[1:], strict=False))  # monotone
+    assert all(b >= a - 1e-12 for a, b in itertools.pairwise(values))  # monotone
     assert tracker.coverage() == pytest.approx(1.0, abs=1e-6)
 
 
