@@ -56,7 +56,7 @@ async def host_robots(
     transport_cfg: TransportConfig | None = None,
     transport: Transport | None = None,
     oracle_timeout: float = 60.0,
-    retransmit: float = 0.25,
+    retransmit: float = 1.0,
 ) -> HostResult:
     """Run the robots ``ids`` with ``strategy`` until each has finished."""
     fn = get_strategy(strategy)

@@ -37,7 +37,7 @@ class ReliableLink:
         robot_id: int,
         put: Callable[[bytes], None],
         *,
-        retransmit: float = 0.25,
+        retransmit: float = 1.0,
         max_retransmit: float = 4.0,
     ):
         self.robot_id = robot_id
@@ -67,6 +67,11 @@ class ReliableLink:
         if reply.seq == self._seq and fut is not None and not fut.done():
             self._due = math.inf
             fut.set_result(reply)
+        elif reply.seq == self._seq - 1 and fut is not None and not fut.done():
+            # The oracle re-sent our previous reply: it is still waiting for our current
+            # command, which must have been lost. Resend it now rather than at the next timeout.
+            self.retransmissions += 1
+            self._put(self._payload)
         # else: a duplicate of an old reply (we retransmitted): drop it.
 
     async def request(self, action: m.Action) -> m.Reply:

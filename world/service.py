@@ -139,7 +139,7 @@ async def serve(
                 recorder.flush()
                 if on_status is not None:
                     on_status(status)
-        final = _status(session)
+        final = _status(session, exact=True)
         final = dataclasses.replace(final, done=True)
         payload = codec.encode(final)
         tr.put(status_key, payload)
@@ -166,7 +166,9 @@ async def serve(
             await tr.close()
 
 
-def _status(session: WorldSession) -> m.Status:
+def _status(session: WorldSession, exact: bool = False) -> m.Status:
     status = session.oracle.status()
-    coverage = min(1.0, max(0.0, session.coverage_now()))
+    # During the run coverage gets a small time budget per report (it may lag a little);
+    # the final report is exact.
+    coverage = min(1.0, max(0.0, session.coverage_now(budget=None if exact else 0.01)))
     return dataclasses.replace(status, coverage=coverage)

@@ -92,18 +92,25 @@ class WorldSession:
         run_id = settings.run_id or default_run_id(settings, getattr(map_, "name", "") or "")
         self.oracle = Oracle(self.core, clock, run_id=run_id, send=send, recorder=recorder)
         self.started = time.perf_counter()
+        self._bounds: dict[str, float] | None = None
 
-    def coverage_now(self) -> float:
-        """Fraction of the free area seen so far."""
-        return self.coverage.coverage() if self.coverage is not None else 0.0
+    def coverage_now(self, budget: float | None = None) -> float:
+        """Fraction of the free area seen so far (with a ``budget`` in seconds: a lower bound
+        that may lag behind, for progress reports that must not stall the run)."""
+        return self.coverage.coverage(budget) if self.coverage is not None else 0.0
 
     def lower_bounds(self) -> dict[str, float] | None:
         """Lower bounds on the cumulative distance (perimeters plus a spanning tree)."""
-        try:
-            from circumnav.world.geometry.bounds import lower_bounds
-        except ImportError:
-            return None
-        return dict(lower_bounds(self.env))
+        if self._bounds is None:
+            from circumnav.world.geometry.bounds import lower_bound
+
+            lb = lower_bound(self.env)  # type: ignore[arg-type]
+            self._bounds = {
+                "perimeters": float(lb.perimeters),
+                "spanning_tree": float(lb.spanning_tree),
+                "total": float(lb.total),
+            }
+        return dict(self._bounds)
 
     def metrics(self, *, wall_seconds: float | None = None, extra: dict[str, Any] | None = None) -> dict[str, Any]:
         """The run's measures, as written to ``metrics.json``."""

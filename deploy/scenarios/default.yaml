@@ -4,7 +4,7 @@
 name: default
 map: {generate: grid, obstacles: 36, seed: 0}
 robots: 10
-strategy: circumnavigate
+strategy: distinguishable
 backtrack: 1
 seed: 0
 clock: virtual
