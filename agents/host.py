@@ -73,9 +73,15 @@ async def host_robots(
         await wait_for_oracle(tr, run, oracle_timeout)
         for rid in ids:
             cmd_key = keys.robot_cmd(run, rid)
-            link = ReliableLink(rid, (lambda k: lambda p: tr.put(k, p))(cmd_key), retransmit=retransmit)
+            link = ReliableLink(
+                rid, (lambda k: lambda p: tr.put(k, p))(cmd_key), retransmit=retransmit
+            )
             links[rid] = link
-            subs.append(tr.subscribe(keys.robot_obs(run, rid), (lambda ln: lambda _k, p: ln.on_reply(p))(link)))
+            subs.append(
+                tr.subscribe(
+                    keys.robot_obs(run, rid), (lambda ln: lambda _k, p: ln.on_reply(p))(link)
+                )
+            )
             tokens.append(tr.declare_token(keys.robot_alive(run, rid)))
         resender = asyncio.create_task(Retransmitter(links.values()).run())
         try:

@@ -104,7 +104,13 @@ class Robot:
         elif view in markers:
             markers.remove(view)
         self.observation = m.Observation(
-            obs.bitangents, tuple(markers), obs.robots, obs.colour, obs.arrival_rank, 0.0, obs.convex
+            obs.bitangents,
+            tuple(markers),
+            obs.robots,
+            obs.colour,
+            obs.arrival_rank,
+            0.0,
+            obs.convex,
         )
 
     async def send(self, data: Any, to: Sequence[int] | None = None) -> None:
@@ -130,7 +136,9 @@ class Robot:
             try:
                 out.append((d.sender, msgpack.unpackb(d.data, raw=False, strict_map_key=False)))
             except Exception as exc:  # hostile or corrupted payload from another robot
-                log.warning("robot %d: dropped undecodable message from %d: %s", self.id, d.sender, exc)
+                log.warning(
+                    "robot %d: dropped undecodable message from %d: %s", self.id, d.sender, exc
+                )
         return out
 
     async def finish(self) -> None:

@@ -15,7 +15,7 @@ log = logging.getLogger(__name__)
 
 
 async def run_robot(robot: Robot, strategy: Strategy, config: StrategyConfig) -> bool:
-    """Drive ``robot`` with ``strategy``; make sure it finishes. Returns False if the strategy failed.
+    """Drive ``robot`` with ``strategy`` and make sure it finishes; False if the strategy failed.
 
     A strategy that returns without finishing is finished for it. One that raises is logged and
     finished too: a robot that silently stopped acting would hold the virtual clock's barrier

@@ -27,7 +27,8 @@ ROOT = Path(__file__).resolve().parent.parent
 
 def machine() -> str:
     mem = psutil.virtual_memory().total / 2**30
-    return f"{os.cpu_count()} cores, {mem:.0f} GiB RAM, Python {platform.python_version()}, {platform.machine()}"
+    py = platform.python_version()
+    return f"{os.cpu_count()} cores, {mem:.0f} GiB RAM, Python {py}, {platform.machine()}"
 
 
 def watch_peaks(root: psutil.Process, peaks: dict[str, float], stop: threading.Event) -> None:
@@ -52,7 +53,9 @@ def watch_peaks(root: psutil.Process, peaks: dict[str, float], stop: threading.E
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--robots", type=int, default=576)
     ap.add_argument("--obstacles", type=int, default=144)
     ap.add_argument("--steps", type=int, default=100)
@@ -62,16 +65,31 @@ def main() -> None:
     out = Path(tempfile.mkdtemp(prefix="circumnav-bench-"))
     env = dict(os.environ, PYTHONPATH=str(ROOT), CIRCUMNAV_BENCH_STEPS=str(args.steps))
     cmd = [
-        sys.executable, "-m", "circumnav.deploy.cli", "run", "--generate", "grid",
-        "--obstacles", str(args.obstacles), "--robots", str(args.robots),
-        "--strategy", args.strategy, "--robots-per-process", str(args.per_process),
-        "--out", str(out), "--quiet",
+        sys.executable,
+        "-m",
+        "circumnav.deploy.cli",
+        "run",
+        "--generate",
+        "grid",
+        "--obstacles",
+        str(args.obstacles),
+        "--robots",
+        str(args.robots),
+        "--strategy",
+        args.strategy,
+        "--robots-per-process",
+        str(args.per_process),
+        "--out",
+        str(out),
+        "--quiet",
     ]
     peaks: dict[str, float] = {}
     stop = threading.Event()
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, env=env, cwd=ROOT, stdout=subprocess.DEVNULL)
-    watcher = threading.Thread(target=watch_peaks, args=(psutil.Process(proc.pid), peaks, stop), daemon=True)
+    watcher = threading.Thread(
+        target=watch_peaks, args=(psutil.Process(proc.pid), peaks, stop), daemon=True
+    )
     watcher.start()
     rc = proc.wait()
     wall = time.perf_counter() - t0
@@ -86,15 +104,21 @@ def main() -> None:
     messages = wire["received"] + wire["replies"]
     agent_peaks = [v for k, v in peaks.items() if k.startswith("agents")]
     print(f"machine: {machine()}")
-    print(f"run: {args.robots} robots, grid {args.obstacles} obstacles, strategy {args.strategy}, "
-          f"{args.per_process} robots per process")
+    print(
+        f"run: {args.robots} robots, grid {args.obstacles} obstacles, strategy {args.strategy}, "
+        f"{args.per_process} robots per process"
+    )
     print(f"wall: {wall:.1f} s for the whole command, {run_wall:.1f} s oracle run time")
     print(f"robot actions: {actions}  ->  {actions / run_wall:,.0f} actions per wall second")
-    print(f"messages (commands + replies): {messages}  ->  {messages / run_wall:,.0f} per wall second")
+    print(
+        f"messages (commands + replies): {messages}  ->  {messages / run_wall:,.0f} per wall second"
+    )
     print(f"virtual clock batches: {metrics.get('batches')}")
-    print(f"peak RSS: oracle {peaks.get('oracle', 0):.0f} MiB; agent processes max "
-          f"{max(agent_peaks, default=0):.0f} MiB, total "
-          f"{peaks.get('oracle', 0) + sum(agent_peaks):.0f} MiB over {len(agent_peaks)} processes")
+    print(
+        f"peak RSS: oracle {peaks.get('oracle', 0):.0f} MiB; agent processes max "
+        f"{max(agent_peaks, default=0):.0f} MiB, total "
+        f"{peaks.get('oracle', 0) + sum(agent_peaks):.0f} MiB over {len(agent_peaks)} processes"
+    )
 
 
 if __name__ == "__main__":

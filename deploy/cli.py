@@ -68,5 +68,6 @@ def main(argv: list[str] | None = None) -> None:
             sys.exit(code)
         raise
 
+
 if __name__ == "__main__":
     main()

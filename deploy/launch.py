@@ -103,7 +103,7 @@ async def launch(
     env: dict[str, str] | None = None,
     timeout: float | None = None,
 ) -> Launch:
-    """Start one oracle and ``ceil(robots / robots_per_process)`` agent processes; wait for the end."""
+    """Start one oracle and ``ceil(robots / robots_per_process)`` agent processes; await the end."""
     out_dir.mkdir(parents=True, exist_ok=True)
     logs = out_dir / "logs"
     logs.mkdir(exist_ok=True)
@@ -119,9 +119,18 @@ async def launch(
 
     oracle_log = open(logs / "oracle.log", "wb")  # noqa: SIM115 -- closed below
     oracle = await asyncio.create_subprocess_exec(
-        *_cli(), "oracle", str(resolved), "--listen", endpoint, "--run-id", run_id,
-        "--out", str(out_dir),
-        stdout=oracle_log, stderr=asyncio.subprocess.STDOUT, env=penv,
+        *_cli(),
+        "oracle",
+        str(resolved),
+        "--listen",
+        endpoint,
+        "--run-id",
+        run_id,
+        "--out",
+        str(out_dir),
+        stdout=oracle_log,
+        stderr=asyncio.subprocess.STDOUT,
+        env=penv,
     )
     agents: list[asyncio.subprocess.Process] = []
     agent_logs = []
@@ -130,13 +139,26 @@ async def launch(
     try:
         await _wait_port(port, oracle, 30.0)
         if oracle.returncode is not None:
-            raise UserError(f"the oracle exited at start (status {oracle.returncode}); see {logs / 'oracle.log'}")
+            raise UserError(
+                f"the oracle exited at start (status {oracle.returncode}); "
+                f"see {logs / 'oracle.log'}"
+            )
         for k, (a, b) in enumerate(id_ranges(scenario.robots, scenario.robots_per_process)):
             f = open(logs / f"agents-{k}.log", "wb")  # noqa: SIM115 -- closed below
             agent_logs.append(f)
             args = [
-                *_cli(), "agents", "--ids", f"{a}-{b}", "--connect", endpoint, "--run-id", run_id,
-                "--strategy", scenario.strategy, "--backtrack", str(scenario.backtrack),
+                *_cli(),
+                "agents",
+                "--ids",
+                f"{a}-{b}",
+                "--connect",
+                endpoint,
+                "--run-id",
+                run_id,
+                "--strategy",
+                scenario.strategy,
+                "--backtrack",
+                str(scenario.backtrack),
             ]
             if scenario.wait_timeout is not None:
                 args += ["--wait-timeout", str(scenario.wait_timeout)]
@@ -146,7 +168,9 @@ async def launch(
                 )
             )
         if on_status is not None:
-            transport = open_transport(TransportConfig(connect=(endpoint,)), asyncio.get_running_loop())
+            transport = open_transport(
+                TransportConfig(connect=(endpoint,)), asyncio.get_running_loop()
+            )
 
             def on_status_payload(_key: str, payload: bytes) -> None:
                 try:

@@ -17,6 +17,7 @@ from typing import Annotated, Any
 
 import msgpack
 import typer
+
 from circumnav.protocol import codec, keys
 from circumnav.protocol.errors import DecodeError, UserError
 from circumnav.protocol.recording import KINDS, Record, read_recording

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+
 from circumnav.protocol.errors import UserError
 
 app = typer.Typer(help="Map files: generate, check, bitangents, show.", no_args_is_help=True)
@@ -96,6 +97,7 @@ def show(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     from circumnav.world.maps.draw import draw_map
     from circumnav.world.maps.io import load_map
 

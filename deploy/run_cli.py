@@ -5,27 +5,46 @@ from __future__ import annotations
 import asyncio
 import logging
 from pathlib import Path
-from typing import Annotated, Any, Optional
+from typing import Annotated, Any
 
 import typer
 
-from circumnav.deploy.scenario import DEFAULT_SCENARIO, Scenario, load_scenario, resolve_map
+from circumnav.deploy.scenario import DEFAULT_SCENARIO, Scenario, load_scenario
 from circumnav.protocol.errors import UserError
 
 # Options shared by `run` and `oracle` (the settings of a run).
-MapOpt = Annotated[Optional[Path], typer.Option("--map", help="Map file (JSON, GeoJSON).")]
-GenOpt = Annotated[Optional[str], typer.Option("--generate", help="Generate a map: grid, few, chain, world, random, room.")]
-ObstOpt = Annotated[Optional[int], typer.Option("--obstacles", help="Obstacles for --generate.", min=1)]
-RobotsOpt = Annotated[Optional[int], typer.Option("--robots", help="Number of robots.", min=1)]
-StratOpt = Annotated[Optional[str], typer.Option("--strategy", help="distinguishable, indistinguishable or circumnavigate.")]
-BackOpt = Annotated[Optional[int], typer.Option("--backtrack", help="Backtracking height h (0: none).", min=0)]
-SeedOpt = Annotated[Optional[int], typer.Option("--seed", help="Run seed.", min=0)]
-ClockOpt = Annotated[Optional[str], typer.Option("--clock", help="virtual (default) or realtime.")]
-ScaleOpt = Annotated[Optional[float], typer.Option("--realtime-scale", help="Virtual seconds per wall second.")]
-PerProcOpt = Annotated[Optional[int], typer.Option("--robots-per-process", help="Robots hosted by one agent process.", min=1)]
-WaitOpt = Annotated[Optional[float], typer.Option("--wait-timeout", help="Longest wait for team mates (virtual s).")]
-OutOpt = Annotated[Optional[Path], typer.Option("--out", help="Run folder.")]
-ScenarioArg = Annotated[Optional[Path], typer.Argument(help="Scenario YAML file (default: the bundled one).")]
+MapOpt = Annotated[Path | None, typer.Option("--map", help="Map file (JSON, GeoJSON).")]
+GenOpt = Annotated[
+    str | None,
+    typer.Option("--generate", help="Generate a map: grid, few, chain, world, random, room."),
+]
+ObstOpt = Annotated[
+    int | None, typer.Option("--obstacles", help="Obstacles for --generate.", min=1)
+]
+RobotsOpt = Annotated[int | None, typer.Option("--robots", help="Number of robots.", min=1)]
+StratOpt = Annotated[
+    str | None,
+    typer.Option("--strategy", help="distinguishable, indistinguishable or circumnavigate."),
+]
+BackOpt = Annotated[
+    int | None, typer.Option("--backtrack", help="Backtracking height h (0: none).", min=0)
+]
+SeedOpt = Annotated[int | None, typer.Option("--seed", help="Run seed.", min=0)]
+ClockOpt = Annotated[str | None, typer.Option("--clock", help="virtual (default) or realtime.")]
+ScaleOpt = Annotated[
+    float | None, typer.Option("--realtime-scale", help="Virtual seconds per wall second.")
+]
+PerProcOpt = Annotated[
+    int | None,
+    typer.Option("--robots-per-process", help="Robots hosted by one agent process.", min=1),
+]
+WaitOpt = Annotated[
+    float | None, typer.Option("--wait-timeout", help="Longest wait for team mates (virtual s).")
+]
+OutOpt = Annotated[Path | None, typer.Option("--out", help="Run folder.")]
+ScenarioArg = Annotated[
+    Path | None, typer.Argument(help="Scenario YAML file (default: the bundled one).")
+]
 
 
 def build_scenario(
@@ -89,21 +108,40 @@ def register(app: typer.Typer) -> None:
         from circumnav.deploy.run_main import run_scenario
 
         s = build_scenario(
-            scenario, map_file=map_file, generate=generate, obstacles=obstacles, robots=robots,
-            strategy=strategy, backtrack=backtrack, seed=seed, clock=clock,
-            realtime_scale=realtime_scale, robots_per_process=robots_per_process,
-            wait_timeout=wait_timeout, out=str(out) if out is not None else None,
+            scenario,
+            map_file=map_file,
+            generate=generate,
+            obstacles=obstacles,
+            robots=robots,
+            strategy=strategy,
+            backtrack=backtrack,
+            seed=seed,
+            clock=clock,
+            realtime_scale=realtime_scale,
+            robots_per_process=robots_per_process,
+            wait_timeout=wait_timeout,
+            out=str(out) if out is not None else None,
         )
         run_scenario(s, progress=not quiet)
 
     @app.command("oracle")
     def oracle_cmd(
         scenario: ScenarioArg = None,
-        listen: Annotated[list[str], typer.Option("--listen", help="Zenoh endpoint to listen on.")] = [],  # noqa: B006
-        connect: Annotated[list[str], typer.Option("--connect", help="Zenoh endpoint to connect to.")] = [],  # noqa: B006
-        mode: Annotated[str, typer.Option("--mode", help="Zenoh mode: peer, client or router.")] = "peer",
-        zenoh_config: Annotated[Optional[Path], typer.Option("--zenoh-config", help="Zenoh json5 config file.")] = None,
-        run_id: Annotated[str, typer.Option("--run-id", help="Run id scoping every key.")] = "default",
+        listen: Annotated[
+            list[str], typer.Option("--listen", help="Zenoh endpoint to listen on.")
+        ] = [],  # noqa: B006
+        connect: Annotated[
+            list[str], typer.Option("--connect", help="Zenoh endpoint to connect to.")
+        ] = [],  # noqa: B006
+        mode: Annotated[
+            str, typer.Option("--mode", help="Zenoh mode: peer, client or router.")
+        ] = "peer",
+        zenoh_config: Annotated[
+            Path | None, typer.Option("--zenoh-config", help="Zenoh json5 config file.")
+        ] = None,
+        run_id: Annotated[
+            str, typer.Option("--run-id", help="Run id scoping every key.")
+        ] = "default",
         map_file: MapOpt = None,
         generate: GenOpt = None,
         obstacles: ObstOpt = None,
@@ -113,36 +151,63 @@ def register(app: typer.Typer) -> None:
         seed: SeedOpt = None,
         clock: ClockOpt = None,
         realtime_scale: ScaleOpt = None,
-        join_timeout: Annotated[float, typer.Option("--join-timeout", help="Wall s to wait for robots.")] = 60.0,
+        join_timeout: Annotated[
+            float, typer.Option("--join-timeout", help="Wall s to wait for robots.")
+        ] = 60.0,
         out: OutOpt = None,
         verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
     ) -> None:
-        """Start the world oracle alone (for runs across hosts); agents join with `circumnav agents`."""
+        """Start the world oracle alone (runs across hosts); agents join with `circumnav agents`."""
         from circumnav.deploy.run_main import serve_oracle
 
         _logging(verbose)
         s = build_scenario(
-            scenario, map_file=map_file, generate=generate, obstacles=obstacles, robots=robots,
-            strategy=strategy, backtrack=backtrack, seed=seed, clock=clock,
-            realtime_scale=realtime_scale, out=str(out) if out is not None else None,
+            scenario,
+            map_file=map_file,
+            generate=generate,
+            obstacles=obstacles,
+            robots=robots,
+            strategy=strategy,
+            backtrack=backtrack,
+            seed=seed,
+            clock=clock,
+            realtime_scale=realtime_scale,
+            out=str(out) if out is not None else None,
         )
         serve_oracle(
-            s, run_id=run_id, listen=tuple(listen), connect=tuple(connect), mode=mode,
-            zenoh_config=zenoh_config, join_timeout=join_timeout,
+            s,
+            run_id=run_id,
+            listen=tuple(listen),
+            connect=tuple(connect),
+            mode=mode,
+            zenoh_config=zenoh_config,
+            join_timeout=join_timeout,
         )
 
     @app.command("agents")
     def agents_cmd(
         ids: Annotated[str, typer.Option("--ids", help="Robot ids to host, e.g. 0-9 or 0-4,7.")],
-        connect: Annotated[list[str], typer.Option("--connect", help="Zenoh endpoint, e.g. tcp/HOST:PORT.")] = [],  # noqa: B006
-        listen: Annotated[list[str], typer.Option("--listen", help="Zenoh endpoint to listen on.")] = [],  # noqa: B006
-        mode: Annotated[str, typer.Option("--mode", help="Zenoh mode: peer, client or router.")] = "peer",
-        zenoh_config: Annotated[Optional[Path], typer.Option("--zenoh-config", help="Zenoh json5 config file.")] = None,
-        run_id: Annotated[str, typer.Option("--run-id", help="Run id scoping every key.")] = "default",
+        connect: Annotated[
+            list[str], typer.Option("--connect", help="Zenoh endpoint, e.g. tcp/HOST:PORT.")
+        ] = [],  # noqa: B006
+        listen: Annotated[
+            list[str], typer.Option("--listen", help="Zenoh endpoint to listen on.")
+        ] = [],  # noqa: B006
+        mode: Annotated[
+            str, typer.Option("--mode", help="Zenoh mode: peer, client or router.")
+        ] = "peer",
+        zenoh_config: Annotated[
+            Path | None, typer.Option("--zenoh-config", help="Zenoh json5 config file.")
+        ] = None,
+        run_id: Annotated[
+            str, typer.Option("--run-id", help="Run id scoping every key.")
+        ] = "default",
         strategy: Annotated[str, typer.Option("--strategy")] = "distinguishable",
         backtrack: Annotated[int, typer.Option("--backtrack", min=0)] = 0,
         wait_timeout: WaitOpt = None,
-        oracle_timeout: Annotated[float, typer.Option("--oracle-timeout", help="Wall s to wait for the oracle.")] = 60.0,
+        oracle_timeout: Annotated[
+            float, typer.Option("--oracle-timeout", help="Wall s to wait for the oracle.")
+        ] = 60.0,
         verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
     ) -> None:
         """Host robots in this process; they find the oracle through Zenoh."""
@@ -150,9 +215,16 @@ def register(app: typer.Typer) -> None:
 
         _logging(verbose)
         host_agents(
-            ids, run_id=run_id, connect=tuple(connect), listen=tuple(listen), mode=mode,
-            zenoh_config=zenoh_config, strategy=strategy, backtrack=backtrack,
-            wait_timeout=wait_timeout, oracle_timeout=oracle_timeout,
+            ids,
+            run_id=run_id,
+            connect=tuple(connect),
+            listen=tuple(listen),
+            mode=mode,
+            zenoh_config=zenoh_config,
+            strategy=strategy,
+            backtrack=backtrack,
+            wait_timeout=wait_timeout,
+            oracle_timeout=oracle_timeout,
         )
 
 

@@ -101,12 +101,18 @@ def host_agents(
     try:
         asyncio.run(
             host_robots(
-                ids, run=run_id, strategy=strategy, config=config, transport_cfg=cfg,
+                ids,
+                run=run_id,
+                strategy=strategy,
+                config=config,
+                transport_cfg=cfg,
                 oracle_timeout=oracle_timeout,
             )
         )
     except TimeoutError:
-        raise UserError(f"no oracle for run {run_id!r} appeared within {oracle_timeout:.0f} s") from None
+        raise UserError(
+            f"no oracle for run {run_id!r} appeared within {oracle_timeout:.0f} s"
+        ) from None
 
 
 def run_scenario(s: Scenario, *, progress: bool = True) -> dict[str, Any]:

@@ -88,7 +88,9 @@ def _int(d: dict[str, Any], key: str, source: str, lo: int, hi: int | None = Non
             raise ScenarioError(f"{source}: {key} must be an integer {rng}, got {v!r}")
 
 
-def _num(d: dict[str, Any], key: str, source: str, *, positive: bool, optional: bool = False) -> None:
+def _num(
+    d: dict[str, Any], key: str, source: str, *, positive: bool, optional: bool = False
+) -> None:
     if key in d:
         v = d[key]
         if v is None and optional:
@@ -139,7 +141,9 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ScenarioError(f"{source}: a scenario must be a mapping of settings")
     unknown = sorted(set(map(str, data)) - _KEYS)
     if unknown:
-        raise ScenarioError(f"{source}: unknown setting {unknown[0]!r} (known: {', '.join(sorted(_KEYS))})")
+        raise ScenarioError(
+            f"{source}: unknown setting {unknown[0]!r} (known: {', '.join(sorted(_KEYS))})"
+        )
     base = Scenario()
     kwargs = {k: v for k, v in data.items() if k in _KEYS}
     kwargs.setdefault("name", p.stem)
@@ -171,7 +175,11 @@ def resolve_map(s: Scenario) -> Any:
         if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
             raise ScenarioError(f"map: seed must be a non-negative integer, got {seed!r}")
         try:
-            return generate(str(kind), obstacles=n, seed=seed) if n is not None else generate(str(kind), seed=seed)
+            return (
+                generate(str(kind), obstacles=n, seed=seed)
+                if n is not None
+                else generate(str(kind), seed=seed)
+            )
         except MapError:
             raise
         except (KeyError, ValueError) as exc:

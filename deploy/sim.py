@@ -47,7 +47,9 @@ def simulate(
         strategy=name,
         backtrack=backtrack,
         seed=seed,
-        distinguishable=default_distinguishable(name) if distinguishable is None else distinguishable,
+        distinguishable=default_distinguishable(name)
+        if distinguishable is None
+        else distinguishable,
         wait_timeout=wait_timeout,
         clock=clock,
         run_id=run_id,
@@ -60,7 +62,9 @@ async def _simulate(
     map_: Any, settings: RunSettings, fn: Strategy, recorder: Any, lookahead: float | None
 ) -> dict[str, Any]:
     links: dict[int, ReliableLink] = {}
-    session = WorldSession(map_, settings, send=lambda rid, p: links[rid].on_reply(p), recorder=recorder)
+    session = WorldSession(
+        map_, settings, send=lambda rid, p: links[rid].on_reply(p), recorder=recorder
+    )
     oracle = session.oracle
     if lookahead is not None:
         assert isinstance(session.clock, VirtualClock)
@@ -70,9 +74,7 @@ async def _simulate(
     # No loss in memory: the links need no retransmitter.
     for rid in range(settings.robots):
         key = keys.robot_cmd(run, rid)
-        links[rid] = ReliableLink(
-            rid, (lambda k: lambda p: oracle.on_command(k, p))(key)
-        )
+        links[rid] = ReliableLink(rid, (lambda k: lambda p: oracle.on_command(k, p))(key))
     config = StrategyConfig(backtrack=settings.backtrack, wait_timeout=settings.wait_timeout)
     t0 = time.perf_counter()
     results = await asyncio.gather(

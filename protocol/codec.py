@@ -18,6 +18,7 @@ from collections.abc import Callable
 from typing import Any, Literal, TypeVar, Union, get_args, get_origin, get_type_hints
 
 import msgpack
+
 from circumnav.protocol import messages as m
 from circumnav.protocol.errors import DecodeError
 

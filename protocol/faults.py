@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Literal, Protocol
 
 import msgpack
+
 from circumnav.protocol.transport import (
     DataHandler,
     LivelinessHandler,

@@ -25,11 +25,12 @@ from dataclasses import dataclass
 from typing import IO, Any, Literal
 
 import msgpack
-from circumnav.protocol.errors import UserError
 from mcap.exceptions import InvalidMagic
 from mcap.records import Channel, Chunk, Footer, Message, Metadata
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
+
+from circumnav.protocol.errors import UserError
 
 log = logging.getLogger(__name__)
 

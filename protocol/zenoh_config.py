@@ -13,6 +13,7 @@ import os
 import re
 
 import zenoh
+
 from circumnav.protocol.errors import UserError
 from circumnav.protocol.transport import TransportConfig
 

@@ -13,6 +13,7 @@ import logging
 from typing import Any
 
 import zenoh
+
 from circumnav.protocol.bridge import Delivery, LoopBridge
 from circumnav.protocol.errors import UserError
 from circumnav.protocol.transport import (

@@ -53,7 +53,7 @@ class Clock:
 
 
 class VirtualClock(Clock):
-    """Discrete-event time with a barrier and conservative lookahead (see ``WorldCore.pop_batch``)."""
+    """Discrete-event time with a barrier and conservative lookahead (see :mod:`.lookahead`)."""
 
     def __init__(self, core: WorldCore, lookahead: float | None = None):
         super().__init__(core)
@@ -68,7 +68,9 @@ class VirtualClock(Clock):
         self.batches = 0
         # Robots whose next command the barrier waits for; kept as a set so that the barrier
         # test is O(1) on every message.
-        self.computing: set[int] = {r.id for r in core.robots.values() if r.phase is Phase.COMPUTING}
+        self.computing: set[int] = {
+            r.id for r in core.robots.values() if r.phase is Phase.COMPUTING
+        }
         #: Called with the robot id just before each buffered command is applied (recording).
         self.on_apply: Callable[[int], None] | None = None
 
@@ -131,7 +133,9 @@ class RealtimeClock(Clock):
 
     timed = True
 
-    def __init__(self, core: WorldCore, scale: float = 1.0, wall: Callable[[], float] = time.monotonic):
+    def __init__(
+        self, core: WorldCore, scale: float = 1.0, wall: Callable[[], float] = time.monotonic
+    ):
         super().__init__(core)
         if not scale > 0:
             raise ValueError("the realtime scale must be positive")

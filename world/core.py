@@ -211,7 +211,9 @@ class WorldCore:
 
     def _pick(self, robot: RobotState, kind: str, owner: int, v: int) -> None:
         if kind == "start" and owner != robot.id:
-            raise _Refusal("not_yours", f"robot {robot.id} cannot pick robot {owner}'s start marker")
+            raise _Refusal(
+                "not_yours", f"robot {robot.id} cannot pick robot {owner}'s start marker"
+            )
         here = self.markers.get(v, [])
         view = m.MarkerView(kind, owner)  # type: ignore[arg-type]
         if view not in here:
@@ -252,7 +254,7 @@ class WorldCore:
         """Virtual time of the earliest live event, or ``None`` if nothing is scheduled."""
         events = self._events
         while events:
-            due, rid, seq, token = events[0]
+            due, rid, _seq, token = events[0]
             p = self.robots[rid].pending
             if p is not None and p.token == token:
                 return due

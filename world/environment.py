@@ -12,8 +12,9 @@ a boundary, come last. These numbers are the oracle's private business: they nev
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol, Sequence
+from typing import Protocol
 
 # The obstacle index used for the outer boundary's vertices.
 BOUNDARY = -1

@@ -73,11 +73,15 @@ def compute_metrics(
     all_done = reach <= circ
     finished = [r for r in robots if r.phase is Phase.FINISHED]
     crashed = [r for r in robots if r.phase is Phase.CRASHED]
-    survivors_finished = all(r.phase is not Phase.COMPUTING and r.phase is not Phase.BLOCKED for r in robots)
+    survivors_finished = all(
+        r.phase is not Phase.COMPUTING and r.phase is not Phase.BLOCKED for r in robots
+    )
     t_all = max((core.circumnavigated_at[o] for o in reach), default=0.0) if all_done else None
     finish_times = [r.finish_time for r in robots if r.finish_time is not None]
-    execution_time = max(finish_times, default=0.0) if survivors_finished else max(
-        (r.local_time for r in robots), default=0.0
+    execution_time = (
+        max(finish_times, default=0.0)
+        if survivors_finished
+        else max((r.local_time for r in robots), default=0.0)
     )
     distances = [r.distance for r in robots]
     cumulative = math.fsum(distances)
@@ -86,7 +90,9 @@ def compute_metrics(
     if messages:
         msg.update(messages)
     out: dict[str, Any] = {
-        "complete": bool(all_done and len(finished) + len(crashed) == len(robots) and len(finished) > 0),
+        "complete": bool(
+            all_done and len(finished) + len(crashed) == len(robots) and len(finished) > 0
+        ),
         "obstacles": env.n_obstacles,
         "obstacles_reachable": len(reach),
         "obstacles_circumnavigated": len(circ),
@@ -95,7 +101,9 @@ def compute_metrics(
         "robot_distance": distances,
         "execution_time": execution_time,
         "time_all_obstacles_circumnavigated": t_all,
-        "distance_all_obstacles_circumnavigated": distance_by(core, t_all) if t_all is not None else None,
+        "distance_all_obstacles_circumnavigated": distance_by(core, t_all)
+        if t_all is not None
+        else None,
         "bitangents": count_bitangents(env),
         "bitangents_traveled": len(core.bitangents_traveled),
         "messages": msg,

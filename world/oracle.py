@@ -107,7 +107,9 @@ class Oracle:
             return
         if robot.phase is Phase.FINISHED or robot.phase is Phase.CRASHED:
             # Acting after finishing (or after being declared dead) is refused, not applied.
-            self._answer_now(rid, cmd.seq, m.Refused(robot.phase.value, "this robot is out of the run"))
+            self._answer_now(
+                rid, cmd.seq, m.Refused(robot.phase.value, "this robot is out of the run")
+            )
             return
         if cmd.seq != robot.last_seq + 1 or robot.phase is not Phase.COMPUTING:
             self._bad(key, payload, f"seq {cmd.seq} out of order (last {robot.last_seq})")
@@ -133,7 +135,9 @@ class Oracle:
             self.stats.duplicates += 1
             self.stats.resent += 1
             self._send(rid, robot.cached_reply)
-            self._rec("tx-dup", keys.robot_obs(self.run_id, rid), robot.cached_reply, robot.local_time)
+            self._rec(
+                "tx-dup", keys.robot_obs(self.run_id, rid), robot.cached_reply, robot.local_time
+            )
         elif seq == robot.last_seq:
             self.stats.duplicates += 1  # still pending: the reply will come when it is due
         else:
@@ -166,7 +170,9 @@ class Oracle:
             robot = self.core.robots[rid]
             if robot.cached_reply is not None:
                 self._send(rid, robot.cached_reply)
-                self._rec("tx-dup", keys.robot_obs(self.run_id, rid), robot.cached_reply, robot.local_time)
+                self._rec(
+                    "tx-dup", keys.robot_obs(self.run_id, rid), robot.cached_reply, robot.local_time
+                )
                 self.stats.resent += 1
                 n += 1
         return n
@@ -178,7 +184,12 @@ class Oracle:
             return
         log.warning("oracle: robot %d lost at virtual time %.3f", rid, self.clock.now())
         self.clock.crash(rid)
-        self._rec("event", keys.robot_alive(self.run_id, rid), codec_event("crashed", rid), robot.local_time)
+        self._rec(
+            "event",
+            keys.robot_alive(self.run_id, rid),
+            codec_event("crashed", rid),
+            robot.local_time,
+        )
         self.pump()
 
     # ------------------------------------------------------------------ output

@@ -8,9 +8,9 @@ from typing import Any
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
-from circumnav.world.environment import BOUNDARY  # noqa: E402
+from circumnav.world.environment import BOUNDARY
 
 
 def draw_run(session: Any, path: Path, *, title: str | None = None) -> None:
@@ -37,12 +37,22 @@ def draw_run(session: Any, path: Path, *, title: str | None = None) -> None:
         off = (i / max(1, n) - 0.5) * span * 0.004
         xs = [p[0] + off for p in pts]
         ys = [p[1] + off for p in pts]
-        ax.plot(xs, ys, color=cmap(i / max(1, n) if n > 10 else i % 10), lw=1.0, alpha=0.8, zorder=3)
+        ax.plot(
+            xs, ys, color=cmap(i / max(1, n) if n > 10 else i % 10), lw=1.0, alpha=0.8, zorder=3
+        )
     for v, markers in core.markers.items():
         x, y = env.position(v)
         for mk in markers:
-            ax.plot(x, y, marker="*" if mk.kind == "start" else "o", ms=8 if mk.kind == "start" else 4,
-                    color="gold" if mk.kind == "start" else "tab:green", mec="k", mew=0.4, zorder=4)
+            ax.plot(
+                x,
+                y,
+                marker="*" if mk.kind == "start" else "o",
+                ms=8 if mk.kind == "start" else 4,
+                color="gold" if mk.kind == "start" else "tab:green",
+                mec="k",
+                mew=0.4,
+                zorder=4,
+            )
     for robot in core.robots.values():
         x, y = env.position(robot.vertex)
         ax.plot(x, y, "o", ms=3, color="k", zorder=5)

@@ -122,7 +122,10 @@ async def serve(
                         log.warning("oracle: robot %d never joined; starting without it", rid)
                         oracle.robot_lost(rid)
             if options.wall_limit is not None and now - started > options.wall_limit:
-                log.error("oracle: wall-time limit of %.0f s reached; stopping the run", options.wall_limit)
+                log.error(
+                    "oracle: wall-time limit of %.0f s reached; stopping the run",
+                    options.wall_limit,
+                )
                 break
             replies = oracle.stats.replies
             if replies != progress_mark[0]:

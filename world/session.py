@@ -112,7 +112,9 @@ class WorldSession:
             }
         return dict(self._bounds)
 
-    def metrics(self, *, wall_seconds: float | None = None, extra: dict[str, Any] | None = None) -> dict[str, Any]:
+    def metrics(
+        self, *, wall_seconds: float | None = None, extra: dict[str, Any] | None = None
+    ) -> dict[str, Any]:
         """The run's measures, as written to ``metrics.json``."""
         s = self.settings
         stats = self.oracle.stats
@@ -134,7 +136,9 @@ class WorldSession:
         return compute_metrics(
             self.core,
             coverage=self.coverage_now(),
-            wall_seconds=wall_seconds if wall_seconds is not None else time.perf_counter() - self.started,
+            wall_seconds=wall_seconds
+            if wall_seconds is not None
+            else time.perf_counter() - self.started,
             settings={
                 "seed": s.seed,
                 "robots": s.robots,

@@ -16,6 +16,7 @@ import sys
 import time
 
 import pytest
+
 from circumnav.protocol.errors import UserError
 from circumnav.protocol.transport import Transport, TransportConfig, open_transport
 

@@ -13,6 +13,7 @@ from collections.abc import Callable
 from importlib import resources
 
 import numpy as np
+
 from circumnav.protocol.errors import UserError
 from circumnav.world.environment import BOUNDARY
 from circumnav.world.maps import shapes

@@ -13,10 +13,11 @@ from fractions import Fraction
 
 import numpy as np
 import shapely
+from shapely.geometry import Polygon
+
 from circumnav.protocol.errors import MapError
 from circumnav.world.environment import BOUNDARY
 from circumnav.world.maps.model import Map
-from shapely.geometry import Polygon
 
 Where = int | str
 

@@ -6,13 +6,14 @@ import math
 
 import numpy as np
 from bitangent_reference import reference_bitangents
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
 from circumnav.world.environment import BOUNDARY
 from circumnav.world.geometry.environment import build_environment
 from circumnav.world.maps import shapes
 from circumnav.world.maps.model import Map
 from circumnav.world.maps.validate import validate_map
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 Ring = list[tuple[float, float]]
 

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import pytest
 import shapely
+from shapely.geometry import Polygon
+
 from circumnav.world.environment import BOUNDARY
 from circumnav.world.geometry.environment import build_environment
 from circumnav.world.maps.generators import GENERATORS, ROOM_GAP, generate
 from circumnav.world.maps.validate import validate_map
-from shapely.geometry import Polygon
 
 KINDS = sorted(GENERATORS)
 

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
+
 from circumnav.deploy.cli import main
 from circumnav.world.environment import BOUNDARY
 from circumnav.world.maps.generators import generate

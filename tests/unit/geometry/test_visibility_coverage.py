@@ -7,12 +7,13 @@ import math
 
 import numpy as np
 import pytest
+from shapely.geometry import LineString, Point
+
 from circumnav.world.geometry.bounds import lower_bound
 from circumnav.world.geometry.coverage import CoverageTracker
 from circumnav.world.geometry.environment import build_environment
 from circumnav.world.geometry.visibility import VisibilityIndex, frame, free_region
 from circumnav.world.maps.generators import generate
-from shapely.geometry import LineString, Point
 
 
 def first_hit(walls, x: np.ndarray, d: np.ndarray, far: float) -> float:  # type: ignore[no-untyped-def]

@@ -7,6 +7,7 @@ import logging
 import threading
 
 import pytest
+
 from circumnav.protocol.bridge import Delivery, LoopBridge
 
 

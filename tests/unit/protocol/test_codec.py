@@ -9,11 +9,12 @@ from typing import Any, Literal, Union, get_args, get_origin, get_type_hints
 
 import msgpack
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
 from circumnav.protocol import codec
 from circumnav.protocol import messages as m
 from circumnav.protocol.errors import DecodeError
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 TOP_LEVEL: tuple[type, ...] = (*m.ACTIONS, *m.RESULTS, m.Delivered, m.Command, m.Reply, m.Status)
 NESTED: tuple[type, ...] = (m.BitangentView, m.MarkerView)
@@ -191,6 +192,8 @@ def test_hostile_payloads(payload: bytes) -> None:
 
 
 def test_too_many_items_is_refused() -> None:
-    payload = msgpack.packb([m.SCHEMA_VERSION, m.Observation.TAG, [[], None], [], list(range(100_001))])
+    payload = msgpack.packb(
+        [m.SCHEMA_VERSION, m.Observation.TAG, [[], None], [], list(range(100_001))]
+    )
     with pytest.raises(DecodeError, match="more than"):
         codec.decode(payload)

@@ -7,6 +7,7 @@ import random
 
 import numpy as np
 import pytest
+
 from circumnav.protocol.faults import Fault, FaultyTransport
 from circumnav.protocol.memory_transport import MemoryNetwork
 

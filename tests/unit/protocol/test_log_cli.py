@@ -6,13 +6,14 @@ import json
 from pathlib import Path
 
 import pytest
+from typer.testing import CliRunner
+
 from circumnav.deploy.log_cli import app
 from circumnav.protocol import codec, keys
 from circumnav.protocol import messages as m
 from circumnav.protocol.errors import UserError
 from circumnav.protocol.faults import Fault
 from circumnav.protocol.recording import Recorder
-from typer.testing import CliRunner
 
 RUN = "r"
 

@@ -6,6 +6,7 @@ import asyncio
 import logging
 
 import pytest
+
 from circumnav.protocol.memory_transport import MemoryNetwork, key_matches
 
 

@@ -6,11 +6,12 @@ from pathlib import Path
 
 import msgpack
 import pytest
+from mcap.reader import make_reader
+
 from circumnav.protocol import codec, keys
 from circumnav.protocol import messages as m
 from circumnav.protocol.errors import UserError
 from circumnav.protocol.recording import Record, Recorder, read_metadata, read_recording
-from mcap.reader import make_reader
 
 RUN = "t1"
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+
 from circumnav.protocol.errors import UserError
 from circumnav.protocol.transport import TransportConfig
 from circumnav.protocol.zenoh_config import build_zenoh_config, check_endpoint

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 from collections import Counter
 
+from hypothesis import given
+from hypothesis import strategies as st
+
 from circumnav.agents.strategies.assignment import (
     distribute,
     select_targets,
     split_evenly,
     team_of,
 )
-from hypothesis import given
-from hypothesis import strategies as st
 
 teams = st.lists(st.integers(0, 1000), min_size=1, max_size=30, unique=True)
 targets = st.lists(st.integers(0, 1000), min_size=1, max_size=30, unique=True)

@@ -5,8 +5,9 @@ from __future__ import annotations
 import random
 
 import pytest
-from circumnav.agents.strategies.distinguishable import distinguishable
 from graph_world import Exploration, GraphWorld, RunResult, random_world, run_world
+
+from circumnav.agents.strategies.distinguishable import distinguishable
 
 
 def fig2_world() -> GraphWorld:

@@ -5,8 +5,9 @@ from __future__ import annotations
 import random
 
 import pytest
-from circumnav.agents.strategies.indistinguishable import indistinguishable
 from graph_world import GraphWorld, RunResult, random_world, run_world
+
+from circumnav.agents.strategies.indistinguishable import indistinguishable
 
 
 def assert_sound(result: RunResult, world: GraphWorld) -> None:

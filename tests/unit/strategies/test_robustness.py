@@ -6,12 +6,13 @@ import random
 from typing import Any
 
 import pytest
+from graph_world import random_world, run_world
+
 from circumnav.agents.robot import Robot
 from circumnav.agents.strategies import share
 from circumnav.agents.strategies.distinguishable import distinguishable
 from circumnav.agents.strategies.indistinguishable import indistinguishable
 from circumnav.agents.strategies.registry import StrategyConfig
-from graph_world import random_world, run_world
 
 JUNK: list[Any] = [
     None,

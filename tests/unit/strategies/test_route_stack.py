@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from circumnav.agents.strategies.route import ROOT, Follow, Node, Travel, hops, plan
-from circumnav.agents.strategies.stack import Stack
 from hypothesis import given
 from hypothesis import strategies as st
+
+from circumnav.agents.strategies.route import ROOT, Follow, Node, Travel, hops, plan
+from circumnav.agents.strategies.stack import Stack
 
 
 def tree() -> Stack:

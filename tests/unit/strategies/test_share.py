@@ -5,11 +5,12 @@ from __future__ import annotations
 from typing import Any
 
 import msgpack
+from hypothesis import given
+from hypothesis import strategies as st
+
 from circumnav.agents.strategies import share
 from circumnav.agents.strategies.route import ROOT, Node
 from circumnav.agents.strategies.stack import Stack
-from hypothesis import given
-from hypothesis import strategies as st
 
 
 def stack() -> Stack:

@@ -60,7 +60,9 @@ class Collect:
     def __init__(self) -> None:
         self.by_robot: dict[str, list[tuple[float, bytes]]] = {}
 
-    def record(self, kind: str, key: str, payload: bytes, vtime: float, wall: float | None = None) -> None:
+    def record(
+        self, kind: str, key: str, payload: bytes, vtime: float, wall: float | None = None
+    ) -> None:
         if kind in ("rx", "tx"):
             self.by_robot.setdefault(key, []).append((vtime, payload))
 
@@ -102,7 +104,9 @@ def test_replies_carry_no_coordinates_or_vertex_ids() -> None:
     # Coordinates far from every small integer, many vertices: any leak would be visible.
     base = lattice(3, gap=2.5)
     world = Map(
-        obstacles=tuple(tuple((x * 7.31 + 1000.5, y * 7.31 + 2000.25) for x, y in o) for o in base.obstacles)
+        obstacles=tuple(
+            tuple((x * 7.31 + 1000.5, y * 7.31 + 2000.25) for x, y in o) for o in base.obstacles
+        )
     )
     coords = {c for o in world.obstacles for p in o for c in p}
     c = Collect()

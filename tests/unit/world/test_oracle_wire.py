@@ -34,7 +34,9 @@ class Driver:
         self.seq = dict.fromkeys(range(robots), -1)
 
     def raw(self, rid: int, payload: bytes, key_robot: int | None = None) -> None:
-        self.oracle.on_command(keys.robot_cmd(RUN, rid if key_robot is None else key_robot), payload)
+        self.oracle.on_command(
+            keys.robot_cmd(RUN, rid if key_robot is None else key_robot), payload
+        )
 
     def cmd(self, rid: int, action: m.Action, seq: int | None = None) -> bytes:
         if seq is None:

@@ -1,0 +1,364 @@
+"""End-to-end runs through the distributed path: real processes over real Zenoh on loopback.
+
+Each test starts the oracle and agent processes exactly as ``circumnav run`` (or a user on two
+hosts) would, and checks what they leave in the run folder.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import msgpack
+import pytest
+
+from circumnav.protocol import codec
+from circumnav.protocol import messages as m
+from circumnav.protocol.recording import read_recording
+
+pytestmark = pytest.mark.integration
+
+CLI = [sys.executable, "-m", "circumnav.deploy.cli"]
+
+
+def run_cli(*args: str, timeout: float = 240) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([*CLI, *args], capture_output=True, text=True, timeout=timeout)
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def wire_trace(run_dir: Path) -> list[tuple[str, float, str, bytes]]:
+    """(kind, virtual time, key without the run id, payload) of applied commands and replies."""
+    out = []
+    for r in read_recording(run_dir / "recording.mcap"):
+        if r.kind in ("rx", "tx"):
+            key = "/".join(r.key.split("/")[2:])  # drop "circumnav/<run>"
+            out.append((r.kind, r.vtime, key, r.payload))
+    return out
+
+
+def test_run_leaves_metrics_recording_and_picture(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    res = run_cli(
+        "run",
+        "--generate",
+        "grid",
+        "--obstacles",
+        "9",
+        "--robots",
+        "4",
+        "--strategy",
+        "distinguishable",
+        "--robots-per-process",
+        "2",
+        "--seed",
+        "3",
+        "--out",
+        str(out),
+        "--quiet",
+    )
+    assert res.returncode == 0, res.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    for key in (
+        "complete",
+        "obstacles",
+        "obstacles_circumnavigated",
+        "coverage",
+        "cumulative_distance",
+        "robot_distance",
+        "execution_time",
+        "time_all_obstacles_circumnavigated",
+        "bitangents",
+        "bitangents_traveled",
+        "messages",
+        "collisions",
+        "wall_seconds",
+        "seed",
+        "robots",
+        "strategy",
+        "backtrack",
+        "lower_bounds",
+        "distance_ratio",
+    ):
+        assert key in metrics, key
+    assert metrics["complete"] is True
+    assert metrics["obstacles_circumnavigated"] == metrics["obstacles"] == 9
+    assert metrics["coverage"] == pytest.approx(1.0, abs=1e-6)
+    assert len(metrics["robot_distance"]) == 4
+    assert metrics["cumulative_distance"] >= metrics["lower_bounds"]["perimeters"] - 1e-9
+    assert set(metrics["messages"]) >= {"sent", "delivered", "dropped"}
+    assert (out / "final.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    trace = wire_trace(out)
+    assert sum(1 for k, *_ in trace if k == "rx") == metrics["actions"]
+    # log dump prints the recording as JSON lines
+    dump = run_cli("log", "dump", str(out / "recording.mcap"), "--kind", "rx")
+    assert dump.returncode == 0, dump.stderr
+    lines = [json.loads(x) for x in dump.stdout.splitlines()]
+    assert len(lines) == metrics["actions"] and lines[0]["message"]["type"] == "Command"
+
+
+def test_same_seed_gives_an_identical_recording(tmp_path: Path) -> None:
+    traces = []
+    for i in range(2):
+        out = tmp_path / f"r{i}"
+        res = run_cli(
+            "run",
+            "--generate",
+            "random",
+            "--obstacles",
+            "8",
+            "--robots",
+            "5",
+            "--strategy",
+            "indistinguishable",
+            "--robots-per-process",
+            str(2 + i),
+            "--seed",
+            "11",
+            "--out",
+            str(out),
+            "--quiet",
+        )
+        assert res.returncode == 0, res.stderr
+        traces.append(wire_trace(out))
+    assert len(traces[0]) > 50
+    assert traces[0] == traces[1]
+
+
+def test_observations_on_the_wire_carry_no_coordinates(tmp_path: Path) -> None:
+    from circumnav.world.maps.generators import generate
+    from circumnav.world.maps.io import map_to_dict
+
+    # The world map moved to coordinates no length or angle can equal by accident.
+    d = map_to_dict(generate("world", seed=2))
+    d["obstacles"] = [
+        [[x * 1.0137 + 1234.567, y * 1.0137 - 4321.123] for x, y in o] for o in d["obstacles"]
+    ]
+    map_file = tmp_path / "world.json"
+    map_file.write_text(json.dumps(d))
+    out = tmp_path / "run"
+    res = run_cli(
+        "run",
+        "--map",
+        str(map_file),
+        "--robots",
+        "3",
+        "--strategy",
+        "distinguishable",
+        "--seed",
+        "2",
+        "--out",
+        str(out),
+        "--quiet",
+    )
+    assert res.returncode == 0, res.stderr
+    world = json.loads((out / "map.json").read_text())
+    coords = {c for o in world["obstacles"] for p in o for c in p}
+    n_obstacles = len(world["obstacles"])
+    seen = 0
+    for kind, _, _key, payload in wire_trace(out):
+        if kind != "tx":
+            continue
+        reply = codec.decode(payload, m.Reply)
+        obs = reply.result
+        if not isinstance(obs, m.Observation):
+            continue
+        seen += 1
+        n = len(obs.bitangents)
+        assert all(b.rank == i and b.angle not in coords for i, b in enumerate(obs.bitangents))
+        assert all(b.colour is not None and 0 <= b.colour <= n_obstacles for b in obs.bitangents)
+        assert obs.arrival_rank is None or 0 <= obs.arrival_rank < n
+        assert all(0 <= r < 3 for r in obs.robots)
+        assert obs.traveled not in coords
+    assert seen > 10
+
+
+def _start(args: list[str], log: Path) -> subprocess.Popen[bytes]:
+    with log.open("wb") as f:  # the child keeps its own copy of the descriptor
+        return subprocess.Popen([*CLI, *args], stdout=f, stderr=subprocess.STDOUT)
+
+
+def test_oracle_survives_garbage_on_its_keys(tmp_path: Path) -> None:
+    import zenoh
+
+    port = free_port()
+    ep = f"tcp/127.0.0.1:{port}"
+    out = tmp_path / "run"
+    oracle = _start(
+        [
+            "oracle",
+            "--generate",
+            "grid",
+            "--obstacles",
+            "4",
+            "--robots",
+            "2",
+            "--strategy",
+            "distinguishable",
+            "--listen",
+            ep,
+            "--run-id",
+            "g1",
+            "--out",
+            str(out),
+        ],
+        tmp_path / "oracle.log",
+    )
+    try:
+        conf = zenoh.Config()
+        conf.insert_json5("mode", '"peer"')
+        conf.insert_json5("connect/endpoints", f'["{ep}"]')
+        conf.insert_json5("scouting/multicast/enabled", "false")
+        deadline = time.time() + 20
+        session = None
+        while session is None and time.time() < deadline:
+            try:
+                session = zenoh.open(conf)
+            except Exception:
+                time.sleep(0.2)
+        assert session is not None
+        time.sleep(1.0)
+        junk = [
+            b"",
+            b"\xff\xfe",
+            msgpack.packb([1, 40, 0, 0, [3, -5]]),
+            msgpack.packb([9, 9, 9]),
+            msgpack.packb([1, 40, 1, 0, [1]]),
+            os.urandom(3000),
+        ]
+        for key in (
+            "circumnav/g1/robot/0/cmd",
+            "circumnav/g1/robot/1/cmd",
+            "circumnav/g1/robot/77/cmd",
+        ):
+            for payload in junk:
+                session.put(key, payload)
+        time.sleep(0.5)
+        agents = _start(
+            [
+                "agents",
+                "--ids",
+                "0-1",
+                "--connect",
+                ep,
+                "--run-id",
+                "g1",
+                "--strategy",
+                "distinguishable",
+            ],
+            tmp_path / "agents.log",
+        )
+        # More garbage while the run goes on.
+        for _ in range(20):
+            for payload in junk:
+                session.put("circumnav/g1/robot/0/cmd", payload)
+            time.sleep(0.01)
+        assert oracle.wait(timeout=120) == 0
+        assert agents.wait(timeout=30) == 0
+        session.close()
+    finally:
+        for p in (oracle,):
+            if p.poll() is None:
+                p.kill()
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["wire"]["bad"] >= len(junk)
+    assert metrics["complete"] is True
+
+
+def test_a_killed_agent_process_does_not_hang_the_run(tmp_path: Path) -> None:
+    port = free_port()
+    ep = f"tcp/127.0.0.1:{port}"
+    out = tmp_path / "run"
+    oracle = _start(
+        [
+            "oracle",
+            "--generate",
+            "grid",
+            "--obstacles",
+            "16",
+            "--robots",
+            "6",
+            "--strategy",
+            "distinguishable",
+            "--listen",
+            ep,
+            "--run-id",
+            "k1",
+            "--out",
+            str(out),
+            "--clock",
+            "realtime",
+            "--realtime-scale",
+            "20",
+        ],
+        tmp_path / "oracle.log",
+    )
+    time.sleep(1.5)
+    common = [
+        "--connect",
+        ep,
+        "--run-id",
+        "k1",
+        "--strategy",
+        "distinguishable",
+        "--wait-timeout",
+        "60",
+    ]
+    survivors = _start(["agents", "--ids", "0-2", *common], tmp_path / "a0.log")
+    victims = _start(["agents", "--ids", "3-5", *common], tmp_path / "a1.log")
+    try:
+        time.sleep(2.5)
+        assert oracle.poll() is None, "the run ended before the kill"
+        victims.send_signal(signal.SIGKILL)
+        assert oracle.wait(timeout=180) == 0
+        survivors.wait(timeout=30)
+    finally:
+        for p in (oracle, survivors, victims):
+            if p.poll() is None:
+                p.kill()
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["robots_crashed"] == [3, 4, 5]
+    assert metrics["robots_finished"] == 3
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["run", "--robots", "0"], "--robots"),
+        (["run", "--generate", "nosuchkind", "--quiet"], "nosuchkind"),
+        (["run", "--strategy", "nosuch", "--quiet"], "nosuch"),
+        (["run", "--clock", "sundial", "--quiet"], "clock"),
+        (["agents", "--ids", "x-y"], "--ids"),
+    ],
+)
+def test_bad_command_lines_get_one_line_and_status_2(args: list[str], needle: str) -> None:
+    res = run_cli(*args, timeout=60)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], res.stderr
+    assert "Traceback" not in res.stderr
+
+
+def test_bad_scenario_file(tmp_path: Path) -> None:
+    bad = tmp_path / "s.yaml"
+    for text, needle in [
+        ("robots: [1, 2\n", "YAML"),
+        ("robots: -3\n", "robots"),
+        ("speeed: 2\n", "speeed"),
+        ("map: nowhere.json\n", "nowhere.json"),
+    ]:
+        bad.write_text(text)
+        res = run_cli("run", str(bad), "--quiet", timeout=60)
+        assert res.returncode == 2, (text, res.stderr)
+        lines = res.stderr.strip().splitlines()
+        assert len(lines) == 1 and needle in lines[0], res.stderr
