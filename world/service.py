@@ -101,6 +101,7 @@ async def serve(
     last_status = 0.0
     status_key = keys.oracle_status(run)
     progress_mark = (-1, 0.0)
+    nudge_after = options.nudge_after
     try:
         while not oracle.done:
             delay = options.status_period
@@ -127,12 +128,17 @@ async def serve(
                     options.wall_limit,
                 )
                 break
-            replies = oracle.stats.replies
-            if replies != progress_mark[0]:
-                progress_mark = (replies, now)
-            elif now - progress_mark[1] > options.nudge_after:
+            # Progress is any message in either direction. Only a wire that has been silent for
+            # a while suggests a lost reply; re-sending then (with back-off) unblocks the
+            # barrier, while re-sending to robots that are merely busy would only add load.
+            traffic = oracle.stats.received + oracle.stats.replies
+            if traffic != progress_mark[0]:
+                progress_mark = (traffic, now)
+                nudge_after = options.nudge_after
+            elif now - progress_mark[1] > nudge_after:
                 oracle.resend_overdue()
-                progress_mark = (replies, now)
+                progress_mark = (traffic, now)
+                nudge_after = min(nudge_after * 2, 5.0)
             if now - last_status >= options.status_period:
                 last_status = now
                 status = _status(session)
