@@ -101,7 +101,7 @@ def _decoder_for(tp: Any, meta: typing.Mapping[str, Any]) -> _Decoder:
 
         return dec_tuple
     if dataclasses.is_dataclass(tp):
-        return _message_union_decoder((tp,))
+        return _message_union_decoder((tp,))  # type: ignore[arg-type]
     check = _range_check(meta)
     if tp is bool:
 

@@ -57,4 +57,4 @@ def releasable(
     reach = times[:, None] + dist[np.ix_(vertices, vertices)]
     earlier = times[:, None] < times[None, :]
     blocked = (earlier & (reach <= times[None, :])).any(axis=0)
-    return ~blocked
+    return np.asarray(~blocked, dtype=np.bool_)

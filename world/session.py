@@ -158,4 +158,4 @@ def _coverage_tracker(env: Environment, sensor_range: float | None) -> Any:
     except ImportError:
         log.warning("coverage is not available: circumnav.world.geometry.coverage is missing")
         return None
-    return CoverageTracker(env, sensor_range=sensor_range)
+    return CoverageTracker(env, sensor_range=sensor_range)  # type: ignore[arg-type]

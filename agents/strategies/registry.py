@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 from circumnav.agents.robot import Robot
 from circumnav.protocol.errors import UserError
@@ -38,10 +38,13 @@ _BUILTIN_MODULES = (
 )
 
 
-def register_strategy(name: str) -> Callable[[Strategy], Strategy]:
-    """Decorator: make ``fn`` available as ``--strategy name``."""
+F = TypeVar("F", bound=Callable[..., Awaitable[None]])
 
-    def deco(fn: Strategy) -> Strategy:
+
+def register_strategy(name: str) -> Callable[[F], F]:
+    """Decorator: make ``fn`` available as ``--strategy name`` (its signature is kept)."""
+
+    def deco(fn: F) -> F:
         STRATEGIES[name] = fn
         return fn
 
