@@ -25,10 +25,11 @@ app = typer.Typer(
 def _attach() -> None:
     # Imported here so that `circumnav --help` stays cheap and a broken optional part
     # cannot stop the others from loading.
-    from circumnav.deploy import map_cli, run_cli
+    from circumnav.deploy import map_cli, run_cli, sweep_cli
 
     app.add_typer(map_cli.app, name="map")
     run_cli.register(app)
+    sweep_cli.register(app)
     try:
         from circumnav.deploy import log_cli
     except ImportError:  # pragma: no cover - only while the recording module is being written
