@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -17,6 +18,8 @@ from circumnav.agents.robot import Robot
 from circumnav.agents.runtime import run_robot
 from circumnav.agents.strategies import StrategyConfig, get_strategy
 from circumnav.protocol import keys
+from circumnav.protocol.envelope import Batcher, decode_envelope
+from circumnav.protocol.errors import DecodeError
 from circumnav.protocol.transport import Transport, TransportConfig, open_transport
 
 log = logging.getLogger(__name__)
@@ -57,8 +60,13 @@ async def host_robots(
     transport: Transport | None = None,
     oracle_timeout: float = 60.0,
     retransmit: float = 1.0,
+    batch: bool = True,
 ) -> HostResult:
-    """Run the robots ``ids`` with ``strategy`` until each has finished."""
+    """Run the robots ``ids`` with ``strategy`` until each has finished.
+
+    With ``batch`` the robots' commands travel in envelopes, one per loop turn
+    (:mod:`circumnav.protocol.envelope`); each robot still has its own keys inside them.
+    """
     fn = get_strategy(strategy)
     keys.check_run_id(run)
     own = transport is None
@@ -71,11 +79,19 @@ async def host_robots(
     links: dict[int, ReliableLink] = {}
     try:
         await wait_for_oracle(tr, run, oracle_timeout)
+        batcher = None
+        if batch:
+            inbox = keys.host_inbox(run, f"{os.getpid()}-{min(ids)}")
+            batcher = Batcher(tr.put, inbox)
+            subs.append(tr.subscribe(inbox, lambda _k, p: _on_envelope(p, links)))
+        oracle_inbox = keys.oracle_inbox(run)
         for rid in ids:
             cmd_key = keys.robot_cmd(run, rid)
-            link = ReliableLink(
-                rid, (lambda k: lambda p: tr.put(k, p))(cmd_key), retransmit=retransmit
-            )
+            if batcher is not None:
+                put = (lambda k, b: lambda p: b.add(oracle_inbox, k, p))(cmd_key, batcher)
+            else:
+                put = (lambda k: lambda p: tr.put(k, p))(cmd_key)
+            link = ReliableLink(rid, put, retransmit=retransmit)
             links[rid] = link
             subs.append(
                 tr.subscribe(
@@ -103,3 +119,17 @@ async def host_robots(
             t.undeclare()
         if own:
             await tr.close()
+
+
+def _on_envelope(payload: bytes, links: dict[int, ReliableLink]) -> None:
+    """Hand each reply in an envelope from the oracle to its robot's link."""
+    try:
+        _, pairs = decode_envelope(payload)
+    except DecodeError as exc:
+        log.warning("agents: dropped a bad envelope: %s", exc)
+        return
+    for key, reply in pairs:
+        rid = keys.robot_of_key(key)
+        link = links.get(rid) if rid is not None else None
+        if link is not None and key.endswith("/obs"):
+            link.on_reply(reply)

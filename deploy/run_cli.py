@@ -208,6 +208,10 @@ def register(app: typer.Typer) -> None:
         oracle_timeout: Annotated[
             float, typer.Option("--oracle-timeout", help="Wall s to wait for the oracle.")
         ] = 60.0,
+        no_batch: Annotated[
+            bool,
+            typer.Option("--no-batch", help="One Zenoh message per command (per-robot ACLs)."),
+        ] = False,
         verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
     ) -> None:
         """Host robots in this process; they find the oracle through Zenoh."""
@@ -225,6 +229,7 @@ def register(app: typer.Typer) -> None:
             backtrack=backtrack,
             wait_timeout=wait_timeout,
             oracle_timeout=oracle_timeout,
+            batch=not no_batch,
         )
 
 

@@ -86,6 +86,7 @@ def host_agents(
     backtrack: int,
     wait_timeout: float | None,
     oracle_timeout: float,
+    batch: bool = True,
 ) -> None:
     """Run an agent process hosting the robots ``ids_text``."""
     from circumnav.agents.host import host_robots
@@ -107,6 +108,7 @@ def host_agents(
                 config=config,
                 transport_cfg=cfg,
                 oracle_timeout=oracle_timeout,
+                batch=batch,
             )
         )
     except TimeoutError:

@@ -73,3 +73,42 @@ def robot_of_key(key: str) -> int | None:
                 return int(token)
             return None
     return None
+
+
+def oracle_inbox(run: str) -> str:
+    """Key agent processes send their envelopes of commands to (see ``protocol.envelope``)."""
+    return f"{ROOT}/{run}/oracle/inbox"
+
+
+def host_inbox(run: str, host: str) -> str:
+    """Key the oracle sends one agent process's envelopes of replies to."""
+    return f"{ROOT}/{run}/host/{host}/inbox"
+
+
+_HOST_TOKEN = re.compile(r"^[A-Za-z0-9_.-]{1,64}$")
+
+
+def is_host_inbox(run: str, key: str) -> bool:
+    """True if ``key`` is a well-formed :func:`host_inbox` key of this run (a reply address the
+    oracle may send to; anything else in an envelope's ``reply_to`` is refused)."""
+    prefix = f"{ROOT}/{run}/host/"
+    if not key.startswith(prefix) or not key.endswith("/inbox"):
+        return False
+    return bool(_HOST_TOKEN.match(key[len(prefix) : -len("/inbox")]))
+
+
+def robot_faults(run: str, robot: int) -> str:
+    """Recording key of the faults injected on one robot (its radio messages, its crash)."""
+    return f"{ROOT}/{run}/robot/{robot}/fault"
+
+
+def fault_report(run: str, source: str) -> str:
+    """Key a process reports the faults it injected on (agents, the launcher) to the oracle."""
+    if not _RUN_ID.match(source):
+        raise ValueError(f"fault report source {source!r} is not a key chunk")
+    return f"{ROOT}/{run}/faults/{source}"
+
+
+def all_fault_reports(run: str) -> str:
+    """Key expression matching every fault report of a run."""
+    return f"{ROOT}/{run}/faults/*"

@@ -17,11 +17,14 @@ import logging
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
+
+import msgpack
 
 from circumnav.protocol import codec, keys
 from circumnav.protocol import messages as m
 from circumnav.protocol.errors import DecodeError
+from circumnav.protocol.faults import Fault
 from circumnav.world.clock import Clock, VirtualClock
 from circumnav.world.core import WorldCore
 from circumnav.world.robots import Phase
@@ -74,6 +77,14 @@ class Oracle:
         self.wall_started = wall()
         if hasattr(clock, "on_apply"):
             clock.on_apply = self._record_applied  # type: ignore[attr-defined]
+        core.on_fault = self._record_fault
+        #: Link faults injected on replies (here) and on commands (reported by the agents), and
+        #: agent processes killed on purpose (reported by the launcher).
+        self.link_faults: dict[str, dict[str, int]] = {
+            "replies": {"drop": 0, "duplicate": 0},
+            "commands": {"drop": 0, "duplicate": 0},
+        }
+        self.killed: list[dict[str, Any]] = []
 
     # ------------------------------------------------------------------ input
 
@@ -122,6 +133,10 @@ class Oracle:
         if not isinstance(self.clock, VirtualClock):
             self._record_applied(rid)
         self.pump()
+
+    def bad_payload(self, key: str, payload: bytes, why: str) -> None:
+        """Count, log and record a payload that could not be accepted (e.g. a bad envelope)."""
+        self._bad(key, payload, why)
 
     def _bad(self, key: str, payload: bytes, why: str) -> None:
         self.stats.bad += 1
@@ -210,10 +225,61 @@ class Oracle:
                 self._send(reply.robot, payload)
             if not isinstance(clock, VirtualClock):
                 break
-        if isinstance(clock, VirtualClock) and clock.stalled():
+        if clock.stalled():
             if not self.stalled:
                 log.warning("oracle: every live robot waits forever; the run is stalled")
             self.stalled = True
+
+    # ------------------------------------------------------------------ faults
+
+    def _record_fault(self, robot: int, record: dict[str, Any], vtime: float) -> None:
+        payload = msgpack.packb(record, use_bin_type=True)
+        self._rec("fault", keys.robot_faults(self.run_id, robot), payload, vtime)
+
+    def on_link_fault(self, fault: Fault) -> None:
+        """The oracle's own transport dropped or duplicated one of its replies on purpose."""
+        self.link_faults["replies"][fault.kind] += 1
+        rid = keys.robot_of_key(fault.key)
+        robot = self.core.robots.get(rid) if rid is not None else None
+        vtime = robot.local_time if robot is not None else self.clock.now()
+        self._rec("fault", fault.key, fault.to_payload(), vtime)
+
+    def on_fault_report(self, key: str, payload: bytes) -> None:
+        """Another process reports a fault it injected: a command its transport dropped or
+        duplicated (``{"fault", "index", "payload", "robot"}``), or an agent process killed
+        (``{"fault": "kill", "robots": [...]}``), whose robots are then taken out at once.
+        Never raises."""
+        try:
+            report = msgpack.unpackb(payload, raw=False)
+            kind = report["fault"]
+            if kind == "kill":
+                robots = [int(r) for r in report["robots"]]
+                self.killed.append({"process": int(report["process"]), "robots": robots})
+                self._rec("fault", key, payload, self.clock.now())
+                for rid in robots:
+                    self.robot_lost(rid)
+                return
+            rid = int(report["robot"])
+            if kind not in ("drop", "duplicate") or rid not in self.core.robots:
+                raise ValueError(f"unknown fault report {kind!r} for robot {rid}")
+        except Exception as exc:
+            self._bad(key, payload, f"bad fault report: {exc}")
+            return
+        self.link_faults["commands"][kind] += 1
+        robot = self.core.robots[rid]
+        self._rec("fault", keys.robot_cmd(self.run_id, rid), payload, robot.local_time)
+
+    def fault_counts(self) -> dict[str, Any]:
+        """The ``faults`` section of ``metrics.json`` (without the plan)."""
+        core = self.core
+        out: dict[str, Any] = {
+            "link": {k: dict(v) for k, v in self.link_faults.items()},
+            "killed_processes": list(self.killed),
+            "crashed": [{"robot": r, "at": t} for r, t in core.crashed_on_schedule],
+        }
+        if core.radio_faults is not None:
+            out["radio"] = core.radio_faults.as_dict()
+        return out
 
     def _rec(self, kind: str, key: str, payload: bytes, vtime: float) -> None:
         if self._recorder is not None:

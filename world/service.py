@@ -21,6 +21,8 @@ from typing import Any
 
 from circumnav.protocol import codec, keys
 from circumnav.protocol import messages as m
+from circumnav.protocol.envelope import Batcher, decode_envelope
+from circumnav.protocol.errors import DecodeError
 from circumnav.protocol.recording import Recorder
 from circumnav.protocol.transport import Transport, TransportConfig, open_transport
 from circumnav.world.clock import RealtimeClock
@@ -71,9 +73,19 @@ async def serve(
     )
     run = settings.run_id
     keys.check_run_id(run)
-    session = WorldSession(
-        map_, settings, send=lambda rid, p: tr.put(keys.robot_obs(run, rid), p), recorder=recorder
-    )
+    # Replies go back in envelopes to the agent process a robot's commands came from (learned
+    # from the envelopes), or on the robot's own key if it sent its commands alone.
+    routes: dict[int, str] = {}
+    batcher = Batcher(tr.put, keys.oracle_inbox(run))
+
+    def send(rid: int, payload: bytes) -> None:
+        dest = routes.get(rid)
+        if dest is None:
+            tr.put(keys.robot_obs(run, rid), payload)
+        else:
+            batcher.add(dest, keys.robot_obs(run, rid), payload)
+
+    session = WorldSession(map_, settings, send=send, recorder=recorder)
     oracle = session.oracle
     wake = asyncio.Event()
 
@@ -81,6 +93,21 @@ async def serve(
         oracle.on_command(key, payload)
         if oracle.done or isinstance(session.clock, RealtimeClock):
             wake.set()
+
+    def on_envelope(key: str, payload: bytes) -> None:
+        try:
+            reply_to, pairs = decode_envelope(payload)
+        except DecodeError as exc:
+            oracle.bad_payload(key, payload, str(exc))
+            return
+        if not keys.is_host_inbox(run, reply_to):
+            oracle.bad_payload(key, payload, f"reply address {reply_to!r} is not a host inbox")
+            return
+        for inner_key, inner in pairs:
+            rid = keys.robot_of_key(inner_key)
+            if rid is not None and rid in session.core.robots and inner_key.endswith("/cmd"):
+                routes[rid] = reply_to
+            on_cmd(inner_key, inner)
 
     def on_alive(key: str, alive: bool) -> None:
         rid = keys.robot_of_key(key)
@@ -92,6 +119,7 @@ async def serve(
 
     subs = [
         tr.subscribe(keys.all_robot_cmds(run), on_cmd),
+        tr.subscribe(keys.oracle_inbox(run), on_envelope),
         tr.watch_liveliness(keys.all_robots_alive(run), on_alive, history=True),
     ]
     token = tr.declare_token(keys.oracle_alive(run))

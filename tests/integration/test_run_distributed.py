@@ -240,9 +240,15 @@ def test_oracle_survives_garbage_on_its_keys(tmp_path: Path) -> None:
             "circumnav/g1/robot/0/cmd",
             "circumnav/g1/robot/1/cmd",
             "circumnav/g1/robot/77/cmd",
+            "circumnav/g1/oracle/inbox",
         ):
             for payload in junk:
                 session.put(key, payload)
+        # An envelope whose reply address would make the oracle publish on a robot's own key.
+        forged = msgpack.packb(
+            [1, "circumnav/g1/robot/1/obs", [["circumnav/g1/robot/0/cmd", b"x"]]]
+        )
+        session.put("circumnav/g1/oracle/inbox", forged)
         time.sleep(0.5)
         agents = _start(
             [
@@ -271,7 +277,7 @@ def test_oracle_survives_garbage_on_its_keys(tmp_path: Path) -> None:
             if p.poll() is None:
                 p.kill()
     metrics = json.loads((out / "metrics.json").read_text())
-    assert metrics["wire"]["bad"] >= len(junk)
+    assert metrics["wire"]["bad"] >= 2 * len(junk) + 1
     assert metrics["complete"] is True
 
 

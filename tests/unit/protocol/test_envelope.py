@@ -1,0 +1,83 @@
+"""Envelopes: round trips, hostile input, one envelope per destination per loop turn."""
+
+from __future__ import annotations
+
+import asyncio
+
+import msgpack
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from circumnav.protocol import keys
+from circumnav.protocol.envelope import MAX_PAIRS, Batcher, decode_envelope, encode_envelope
+from circumnav.protocol.errors import DecodeError
+
+pairs_st = st.lists(st.tuples(st.text(max_size=30), st.binary(max_size=50)), max_size=20)
+
+
+@given(st.text(max_size=40), pairs_st)
+def test_round_trip(reply_to: str, pairs: list[tuple[str, bytes]]) -> None:
+    assert decode_envelope(encode_envelope(reply_to, pairs)) == (reply_to, pairs)
+
+
+@given(st.binary(max_size=300))
+def test_garbage_is_a_decode_error(payload: bytes) -> None:
+    try:
+        decode_envelope(payload)
+    except DecodeError:
+        pass
+
+
+@pytest.mark.parametrize(
+    "obj",
+    [
+        [2, "x", []],
+        [1, 5, []],
+        [1, "x", [["k"]]],
+        [1, "x", [["k", "not bytes"]]],
+        [1, "x", [[b"k", b"v"]]],
+        [1, "x", [["k", b"v"]] * (MAX_PAIRS + 1)],
+        {"a": 1},
+    ],
+)
+def test_malformed_envelopes_are_refused(obj: object) -> None:
+    with pytest.raises(DecodeError):
+        decode_envelope(msgpack.packb(obj, use_bin_type=True))
+
+
+async def test_one_envelope_per_destination_per_turn() -> None:
+    sent: list[tuple[str, bytes]] = []
+    b = Batcher(lambda d, p: sent.append((d, p)), "me")
+    for i in range(10):
+        b.add("A", f"k{i}", b"x")
+    b.add("B", "kb", b"y")
+    assert sent == []  # nothing before the loop turns
+    await asyncio.sleep(0)
+    assert [d for d, _ in sent] == ["A", "B"]
+    assert decode_envelope(sent[0][1]) == ("me", [(f"k{i}", b"x") for i in range(10)])
+    b.add("A", "again", b"z")
+    await asyncio.sleep(0)
+    assert len(sent) == 3 and b.envelopes == 3 and b.messages == 12
+
+
+async def test_big_turns_are_split() -> None:
+    sent: list[bytes] = []
+    b = Batcher(lambda d, p: sent.append(p), "me")
+    for i in range(MAX_PAIRS + 5):
+        b.add("A", "k", bytes([i % 256]))
+    await asyncio.sleep(0)
+    sizes = [len(decode_envelope(p)[1]) for p in sent]
+    assert sizes == [MAX_PAIRS, 5]
+
+
+def test_only_host_inboxes_are_reply_addresses() -> None:
+    assert keys.is_host_inbox("r1", keys.host_inbox("r1", "123-0"))
+    for bad in [
+        keys.host_inbox("r2", "123-0"),
+        keys.robot_obs("r1", 3),
+        "circumnav/r1/host/a/b/inbox",
+        "circumnav/r1/host//inbox",
+        "circumnav/r1/host/*/inbox",
+    ]:
+        assert not keys.is_host_inbox("r1", bad), bad
