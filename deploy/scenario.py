@@ -11,6 +11,7 @@ Example::
     realtime_scale: 1.0
     robots_per_process: 50
     out: runs/grid36
+    faults: {radio_loss: 0.05, crash: [3@40]}   # see circumnav.deploy.faults
 
 Command-line flags override the file. Every problem is a :class:`ScenarioError` naming the file
 and the key.
@@ -116,6 +117,10 @@ def check(s: Scenario, *, source: str) -> Scenario:
         raise ScenarioError(f"{source}: clock must be 'virtual' or 'realtime', got {s.clock!r}")
     if not isinstance(s.strategy, str) or not s.strategy:
         raise ScenarioError(f"{source}: strategy must be a name, got {s.strategy!r}")
+    if s.faults is not None:
+        from circumnav.deploy.faults import parse_fault_plan
+
+        parse_fault_plan(s.faults, f"{source}: faults")
     return s
 
 

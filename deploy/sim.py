@@ -17,6 +17,7 @@ from circumnav.agents.runtime import run_robot
 from circumnav.agents.strategies import Strategy, StrategyConfig, get_strategy
 from circumnav.protocol import keys
 from circumnav.world.clock import VirtualClock
+from circumnav.world.faults import FaultPlan
 from circumnav.world.session import RunSettings, WorldSession
 
 
@@ -38,9 +39,12 @@ def simulate(
     clock: str = "virtual",
     lookahead: float | None = None,
     run_id: str = "sim",
+    faults: FaultPlan | None = None,
 ) -> dict[str, Any]:
     """Run ``strategy`` (a name or a coroutine function) with ``robots`` robots on ``map_`` in
-    this process; return the metrics. ``lookahead`` overrides the virtual clock's (tests)."""
+    this process; return the metrics. ``lookahead`` overrides the virtual clock's (tests).
+    ``faults``: the radio faults and crashes of a fault plan (link faults and killed processes
+    need real processes: see :mod:`circumnav.deploy.launch`)."""
     name = strategy if isinstance(strategy, str) else getattr(strategy, "__name__", "custom")
     settings = RunSettings(
         robots=robots,
@@ -55,15 +59,24 @@ def simulate(
         run_id=run_id,
     )
     fn = get_strategy(strategy) if isinstance(strategy, str) else strategy
-    return asyncio.run(_simulate(map_, settings, fn, recorder, lookahead))
+    return asyncio.run(_simulate(map_, settings, fn, recorder, lookahead, faults))
 
 
 async def _simulate(
-    map_: Any, settings: RunSettings, fn: Strategy, recorder: Any, lookahead: float | None
+    map_: Any,
+    settings: RunSettings,
+    fn: Strategy,
+    recorder: Any,
+    lookahead: float | None,
+    faults: FaultPlan | None = None,
 ) -> dict[str, Any]:
     links: dict[int, ReliableLink] = {}
     session = WorldSession(
-        map_, settings, send=lambda rid, p: links[rid].on_reply(p), recorder=recorder
+        map_,
+        settings,
+        send=lambda rid, p: links[rid].on_reply(p),
+        recorder=recorder,
+        faults=faults,
     )
     oracle = session.oracle
     if lookahead is not None:

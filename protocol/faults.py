@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Literal, Protocol
 
 import msgpack
+import numpy as np
 
 from circumnav.protocol.transport import (
     DataHandler,
@@ -47,6 +48,22 @@ class Fault:
             {"fault": self.kind, "index": self.index, "payload": self.payload},
             use_bin_type=True,
         )
+
+
+#: Streams of fault randomness, so that each kind of fault draws from its own generator.
+STREAM_RADIO = 0xFA01
+STREAM_LINK_ORACLE = 0xFA02
+STREAM_LINK_ROBOT = 0xFA03
+STREAM_PLAN = 0xFA04
+
+
+def fault_rng(seed: int, stream: int, *ids: int) -> np.random.Generator:
+    """The generator of one fault stream (``ids``: e.g. the robot), derived from the run seed.
+
+    Every process derives its own generators the same way from the same seed, so no random
+    state has to be shared between processes and nothing draws from a global generator.
+    """
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(stream, *ids)))
 
 
 def _everything(key: str) -> bool:

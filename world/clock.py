@@ -13,6 +13,7 @@ Like simpy's core and its realtime subclass, the two clocks share the world's ru
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 
@@ -50,6 +51,20 @@ class Clock:
     def crash(self, robot: int) -> None:
         """Take ``robot`` out of the run (its process died or it was crashed on purpose)."""
         self.core.crash(robot, self.now())
+
+    def stalled(self) -> bool:
+        """The run cannot go on by itself: no event or timed world event will ever come, and
+        every live robot waits without a timeout."""
+        core = self.core
+        if core.n_live == 0 or core.next_due() is not None or core.next_timed() is not None:
+            return False
+        for r in core.robots.values():
+            if not r.live:
+                continue
+            p = r.pending
+            if p is None or not isinstance(p.action, m.Wait) or p.due is not None:
+                return False
+        return True
 
 
 class VirtualClock(Clock):
@@ -101,17 +116,28 @@ class VirtualClock(Clock):
                         self.on_apply(robot)
                     core.apply(robot, seq, action)
             self._buffer.clear()
+        # Timed world events (delayed messages, crashes) come before the robots' events due at
+        # the same time or later; the batch then stops short of the next timed event.
+        replies: list[m.Reply] = []
+        while True:
+            timed = core.next_timed()
+            due = core.next_due()
+            if timed is None or (due is not None and timed > due):
+                break
+            replies.extend(core.run_timed(timed))
         if self.distances is not None:
-            batch = core.pop_batch_by_distance(self.distances)
+            batch = core.pop_batch_by_distance(self.distances, before=core.next_timed())
         else:
-            batch = core.pop_batch(self.lookahead)
-        if not batch:
+            batch = core.pop_batch(self.lookahead, before=core.next_timed())
+        if batch:
+            self.batches += 1
+            released = core.release(batch)
+            for reply in released:
+                if not isinstance(reply.result, m.Finished):
+                    self.computing.add(reply.robot)
+            replies.extend(released)
+        if not replies:
             return []
-        self.batches += 1
-        replies = core.release(batch)
-        for reply in replies:
-            if not isinstance(reply.result, m.Finished):
-                self.computing.add(reply.robot)
         self._now = max(self._now, max(r.time for r in replies))
         return replies
 
@@ -121,6 +147,7 @@ class VirtualClock(Clock):
             self.barrier_reached()
             and not self._buffer
             and self.core.next_due() is None
+            and self.core.next_timed() is None
             and self.core.n_live > 0
         )
 
@@ -161,15 +188,23 @@ class RealtimeClock(Clock):
         self.core.apply(robot, seq, action)
 
     def step(self) -> list[m.Reply]:
-        batch = self.core.pop_batch(0.0, until=self.now())
+        core = self.core
         replies: list[m.Reply] = []
-        while batch:
-            replies.extend(self.core.release(batch))
-            batch = self.core.pop_batch(0.0, until=self.now())
-        return replies
+        while True:
+            now = self.now()
+            timed = core.next_timed()
+            due = core.next_due()
+            if timed is not None and timed <= now and (due is None or timed <= due):
+                replies.extend(core.run_timed(timed))
+                continue
+            until = now if timed is None or timed > now else math.nextafter(timed, -math.inf)
+            batch = core.pop_batch(0.0, until=until)
+            if not batch:
+                return replies
+            replies.extend(core.release(batch))
 
     def wall_delay(self) -> float | None:
-        due = self.core.next_due()
-        if due is None:
+        times = [t for t in (self.core.next_due(), self.core.next_timed()) if t is not None]
+        if not times:
             return None
-        return max(0.0, (due - self.now()) / self.scale)
+        return max(0.0, (min(times) - self.now()) / self.scale)

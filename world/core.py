@@ -24,6 +24,7 @@ import numpy as np
 
 from circumnav.protocol import messages as m
 from circumnav.world.environment import BOUNDARY, Environment
+from circumnav.world.faults import FaultPlan, RadioFaults
 from circumnav.world.lookahead import releasable
 from circumnav.world.radio import Radio, RendezvousRadio
 from circumnav.world.robots import Pending, Phase, RobotState
@@ -56,6 +57,7 @@ class WorldCore:
         seed: int = 0,
         radio: Radio | None = None,
         on_visit: Callable[[int], None] | None = None,
+        faults: FaultPlan | None = None,
     ):
         if n_robots < 1:
             raise ValueError("a run needs at least one robot")
@@ -77,6 +79,20 @@ class WorldCore:
         self.counters = Counters()
         self._events: list[tuple[float, int, int, int]] = []
         self._token = 0
+        #: Faults: the radio's, and timed world events (delayed deliveries, crashes at time T),
+        #: kept apart from the robots' own events: (time, order, kind, data).
+        self.radio_faults = (
+            RadioFaults(faults, seed) if faults is not None and faults.radio_active else None
+        )
+        self._timed: list[tuple[float, int, str, Any]] = []
+        self._timed_order = 0
+        for rid, at in faults.crashes if faults is not None else ():
+            if rid in self.robots:
+                self._schedule(at, "crash", rid)
+        #: (robot, virtual time) of every crash carried out from the fault plan.
+        self.crashed_on_schedule: list[tuple[int, float]] = []
+        #: Called as ``on_fault(robot, record, vtime)`` for every fault the world injects.
+        self.on_fault: Callable[[int, dict[str, Any], float], None] | None = None
         self._on_visit = on_visit
         # Obstacle identities ("colours", Sec 3) are a seeded permutation, so a strategy cannot
         # exploit the map file's obstacle order.
@@ -233,8 +249,30 @@ class WorldCore:
             self.counters.dropped += len(wanted - set(hearing) - {robot.id})
             audience = hearing
         delivered = m.Delivered(robot.id, action.data)
+        faults = self.radio_faults
         for rid in audience:
-            self.deliver(rid, delivered, t)
+            if faults is None:
+                self.deliver(rid, delivered, t)
+                continue
+            copies = faults.fates()
+            if not copies:
+                self.counters.dropped += 1
+                self._fault(robot.id, {"fault": "radio-loss", "sender": robot.id, "to": rid}, t)
+            for i, delay in enumerate(copies):
+                if i:
+                    self._fault(
+                        robot.id, {"fault": "radio-duplicate", "sender": robot.id, "to": rid}, t
+                    )
+                if delay > 0:
+                    self._fault(
+                        robot.id,
+                        {"fault": "radio-delay", "sender": robot.id, "to": rid, "delay": delay},
+                        t,
+                    )
+                    self._schedule(t + delay, "deliver", (rid, delivered, robot.vertex))
+                else:
+                    faults.counts.delivered += 1
+                    self.deliver(rid, delivered, t)
 
     def deliver(self, rid: int, message: m.Delivered, t: float) -> None:
         """Put ``message`` into robot ``rid``'s inbox at time ``t``; wake it if it is waiting."""
@@ -261,15 +299,19 @@ class WorldCore:
             heapq.heappop(events)
         return None
 
-    def pop_batch_by_distance(self, dist: Any) -> list[int]:
-        """Pop every event that no earlier event can influence in time (see :mod:`.lookahead`)."""
+    def pop_batch_by_distance(self, dist: Any, before: float | None = None) -> list[int]:
+        """Pop every event that no earlier event can influence in time (see :mod:`.lookahead`);
+        with ``before``, only events due strictly before that time (a timed world event)."""
         events = self._events
         valid: list[tuple[float, int, int, int]] = []
+        later: list[tuple[float, int, int, int]] = []
         while events:
             entry = heapq.heappop(events)
             p = self.robots[entry[1]].pending
             if p is not None and p.token == entry[3]:
-                valid.append(entry)
+                (later if before is not None and entry[0] >= before else valid).append(entry)
+        for entry in later:
+            heapq.heappush(events, entry)
         if not valid:
             return []
         valid.sort()
@@ -288,15 +330,21 @@ class WorldCore:
                 heapq.heappush(events, entry)
         return chosen
 
-    def pop_batch(self, lookahead: float, until: float | None = None) -> list[int]:
+    def pop_batch(
+        self, lookahead: float, until: float | None = None, before: float | None = None
+    ) -> list[int]:
         """Pop the events that can be released together without changing the outcome.
 
         The earliest event at time ``t0`` is always taken. Events up to ``t0 + lookahead``
         (exclusive) are taken too, but at each vertex only those tied at the earliest time there.
         With ``lookahead`` the shortest travel time, no robot released here can reach another
         released event's vertex before that event happens, so their replies are independent --
-        conservative parallel discrete-event simulation. ``until`` (realtime mode) caps the time.
+        conservative parallel discrete-event simulation. ``until`` (realtime mode) caps the time
+        (inclusive), ``before`` too (exclusive: a timed world event is due then).
         """
+        if before is not None:
+            cap = math.nextafter(before, -math.inf)
+            until = cap if until is None else min(until, cap)
         t0 = self.next_due()
         if t0 is None or (until is not None and t0 > until):
             return []
@@ -340,7 +388,13 @@ class WorldCore:
             result = p.result
             if result is None:
                 if isinstance(p.action, m.Wait):
-                    result = m.Messages(tuple(robot.inbox), timed_out=not robot.inbox)
+                    inbox = robot.inbox
+                    if self.radio_faults is not None and len(inbox) > 1:
+                        shuffled = self.radio_faults.reorder(inbox)
+                        if shuffled is not inbox:
+                            self._fault(rid, {"fault": "radio-reorder", "robot": rid}, p.due)
+                            inbox = shuffled
+                    result = m.Messages(tuple(inbox), timed_out=not inbox)
                     robot.inbox.clear()
                 else:
                     result = self.observation(robot, traveled=p.length)
@@ -390,6 +444,66 @@ class WorldCore:
                 self._on_visit(v)
 
     # ------------------------------------------------------------------ faults
+
+    def _fault(self, robot: int, record: dict[str, Any], t: float) -> None:
+        if self.on_fault is not None:
+            self.on_fault(robot, record, t)
+
+    def _schedule(self, t: float, kind: str, data: Any) -> None:
+        self._timed_order += 1
+        heapq.heappush(self._timed, (t, self._timed_order, kind, data))
+
+    def next_timed(self) -> float | None:
+        """Virtual time of the earliest timed world event (a delayed message, a crash)."""
+        return self._timed[0][0] if self._timed else None
+
+    def run_timed(self, t: float) -> list[m.Reply]:
+        """Carry out every timed world event due at or before ``t``, in order.
+
+        A delayed message reaches its addressee only if it still stands at the rendezvous
+        vertex where the message was sent (point robots hear only there); otherwise it is lost.
+        A crash takes the robot out and answers its pending command with a refusal, so that its
+        process learns it is out of the run; those replies are returned.
+        """
+        replies: list[m.Reply] = []
+        while self._timed and self._timed[0][0] <= t:
+            due, _order, kind, data = heapq.heappop(self._timed)
+            if kind == "deliver":
+                rid, message, vertex = data
+                target = self.robots[rid]
+                if target.present and target.vertex == vertex:
+                    if self.radio_faults is not None:
+                        self.radio_faults.counts.delivered += 1
+                    self.deliver(rid, message, due)
+                else:
+                    self.counters.dropped += 1
+                    if self.radio_faults is not None:
+                        self.radio_faults.counts.late += 1
+                    self._fault(
+                        message.sender,
+                        {"fault": "radio-late", "sender": message.sender, "to": rid},
+                        due,
+                    )
+            elif kind == "crash":
+                robot = self.robots[data]
+                if not robot.live:
+                    continue
+                pending = robot.pending
+                when = max(due, robot.local_time)
+                self._fault(data, {"fault": "crash", "robot": data, "at": due}, when)
+                self.crashed_on_schedule.append((data, when))
+                self.crash(data, when)
+                robot.local_time = when
+                if pending is not None:
+                    replies.append(
+                        m.Reply(
+                            data,
+                            pending.seq,
+                            when,
+                            m.Refused("crashed", f"robot {data} crashed at {due:g}"),
+                        )
+                    )
+        return replies
 
     def crash(self, robot_id: int, t: float | None = None) -> None:
         """Take a robot out of the run: it no longer acts, is seen or hears (its markers stay)."""

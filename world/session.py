@@ -17,6 +17,7 @@ from typing import Any
 from circumnav.world.clock import Clock, RealtimeClock, VirtualClock
 from circumnav.world.core import WorldCore
 from circumnav.world.environment import Environment
+from circumnav.world.faults import FaultPlan
 from circumnav.world.metrics import compute_metrics
 from circumnav.world.oracle import Oracle, RecordSink
 
@@ -68,8 +69,10 @@ class WorldSession:
         *,
         send: Callable[[int, bytes], None],
         recorder: RecordSink | None = None,
+        faults: FaultPlan | None = None,
     ):
         self.settings = settings
+        self.faults = faults
         self.map = map_
         self.env = _build_environment(map_)
         self.coverage = _coverage_tracker(self.env, settings.sensor_range)
@@ -80,6 +83,7 @@ class WorldSession:
             speed=settings.speed,
             seed=settings.seed,
             on_visit=self.coverage.visit if self.coverage is not None else None,
+            faults=faults,
         )
         clock: Clock
         if settings.clock == "virtual":
@@ -131,6 +135,8 @@ class WorldSession:
         }
         if isinstance(self.clock, VirtualClock):
             more["batches"] = self.clock.batches
+        if self.faults is not None:
+            more["faults"] = {"plan": self.faults.as_dict(), **self.oracle.fault_counts()}
         if extra:
             more.update(extra)
         return compute_metrics(
