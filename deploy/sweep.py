@@ -17,7 +17,7 @@ import asyncio
 import hashlib
 import json
 import time
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Awaitable, Callable, Iterable, Mapping
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -323,9 +323,13 @@ async def run_point(
         map_path = out / "map.json"
         save_map(map_, map_path)
         result = await launch(scenario, map_path, out, env=env, timeout=timeout)
-    except (UserError, OSError, ValueError, RuntimeError) as exc:
+    except Exception as exc:  # a sweep records every failure as a row and goes on
         return failed_row(point, f"{type(exc).__name__}: {exc}", wall=time.perf_counter() - t0)
     return metrics_row(point, result.metrics, wall=time.perf_counter() - t0)
+
+
+#: Runs one point into a runs folder and returns its table row.
+Runner = Callable[[Point, Path], Awaitable[dict[str, Any]]]
 
 
 async def run_sweep(
@@ -337,11 +341,13 @@ async def run_sweep(
     on_start: Callable[[list[Point]], None] | None = None,
     on_done: Callable[[PointResult], None] | None = None,
     env: dict[str, str] | None = None,
+    runner: Runner | None = None,
 ) -> list[PointResult]:
     """Run every point of ``spec`` not yet in ``OUT/results.csv``, ``jobs`` at a time.
 
     Rows are appended as runs finish (an interrupted sweep keeps what it finished). Returns the
-    results of the points run by this call.
+    results of the points run by this call. ``runner`` replaces :func:`run_point` (tests run the
+    sweep machinery without processes that way).
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     runs_dir = out_dir / "runs"
@@ -356,13 +362,16 @@ async def run_sweep(
 
     async def one(p: Point) -> None:
         async with sem:
-            row = await run_point(
-                p,
-                runs_dir,
-                robots_per_process=spec.robots_per_process,
-                timeout=spec.timeout,
-                env=env,
-            )
+            if runner is not None:
+                row = await runner(p, runs_dir)
+            else:
+                row = await run_point(
+                    p,
+                    runs_dir,
+                    robots_per_process=spec.robots_per_process,
+                    timeout=spec.timeout,
+                    env=env,
+                )
         table.append(row)
         r = PointResult(p, row)
         results.append(r)
