@@ -13,6 +13,8 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import msgpack
+
 from circumnav.agents.link import ReliableLink, Retransmitter
 from circumnav.agents.robot import Robot
 from circumnav.agents.runtime import run_robot
@@ -20,9 +22,48 @@ from circumnav.agents.strategies import StrategyConfig, get_strategy
 from circumnav.protocol import keys
 from circumnav.protocol.envelope import Batcher, decode_envelope
 from circumnav.protocol.errors import DecodeError
+from circumnav.protocol.faults import STREAM_LINK_ROBOT, Fault, FaultyTransport, fault_rng
 from circumnav.protocol.transport import Transport, TransportConfig, open_transport
 
 log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class LinkFaults:
+    """Faults this process injects on its robots' commands, seeded from the run's fault seed."""
+
+    loss: float = 0.0
+    duplicate: float = 0.0
+    seed: int = 0
+
+
+def faulty_commands(
+    tr: Transport, run: str, host: str, stream_id: int, faults: LinkFaults
+) -> FaultyTransport:
+    """``tr`` with its outgoing commands (alone or in envelopes) lost or duplicated on purpose.
+
+    Each fault is reported to the oracle, on a key the wrapper leaves alone, for the record.
+    """
+    prefix = f"{keys.ROOT}/{run}/"
+    inbox = keys.oracle_inbox(run)
+    report_key = keys.fault_report(run, host)
+
+    def is_command(key: str) -> bool:
+        return key == inbox or (key.startswith(prefix) and key.endswith("/cmd"))
+
+    def report(fault: Fault) -> None:
+        data = msgpack.unpackb(fault.to_payload(), raw=False)
+        data["key"] = fault.key
+        tr.put(report_key, msgpack.packb(data, use_bin_type=True))
+
+    return FaultyTransport(
+        tr,
+        fault_rng(faults.seed, STREAM_LINK_ROBOT, stream_id),
+        loss=faults.loss,
+        duplicate=faults.duplicate,
+        match=is_command,
+        on_fault=report,
+    )
 
 
 @dataclass(frozen=True)
@@ -61,11 +102,13 @@ async def host_robots(
     oracle_timeout: float = 60.0,
     retransmit: float = 1.0,
     batch: bool = True,
+    link_faults: LinkFaults | None = None,
 ) -> HostResult:
     """Run the robots ``ids`` with ``strategy`` until each has finished.
 
     With ``batch`` the robots' commands travel in envelopes, one per loop turn
     (:mod:`circumnav.protocol.envelope`); each robot still has its own keys inside them.
+    ``link_faults`` loses or duplicates commands on purpose, to exercise the retransmissions.
     """
     fn = get_strategy(strategy)
     keys.check_run_id(run)
@@ -74,6 +117,9 @@ async def host_robots(
         assert transport_cfg is not None
         transport = open_transport(transport_cfg, asyncio.get_running_loop())
     tr = transport
+    host = f"{os.getpid()}-{min(ids)}"
+    if link_faults is not None and (link_faults.loss or link_faults.duplicate):
+        tr = faulty_commands(transport, run, f"agents-{host}", min(ids), link_faults)
     subs = []
     tokens = []
     links: dict[int, ReliableLink] = {}
@@ -81,7 +127,7 @@ async def host_robots(
         await wait_for_oracle(tr, run, oracle_timeout)
         batcher = None
         if batch:
-            inbox = keys.host_inbox(run, f"{os.getpid()}-{min(ids)}")
+            inbox = keys.host_inbox(run, host)
             batcher = Batcher(tr.put, inbox)
             subs.append(tr.subscribe(inbox, lambda _k, p: _on_envelope(p, links)))
         oracle_inbox = keys.oracle_inbox(run)
@@ -118,7 +164,7 @@ async def host_robots(
         for t in tokens:
             t.undeclare()
         if own:
-            await tr.close()
+            await transport.close()
 
 
 def _on_envelope(payload: bytes, links: dict[int, ReliableLink]) -> None:

@@ -12,6 +12,7 @@ import asyncio
 import contextlib
 import json
 import os
+import signal
 import socket
 import sys
 import time
@@ -20,8 +21,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import msgpack
 import yaml
 
+from circumnav.deploy.faults import parse_fault_plan
 from circumnav.deploy.scenario import Scenario
 from circumnav.protocol import codec, keys
 from circumnav.protocol import messages as m
@@ -80,6 +83,40 @@ async def _wait_port(port: int, proc: asyncio.subprocess.Process, timeout: float
     raise UserError(f"the oracle did not start listening on port {port} within {timeout:.0f} s")
 
 
+async def _kill_later(
+    proc: asyncio.subprocess.Process,
+    index: int,
+    ids: tuple[int, int],
+    after: float,
+    transport: Any,
+    run_id: str,
+) -> None:
+    """SIGKILL agent process ``index`` ``after`` wall seconds from now (a fault of the plan).
+
+    The oracle is told first, so that it records the fault and takes the robots out at once,
+    even if they had not joined yet (liveliness would only notice robots that had).
+    """
+    from circumnav.agents.host import wait_for_oracle
+
+    started = time.monotonic()
+    # Seeing the oracle's token means our session knows its subscriptions too.
+    with contextlib.suppress(TimeoutError):
+        await wait_for_oracle(transport, run_id, max(after, 5.0))
+    await asyncio.sleep(max(0.0, after - (time.monotonic() - started)))
+    if proc.returncode is not None:
+        return
+    report = {"fault": "kill", "process": index, "robots": list(range(ids[0], ids[1] + 1))}
+    payload = msgpack.packb(report, use_bin_type=True)
+    key = keys.fault_report(run_id, "launcher")
+    transport.put(key, payload)
+    await asyncio.sleep(0.05)  # let the report leave before the robots' tokens go
+    with contextlib.suppress(ProcessLookupError):
+        proc.send_signal(signal.SIGKILL)
+    for _ in range(3):  # the oracle ignores repeats; they only guard against a lost report
+        await asyncio.sleep(0.2)
+        transport.put(key, payload)
+
+
 @dataclass
 class Launch:
     """What a launched run produced."""
@@ -110,6 +147,14 @@ async def launch(
     port = free_port()
     endpoint = f"tcp/127.0.0.1:{port}"
     run_id = f"run{port}{os.getpid() % 1000}"
+    plan = parse_fault_plan(scenario.faults) if scenario.faults is not None else None
+    ranges = id_ranges(scenario.robots, scenario.robots_per_process)
+    for k, _after in plan.kill if plan is not None else ():
+        if k >= len(ranges):
+            raise UserError(
+                f"kill_process: there is no agent process {k} (this run has {len(ranges)}, "
+                f"numbered from 0)"
+            )
     resolved = out_dir / "scenario.yaml"
     spec = scenario.as_dict()
     spec["map"] = str(map_path.resolve())
@@ -136,6 +181,7 @@ async def launch(
     agent_logs = []
     status_sub = None
     transport = None
+    killers: list[asyncio.Task[None]] = []
     try:
         await _wait_port(port, oracle, 30.0)
         if oracle.returncode is not None:
@@ -143,7 +189,7 @@ async def launch(
                 f"the oracle exited at start (status {oracle.returncode}); "
                 f"see {logs / 'oracle.log'}"
             )
-        for k, (a, b) in enumerate(id_ranges(scenario.robots, scenario.robots_per_process)):
+        for k, (a, b) in enumerate(ranges):
             f = open(logs / f"agents-{k}.log", "wb")  # noqa: SIM115 -- closed below
             agent_logs.append(f)
             args = [
@@ -162,15 +208,34 @@ async def launch(
             ]
             if scenario.wait_timeout is not None:
                 args += ["--wait-timeout", str(scenario.wait_timeout)]
+            if plan is not None and plan.link_active:
+                args += [
+                    "--link-loss",
+                    repr(plan.link_loss),
+                    "--link-duplicate",
+                    repr(plan.link_duplicate),
+                    "--fault-seed",
+                    str(plan.seed_for(scenario.seed)),
+                    "--retransmit",
+                    repr(plan.retransmit if plan.retransmit is not None else 0.25),
+                ]
             agents.append(
                 await asyncio.create_subprocess_exec(
                     *args, stdout=f, stderr=asyncio.subprocess.STDOUT, env=penv
                 )
             )
-        if on_status is not None:
+        if on_status is not None or (plan is not None and plan.kill):
             transport = open_transport(
                 TransportConfig(connect=(endpoint,)), asyncio.get_running_loop()
             )
+        if plan is not None and transport is not None:
+            for k, after in plan.kill:
+                killers.append(
+                    asyncio.create_task(
+                        _kill_later(agents[k], k, ranges[k], after, transport, run_id)
+                    )
+                )
+        if on_status is not None and transport is not None:
 
             def on_status_payload(_key: str, payload: bytes) -> None:
                 try:
@@ -194,6 +259,8 @@ async def launch(
                 p.kill()
                 rcs.append(await p.wait())
     finally:
+        for task in killers:
+            task.cancel()
         if status_sub is not None:
             status_sub.undeclare()
         if transport is not None:

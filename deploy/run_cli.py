@@ -42,6 +42,44 @@ WaitOpt = Annotated[
     float | None, typer.Option("--wait-timeout", help="Longest wait for team mates (virtual s).")
 ]
 OutOpt = Annotated[Path | None, typer.Option("--out", help="Run folder.")]
+# Fault injection (see circumnav.deploy.faults).
+FaultPlanOpt = Annotated[
+    Path | None, typer.Option("--fault-plan", help="Fault plan YAML file (faults: mapping).")
+]
+RadioLossOpt = Annotated[
+    float | None, typer.Option("--radio-loss", help="Robot-to-robot message loss probability.")
+]
+LinkLossOpt = Annotated[
+    float | None, typer.Option("--link-loss", help="Robot<->oracle message loss probability.")
+]
+DupOpt = Annotated[
+    float | None,
+    typer.Option("--duplicate", help="Duplication probability (radio and link)."),
+]
+DelayOpt = Annotated[
+    float | None, typer.Option("--delay", help="Mean radio delay (virtual s, exponential).")
+]
+DelayDistOpt = Annotated[
+    str | None,
+    typer.Option("--delay-distribution", help="exponential (default), uniform or fixed."),
+]
+ReorderOpt = Annotated[
+    float | None,
+    typer.Option("--reorder", help="Probability that waiting messages come shuffled."),
+]
+CrashOpt = Annotated[
+    list[str] | None,
+    typer.Option("--crash", help="ID@T: robot ID crashes at virtual time T (repeatable)."),
+]
+KillOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--kill-process", help="K@SECONDS: SIGKILL agent process K after SECONDS (repeatable)."
+    ),
+]
+FaultSeedOpt = Annotated[
+    int | None, typer.Option("--fault-seed", help="Seed of the faults (default: run seed).", min=0)
+]
 ScenarioArg = Annotated[
     Path | None, typer.Argument(help="Scenario YAML file (default: the bundled one).")
 ]
@@ -53,10 +91,18 @@ def build_scenario(
     map_file: Path | None,
     generate: str | None,
     obstacles: int | None,
+    faults: dict[str, Any] | None = None,
     **overrides: Any,
 ) -> Scenario:
-    """The scenario file (or the bundled default) with the command line's overrides applied."""
+    """The scenario file (or the bundled default) with the command line's overrides applied.
+
+    ``faults``: the fault flags (see :func:`circumnav.deploy.faults.merge_faults`).
+    """
     s = load_scenario(scenario) if scenario is not None else load_scenario(DEFAULT_SCENARIO)
+    if faults:
+        from circumnav.deploy.faults import merge_faults
+
+        overrides["faults"] = merge_faults(s.faults, **faults)
     if scenario is None:
         s = Scenario(**{**s.__dict__, "base_dir": "."})
     if map_file is not None and generate is not None:
@@ -101,6 +147,16 @@ def register(app: typer.Typer) -> None:
         robots_per_process: PerProcOpt = None,
         wait_timeout: WaitOpt = None,
         out: OutOpt = None,
+        fault_plan: FaultPlanOpt = None,
+        radio_loss: RadioLossOpt = None,
+        link_loss: LinkLossOpt = None,
+        duplicate: DupOpt = None,
+        delay: DelayOpt = None,
+        delay_distribution: DelayDistOpt = None,
+        reorder: ReorderOpt = None,
+        crash: CrashOpt = None,
+        kill_process: KillOpt = None,
+        fault_seed: FaultSeedOpt = None,
         quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
     ) -> None:
         """Run the oracle and the agents as separate processes over Zenoh; write DIR/metrics.json,
@@ -121,6 +177,18 @@ def register(app: typer.Typer) -> None:
             robots_per_process=robots_per_process,
             wait_timeout=wait_timeout,
             out=str(out) if out is not None else None,
+            faults={
+                "plan_file": fault_plan,
+                "radio_loss": radio_loss,
+                "link_loss": link_loss,
+                "duplicate": duplicate,
+                "radio_delay": delay,
+                "delay_distribution": delay_distribution,
+                "radio_reorder": reorder,
+                "crash": crash,
+                "kill_process": kill_process,
+                "seed": fault_seed,
+            },
         )
         run_scenario(s, progress=not quiet)
 
@@ -155,6 +223,15 @@ def register(app: typer.Typer) -> None:
             float, typer.Option("--join-timeout", help="Wall s to wait for robots.")
         ] = 60.0,
         out: OutOpt = None,
+        fault_plan: FaultPlanOpt = None,
+        radio_loss: RadioLossOpt = None,
+        link_loss: LinkLossOpt = None,
+        duplicate: DupOpt = None,
+        delay: DelayOpt = None,
+        delay_distribution: DelayDistOpt = None,
+        reorder: ReorderOpt = None,
+        crash: CrashOpt = None,
+        fault_seed: FaultSeedOpt = None,
         verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
     ) -> None:
         """Start the world oracle alone (runs across hosts); agents join with `circumnav agents`."""
@@ -173,6 +250,17 @@ def register(app: typer.Typer) -> None:
             clock=clock,
             realtime_scale=realtime_scale,
             out=str(out) if out is not None else None,
+            faults={
+                "plan_file": fault_plan,
+                "radio_loss": radio_loss,
+                "link_loss": link_loss,
+                "duplicate": duplicate,
+                "radio_delay": delay,
+                "delay_distribution": delay_distribution,
+                "radio_reorder": reorder,
+                "crash": crash,
+                "seed": fault_seed,
+            },
         )
         serve_oracle(
             s,
@@ -212,6 +300,18 @@ def register(app: typer.Typer) -> None:
             bool,
             typer.Option("--no-batch", help="One Zenoh message per command (per-robot ACLs)."),
         ] = False,
+        link_loss: Annotated[
+            float, typer.Option("--link-loss", help="Lose this fraction of commands.")
+        ] = 0.0,
+        link_duplicate: Annotated[
+            float, typer.Option("--link-duplicate", help="Send this fraction of commands twice.")
+        ] = 0.0,
+        fault_seed: Annotated[
+            int, typer.Option("--fault-seed", help="Seed of the link faults.", min=0)
+        ] = 0,
+        retransmit: Annotated[
+            float | None, typer.Option("--retransmit", help="Retransmission timeout (wall s).")
+        ] = None,
         verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
     ) -> None:
         """Host robots in this process; they find the oracle through Zenoh."""
@@ -230,6 +330,10 @@ def register(app: typer.Typer) -> None:
             wait_timeout=wait_timeout,
             oracle_timeout=oracle_timeout,
             batch=not no_batch,
+            link_loss=link_loss,
+            link_duplicate=link_duplicate,
+            fault_seed=fault_seed,
+            retransmit=retransmit,
         )
 
 

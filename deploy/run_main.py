@@ -62,6 +62,7 @@ def serve_oracle(
     join_timeout: float,
 ) -> dict[str, Any]:
     """Run the oracle process until the run ends."""
+    from circumnav.deploy.faults import parse_fault_plan, plan_yaml
     from circumnav.protocol import keys
     from circumnav.world.service import ServiceOptions, serve
 
@@ -69,9 +70,15 @@ def serve_oracle(
     map_ = resolve_map(s)
     cfg = _transport_cfg(mode, listen, connect, zenoh_config)
     out = _out_dir(s)
-    return asyncio.run(
-        serve(map_, _settings(s, run_id), cfg, out, ServiceOptions(join_timeout=join_timeout))
-    )
+    plan = parse_fault_plan(s.faults) if s.faults is not None else None
+    options = ServiceOptions(join_timeout=join_timeout)
+    if plan is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "faults.yaml").write_text(plan_yaml(plan))
+        if plan.link_active:
+            # Lost messages stall the virtual clock's barrier: re-send sooner.
+            options = ServiceOptions(join_timeout=join_timeout, nudge_after=0.1)
+    return asyncio.run(serve(map_, _settings(s, run_id), cfg, out, options, faults=plan))
 
 
 def host_agents(
@@ -87,9 +94,13 @@ def host_agents(
     wait_timeout: float | None,
     oracle_timeout: float,
     batch: bool = True,
+    link_loss: float = 0.0,
+    link_duplicate: float = 0.0,
+    fault_seed: int = 0,
+    retransmit: float | None = None,
 ) -> None:
     """Run an agent process hosting the robots ``ids_text``."""
-    from circumnav.agents.host import host_robots
+    from circumnav.agents.host import LinkFaults, host_robots
     from circumnav.agents.strategies import StrategyConfig, get_strategy
     from circumnav.deploy.launch import parse_ids
     from circumnav.protocol import keys
@@ -99,6 +110,14 @@ def host_agents(
     get_strategy(strategy)  # a bad name is a user error before anything starts
     cfg = _transport_cfg(mode, listen, connect, zenoh_config)
     config = StrategyConfig(backtrack=backtrack, wait_timeout=wait_timeout)
+    for name, p in (("--link-loss", link_loss), ("--link-duplicate", link_duplicate)):
+        if not 0.0 <= p <= 1.0:
+            raise UserError(f"{name} must be a probability in [0, 1], got {p}")
+    if retransmit is not None and not retransmit > 0:
+        raise UserError(f"--retransmit must be positive, got {retransmit}")
+    faults = (
+        LinkFaults(link_loss, link_duplicate, fault_seed) if link_loss or link_duplicate else None
+    )
     try:
         asyncio.run(
             host_robots(
@@ -109,6 +128,8 @@ def host_agents(
                 transport_cfg=cfg,
                 oracle_timeout=oracle_timeout,
                 batch=batch,
+                link_faults=faults,
+                retransmit=retransmit if retransmit is not None else 1.0,
             )
         )
     except TimeoutError:

@@ -245,8 +245,9 @@ class Oracle:
         self._rec("fault", fault.key, fault.to_payload(), vtime)
 
     def on_fault_report(self, key: str, payload: bytes) -> None:
-        """Another process reports a fault it injected: a command its transport dropped or
-        duplicated (``{"fault", "index", "payload", "robot"}``), or an agent process killed
+        """Another process reports a fault it injected: a command (or envelope of commands) its
+        transport dropped or duplicated (``{"fault", "index", "payload", "key"}``), or an agent
+        process killed
         (``{"fault": "kill", "robots": [...]}``), whose robots are then taken out at once.
         Never raises."""
         try:
@@ -254,20 +255,26 @@ class Oracle:
             kind = report["fault"]
             if kind == "kill":
                 robots = [int(r) for r in report["robots"]]
+                if any(k["process"] == int(report["process"]) for k in self.killed):
+                    return  # a repeat of a report already acted on
                 self.killed.append({"process": int(report["process"]), "robots": robots})
                 self._rec("fault", key, payload, self.clock.now())
                 for rid in robots:
                     self.robot_lost(rid)
                 return
-            rid = int(report["robot"])
-            if kind not in ("drop", "duplicate") or rid not in self.core.robots:
-                raise ValueError(f"unknown fault report {kind!r} for robot {rid}")
+            where = str(report["key"])
+            if kind not in ("drop", "duplicate"):
+                raise ValueError(f"unknown fault {kind!r}")
+            if not where.startswith(f"{keys.ROOT}/{self.run_id}/"):
+                raise ValueError(f"fault on {where!r}, outside this run")
         except Exception as exc:
             self._bad(key, payload, f"bad fault report: {exc}")
             return
         self.link_faults["commands"][kind] += 1
-        robot = self.core.robots[rid]
-        self._rec("fault", keys.robot_cmd(self.run_id, rid), payload, robot.local_time)
+        rid = keys.robot_of_key(where)
+        robot = self.core.robots.get(rid) if rid is not None else None
+        vtime = robot.local_time if robot is not None else self.clock.now()
+        self._rec("fault", where, payload, vtime)
 
     def fault_counts(self) -> dict[str, Any]:
         """The ``faults`` section of ``metrics.json`` (without the plan)."""

@@ -23,9 +23,11 @@ from circumnav.protocol import codec, keys
 from circumnav.protocol import messages as m
 from circumnav.protocol.envelope import Batcher, decode_envelope
 from circumnav.protocol.errors import DecodeError
+from circumnav.protocol.faults import STREAM_LINK_ORACLE, FaultyTransport, fault_rng
 from circumnav.protocol.recording import Recorder
 from circumnav.protocol.transport import Transport, TransportConfig, open_transport
 from circumnav.world.clock import RealtimeClock
+from circumnav.world.faults import FaultPlan
 from circumnav.world.metrics import write_metrics
 from circumnav.world.session import RunSettings, WorldSession
 
@@ -57,8 +59,13 @@ async def serve(
     *,
     on_status: Callable[[m.Status], None] | None = None,
     transport: Transport | None = None,
+    faults: FaultPlan | None = None,
 ) -> dict[str, Any]:
-    """Run the oracle until every robot has finished or crashed; return the metrics."""
+    """Run the oracle until every robot has finished or crashed; return the metrics.
+
+    ``faults``: the radio faults and crashes are the world's (:mod:`circumnav.world.faults`);
+    link faults are injected here on the replies, by wrapping the transport they leave on.
+    """
     out_dir.mkdir(parents=True, exist_ok=True)
     loop = asyncio.get_running_loop()
     own_transport = transport is None
@@ -69,6 +76,7 @@ async def serve(
             "settings": json.dumps(settings.as_dict(), sort_keys=True),
             "map": getattr(map_, "name", "") or "",
             "schema_version": str(m.SCHEMA_VERSION),
+            "faults": json.dumps(faults.as_dict() if faults is not None else None),
         },
     )
     run = settings.run_id
@@ -76,16 +84,26 @@ async def serve(
     # Replies go back in envelopes to the agent process a robot's commands came from (learned
     # from the envelopes), or on the robot's own key if it sent its commands alone.
     routes: dict[int, str] = {}
-    batcher = Batcher(tr.put, keys.oracle_inbox(run))
+    out: Transport = tr
+    if faults is not None and faults.link_active:
+        out = FaultyTransport(
+            tr,
+            fault_rng(faults.seed_for(settings.seed), STREAM_LINK_ORACLE),
+            loss=faults.link_loss,
+            duplicate=faults.link_duplicate,
+            match=lambda k: k.endswith("/obs") or keys.is_host_inbox(run, k),
+            on_fault=lambda f: oracle.on_link_fault(f),
+        )
+    batcher = Batcher(out.put, keys.oracle_inbox(run))
 
     def send(rid: int, payload: bytes) -> None:
         dest = routes.get(rid)
         if dest is None:
-            tr.put(keys.robot_obs(run, rid), payload)
+            out.put(keys.robot_obs(run, rid), payload)
         else:
             batcher.add(dest, keys.robot_obs(run, rid), payload)
 
-    session = WorldSession(map_, settings, send=send, recorder=recorder)
+    session = WorldSession(map_, settings, send=send, recorder=recorder, faults=faults)
     oracle = session.oracle
     wake = asyncio.Event()
 
@@ -117,7 +135,12 @@ async def serve(
             oracle.robot_lost(rid)
             wake.set()
 
+    def on_fault_report(key: str, payload: bytes) -> None:
+        oracle.on_fault_report(key, payload)
+        wake.set()
+
     subs = [
+        tr.subscribe(keys.all_fault_reports(run), on_fault_report),
         tr.subscribe(keys.all_robot_cmds(run), on_cmd),
         tr.subscribe(keys.oracle_inbox(run), on_envelope),
         tr.watch_liveliness(keys.all_robots_alive(run), on_alive, history=True),
