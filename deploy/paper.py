@@ -1,0 +1,202 @@
+"""``circumnav paper``: rerun the paper's Sec 6 experiments, draw them, and report.
+
+The plan is two sweeps into one folder (one results table): distinguishable obstacles with every
+backtracking height on the four map families (Figs 9-12), and indistinguishable obstacles on the
+grid and few-bitangents maps (Figs 14-17). The report states what each figure shows and whether
+each of the paper's qualitative findings holds, computed from the table by
+:mod:`circumnav.deploy.findings`. The sweep is resumable, so rerunning only draws and reports.
+"""
+
+from __future__ import annotations
+
+import platform
+import time
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from circumnav.deploy.findings import TOLERANCE, Finding, check_findings
+from circumnav.deploy.plot import ERROR_BARS, Figure, plot_all
+from circumnav.deploy.sweep import PAPER_BACKTRACK, PAPER_ROBOTS, MapSpec, SweepSpec
+from circumnav.deploy.table import latest_by_key, read_rows
+
+#: Map sizes of the full plan: grid 144 is Fig 8a/13's; the paper does not give the others'.
+PAPER_MAPS = ("grid:144", "few:30", "chain:20", "world")
+QUICK_MAPS = ("grid:36", "few:12", "chain:8", "world:6")
+QUICK_ROBOTS = (5, 10, 20)
+
+
+def paper_plan(
+    *, seeds: int = 3, quick: bool = False, timeout: float | None = None
+) -> list[SweepSpec]:
+    """The sweeps of the paper's experiments (``quick``: a CI-sized subset)."""
+    maps = tuple(MapSpec.parse(m) for m in (QUICK_MAPS if quick else PAPER_MAPS))
+    robots = QUICK_ROBOTS if quick else PAPER_ROBOTS
+    limit = timeout if timeout is not None else (300.0 if quick else 1800.0)
+    common: dict[str, Any] = {
+        "robots": robots,
+        "seeds": tuple(range(seeds)),
+        "timeout": limit,
+        "robots_per_process": 50,
+    }
+    dist = SweepSpec(strategy=("distinguishable",), backtrack=PAPER_BACKTRACK, maps=maps, **common)
+    indist = SweepSpec(
+        strategy=("indistinguishable",),
+        backtrack=(0,),
+        maps=tuple(m for m in maps if m.kind in ("grid", "few")),
+        **common,
+    )
+    return [dist, indist]
+
+
+def run_paper(
+    out: Path,
+    *,
+    seeds: int = 3,
+    quick: bool = False,
+    jobs: int = 2,
+    timeout: float | None = None,
+    progress: bool = True,
+) -> Path:
+    """Run (or resume) the plan into ``out``, draw every figure, write ``out/report.md``."""
+    from circumnav.deploy.sweep_cli import run_with_progress
+
+    out.mkdir(parents=True, exist_ok=True)
+    plan = paper_plan(seeds=seeds, quick=quick, timeout=timeout)
+    t0 = time.perf_counter()
+    ran = 0
+    for spec in plan:
+        ran += len(run_with_progress(spec, out, jobs=jobs, retry_failed=False, quiet=not progress))
+    wall = time.perf_counter() - t0
+    return write_report(out, plan=plan, quick=quick, sweep_wall=wall, runs_this_call=ran)
+
+
+def write_report(
+    out: Path,
+    *,
+    plan: Sequence[SweepSpec],
+    quick: bool,
+    sweep_wall: float | None = None,
+    runs_this_call: int | None = None,
+) -> Path:
+    """Draw the figures and write ``report.md`` from ``out/results.csv``."""
+    rows = read_rows(out / "results.csv")
+    keys = {p.key for s in plan for p in s.points()}
+    rows = [r for r in rows if r.get("key") in keys]
+    figures = plot_all(rows, out)
+    findings = check_findings(rows)
+    text = render_report(
+        rows,
+        figures,
+        findings,
+        plan=plan,
+        quick=quick,
+        sweep_wall=sweep_wall,
+        runs_this_call=runs_this_call,
+        base=out,
+    )
+    path = out / "report.md"
+    path.write_text(text)
+    return path
+
+
+def _plan_lines(plan: Sequence[SweepSpec]) -> list[str]:
+    lines = []
+    for s in plan:
+        lines.append(
+            f"- {', '.join(s.strategy)}: maps {', '.join(m.label for m in s.maps)}; robots "
+            f"{', '.join(map(str, s.robots))}; h ∈ {{{', '.join(map(str, s.backtrack))}}}; "
+            f"seeds {', '.join(map(str, s.seeds))} ({len(s.points())} runs)"
+        )
+    return lines
+
+
+def render_report(
+    rows: Sequence[Mapping[str, Any]],
+    figures: Sequence[Figure],
+    findings: Sequence[Finding],
+    *,
+    plan: Sequence[SweepSpec],
+    quick: bool,
+    sweep_wall: float | None,
+    runs_this_call: int | None,
+    base: Path,
+) -> str:
+    """The markdown report (pure: everything it says comes from its arguments)."""
+    latest = latest_by_key(rows)
+    status = Counter(str(r.get("status")) for r in latest)
+    total = sum(len(s.points()) for s in plan)
+    lines = [
+        "# circumnav: the paper's experiments (Sec 6)",
+        "",
+        f"Generated {time.strftime('%Y-%m-%d %H:%M')} on {platform.node() or 'this machine'} "
+        f"({'quick subset' if quick else 'full plan'}). Every run went through the distributed "
+        "path: one oracle process and agent processes over Zenoh on loopback.",
+        "",
+        "## Plan",
+        "",
+        *_plan_lines(plan),
+        "",
+        f"Runs in the table: {len(latest)} of {total} planned — "
+        + ", ".join(f"{k} {v}" for k, v in sorted(status.items()))
+        + ". Only completed runs (`ok`) enter the figures and the findings.",
+    ]
+    if sweep_wall is not None:
+        lines.append(
+            f"This invocation ran {runs_this_call} runs in {sweep_wall:.0f} s of wall time "
+            "(finished points from earlier invocations were not run again)."
+        )
+    lines += [
+        "",
+        "Maps are generated (`KIND:OBSTACLES`); without a pinned map seed each run seed draws "
+        "its own realisation of the family (and its own obstacle colours), so the error bars "
+        "cover both. The paper gives the obstacle count only for the grid (144, Fig 13).",
+        "",
+        f"Error bars: {ERROR_BARS}.",
+        "",
+    ]
+    failed = [r for r in latest if r.get("status") != "ok"]
+    if failed:
+        lines += ["### Runs that did not complete", ""]
+        for r in failed[:30]:
+            err = r.get("error") or "the run ended without exploring every obstacle"
+            lines.append(f"- `{r.get('key')}` ({r.get('status')}): {err}")
+        if len(failed) > 30:
+            lines.append(f"- … and {len(failed) - 30} more (see results.csv)")
+        lines.append("")
+    lines += ["## Findings", "", "| | paper's finding | here |", "|---|---|---|"]
+    for f in findings:
+        lines.append(f"| ({f.code}) | {f.claim} | **{f.verdict}** |")
+    lines.append("")
+    for f in findings:
+        lines += [
+            f"### ({f.code}) {f.verdict}",
+            "",
+            f.claim,
+            "",
+            f"Evidence: {f.evidence.rstrip('.')}.",
+            "",
+        ]
+        if f.holds is False and f.why_different:
+            lines += [f"Why it may differ: {f.why_different}", ""]
+    lines += [
+        f"Decision rules (fixed in advance, see `circumnav.deploy.findings`): majorities over "
+        f"robot counts or series; differences under {TOLERANCE:.0%} count as none.",
+        "",
+        "## Figures",
+        "",
+    ]
+    if not figures:
+        lines.append("No figure: the table has no completed runs.")
+    for fig in figures:
+        rel = fig.path.relative_to(base) if fig.path.is_relative_to(base) else fig.path
+        lines += [
+            f"### {fig.title}",
+            "",
+            f"Shows the {fig.shows}.",
+            "",
+            f"![{fig.paper}]({rel})",
+            "",
+        ]
+    return "\n".join(lines) + "\n"
