@@ -1,0 +1,56 @@
+"""``circumnav sweep`` through real processes: rows, resuming, a failed point recorded."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from circumnav.deploy.table import read_rows
+
+pytestmark = pytest.mark.integration
+
+CLI = [sys.executable, "-m", "circumnav.deploy.cli"]
+
+
+def sweep(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [*CLI, "sweep", "--quiet", *args], capture_output=True, text=True, timeout=240
+    )
+
+
+def test_sweep_runs_resumes_and_records_failures(tmp_path: Path) -> None:
+    out = tmp_path / "sw"
+    grid = ["--map", "grid:4", "--robots", "2", "--strategy", "distinguishable", "--seeds", "1"]
+    res = sweep(*grid, "--backtrack", "0,1", "-o", str(out))
+    assert res.returncode == 0, res.stderr
+    assert "2 runs, 0 failed" in res.stdout
+    rows = read_rows(out / "results.csv")
+    assert len(rows) == 2
+    assert {r["backtrack"] for r in rows} == {0, 1}
+    for r in rows:
+        assert r["status"] == "ok" and r["complete"] is True
+        assert r["map"] == "grid:4" and r["robots"] == 2 and r["obstacles"] == 4
+        assert r["cumulative_distance"] > 0 and r["execution_time"] > 0
+        run = out / "runs" / str(r["key"])
+        metrics = json.loads((run / "metrics.json").read_text())
+        assert metrics["cumulative_distance"] == pytest.approx(r["cumulative_distance"])
+        assert (run / "final.png").exists() and (run / "recording.mcap").exists()
+
+    again = sweep(*grid, "--backtrack", "0,1", "-o", str(out))
+    assert again.returncode == 0, again.stderr
+    assert "0 runs, 0 failed" in again.stdout
+    assert len(read_rows(out / "results.csv")) == 2
+
+    # A run that cannot finish in its time limit is a failed row, and the sweep goes on.
+    bad = sweep(*grid, "--backtrack", "2", "--timeout", "0.2", "-o", str(out))
+    assert bad.returncode == 0, bad.stderr
+    assert "1 runs, 1 failed" in bad.stdout
+    rows = read_rows(out / "results.csv")
+    assert len(rows) == 3
+    failed = [r for r in rows if r["status"] == "failed"]
+    assert len(failed) == 1 and failed[0]["backtrack"] == 2
+    assert "did not finish" in failed[0]["error"] or "oracle" in failed[0]["error"]
