@@ -32,7 +32,13 @@ def machine() -> str:
 
 
 def watch_peaks(root: psutil.Process, peaks: dict[str, float], stop: threading.Event) -> None:
+    """Sample every 0.1 s the RSS (MiB) of the oracle and agent processes under ``root``.
+
+    ``peaks`` gets the peak of each process by name (``oracle``, ``agents:<ids>``) and, under
+    ``"total"``, the peak of their sum at one instant (what the whole run held at once).
+    """
     while not stop.is_set():
+        total = 0.0
         try:
             for child in root.children(recursive=True):
                 try:
@@ -47,8 +53,10 @@ def watch_peaks(root: psutil.Process, peaks: dict[str, float], stop: threading.E
                 else:
                     continue
                 peaks[name] = max(peaks.get(name, 0.0), rss)
+                total += rss
         except psutil.Error:
             pass
+        peaks["total"] = max(peaks.get("total", 0.0), total)
         stop.wait(0.1)
 
 
