@@ -29,6 +29,9 @@ def _attach() -> None:
 
     app.add_typer(map_cli.app, name="map")
     run_cli.register(app)
+    from circumnav.deploy import replay_cli
+
+    replay_cli.register(app)
     sweep_cli.register(app)
     try:
         from circumnav.deploy import log_cli

@@ -1,0 +1,381 @@
+"""Protocol-level replay of a recorded run (``circumnav replay RUN_DIR``).
+
+The recording holds every command the oracle applied (``rx``, in the order it applied them),
+every reply (``tx``) and every robot taken out (``event``). Under the virtual clock the oracle
+is a deterministic function of that input, so feeding the ``rx`` payloads and the crash events,
+in file order, to a fresh :class:`~circumnav.world.session.WorldSession` built from the run
+folder's ``map.json`` and the recorded settings and fault plan replays the run exactly: each
+barrier completes at the same command, the same batches are released, the seeded radio faults
+draw the same numbers. The metrics are then recomputed from that replayed world and compared
+with ``metrics.json``.
+
+:func:`check_agent` replays one robot instead: a fresh agent running the recorded strategy is
+served the recorded replies and must send exactly the recorded commands.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import msgpack
+
+from circumnav.protocol import codec, keys
+from circumnav.protocol import messages as m
+from circumnav.protocol.errors import DecodeError, UserError
+from circumnav.protocol.recording import Record, read_metadata, read_recording
+from circumnav.world.faults import FaultPlan
+from circumnav.world.session import RunSettings, WorldSession
+
+#: Measures that depend on the wall clock or the wire, not on what happened in the world.
+NOT_REPLAYED = ("wall_seconds", "wire", "run_id")
+
+
+@dataclass
+class RecordedRun:
+    """A run folder, read: settings, fault plan, map and the records in file order."""
+
+    folder: Path
+    settings: RunSettings
+    faults: FaultPlan | None
+    map: Any
+    records: list[Record]
+    #: Why the recording ends early (a crashed oracle), or ``None`` if it is complete.
+    damage: str | None = None
+    metrics: dict[str, Any] | None = field(default=None, repr=False)
+
+
+def load_run(folder: str | Path) -> RecordedRun:
+    """Read ``recording.mcap``, ``map.json``, ``scenario.yaml`` and ``metrics.json`` (if any)."""
+    from circumnav.deploy.faults import parse_fault_plan
+    from circumnav.world.maps.io import load_map
+
+    root = Path(folder)
+    if not root.is_dir():
+        raise UserError(f"{root}: not a run folder")
+    path = root / "recording.mcap"
+    if not path.exists():
+        raise UserError(f"{root}: no recording.mcap in this run folder")
+    meta = read_metadata(path)
+    try:
+        settings = RunSettings(**json.loads(meta["settings"]))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise UserError(f"{path}: no usable run settings in the recording ({exc})") from None
+    raw_faults = json.loads(meta["faults"]) if meta.get("faults") else None
+    if raw_faults is None and (root / "scenario.yaml").exists():
+        import yaml
+
+        raw_faults = (yaml.safe_load((root / "scenario.yaml").read_text()) or {}).get("faults")
+    faults = parse_fault_plan(raw_faults, f"{path}: faults") if raw_faults is not None else None
+    if not (root / "map.json").exists():
+        raise UserError(f"{root}: no map.json in this run folder")
+    map_ = load_map(root / "map.json")
+    damage: list[str] = []
+    records = list(read_recording(path, on_damage=damage.append))
+    metrics = None
+    if (root / "metrics.json").exists():
+        metrics = json.loads((root / "metrics.json").read_text())
+    return RecordedRun(
+        root, settings, faults, map_, records, damage[0] if damage else None, metrics
+    )
+
+
+def _event(record: Record) -> dict[str, Any] | None:
+    try:
+        data = msgpack.unpackb(record.payload, raw=False)
+    except Exception:
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def replay_world(
+    run: RecordedRun, on_reply: Callable[[int, bytes], None] | None = None
+) -> WorldSession:
+    """A fresh session that has been fed the recorded commands and crashes, in file order."""
+    if run.settings.clock != "virtual":
+        raise UserError(
+            f"{run.folder}: only virtual-clock runs replay exactly "
+            f"(this one ran {run.settings.clock})"
+        )
+    session = WorldSession(
+        run.map, run.settings, send=on_reply or (lambda _rid, _p: None), faults=run.faults
+    )
+    oracle = session.oracle
+    for record in run.records:
+        if record.kind == "rx":
+            oracle.on_command(record.key, record.payload)
+        elif record.kind == "event":
+            data = _event(record)
+            if data is not None and data.get("event") == "crashed":
+                oracle.robot_lost(int(data["robot"]))
+    return session
+
+
+def _link_faults(records: Iterable[Record], run_id: str) -> dict[str, Any]:
+    """The ``faults.link`` and ``killed_processes`` counts, from the ``fault`` records."""
+    link = {"replies": {"drop": 0, "duplicate": 0}, "commands": {"drop": 0, "duplicate": 0}}
+    killed: list[dict[str, Any]] = []
+    for r in records:
+        if r.kind != "fault":
+            continue
+        data = _event(r)
+        if data is None:
+            continue
+        kind = data.get("fault")
+        if kind == "kill":
+            if not any(k["process"] == data["process"] for k in killed):
+                killed.append({"process": data["process"], "robots": list(data["robots"])})
+        elif kind in ("drop", "duplicate"):
+            side = (
+                "replies"
+                if r.key.endswith("/obs") or keys.is_host_inbox(run_id, r.key)
+                else "commands"
+            )
+            link[side][kind] += 1
+    return {"link": link, "killed_processes": killed}
+
+
+def replay_metrics(run: RecordedRun) -> dict[str, Any]:
+    """The run's metrics, recomputed from the recording alone."""
+    session = replay_world(run)
+    metrics = session.metrics(wall_seconds=0.0)
+    if "faults" in metrics:
+        metrics["faults"].update(_link_faults(run.records, session.oracle.run_id))
+    return metrics
+
+
+@dataclass(frozen=True)
+class Check:
+    """One measure compared: the recorded value, the replayed one, and whether they agree."""
+
+    key: str
+    recorded: Any
+    replayed: Any
+    ok: bool
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, bool) or isinstance(b, bool):
+        return a == b
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        return math.isclose(a, b, rel_tol=1e-12, abs_tol=1e-12)
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    return bool(a == b)
+
+
+def compare_metrics(recorded: dict[str, Any], replayed: dict[str, Any]) -> list[Check]:
+    """Every measure of ``replayed`` (but :data:`NOT_REPLAYED`) against ``recorded``."""
+    # Round-trip through JSON so tuples and lists, ints and floats compare as metrics.json has them.
+    replayed = json.loads(json.dumps(replayed))
+    out = []
+    for key in sorted(set(recorded) | set(replayed)):
+        if key in NOT_REPLAYED:
+            continue
+        a, b = recorded.get(key), replayed.get(key)
+        out.append(Check(key, a, b, _same(a, b)))
+    return out
+
+
+# ---------------------------------------------------------------------- one agent
+
+
+@dataclass(frozen=True)
+class Divergence:
+    """The first command a fresh agent sent that differs from the recording."""
+
+    robot: int
+    seq: int
+    expected: m.Action | None
+    got: m.Action | None
+
+
+@dataclass(frozen=True)
+class AgentCheck:
+    """The outcome of :func:`check_agent`."""
+
+    robot: int
+    commands: int
+    matched: int
+    divergence: Divergence | None
+
+
+class _EndOfRecording(Exception):
+    pass
+
+
+class _Diverged(Exception):
+    def __init__(self, d: Divergence):
+        self.divergence = d
+        super().__init__(f"seq {d.seq}: expected {d.expected!r}, got {d.got!r}")
+
+
+class RecordedLink:
+    """A :class:`~circumnav.agents.robot.Link` that serves one robot's recorded replies, after
+    checking that each command is the recorded one."""
+
+    def __init__(self, robot: int, commands: list[m.Command], replies: dict[int, m.Reply]):
+        self.robot = robot
+        self.commands = commands
+        self.replies = replies
+        self.sent = 0
+
+    async def request(self, action: m.Action) -> m.Reply:
+        seq = self.sent
+        if seq >= len(self.commands):
+            reply = self.replies.get(seq)
+            if reply is not None and isinstance(reply.result, m.Refused):
+                # Refused because the robot was already out of the run: never applied, so
+                # never recorded as a command; only the refusal is on record.
+                self.sent += 1
+                return reply
+            last = self.replies.get(seq - 1)
+            if last is not None and isinstance(last.result, m.Finished):
+                raise _Diverged(Divergence(self.robot, seq, None, action))
+            raise _EndOfRecording  # the robot was taken out (or the recording ends) here
+        expected = self.commands[seq].action
+        if expected != action:
+            raise _Diverged(Divergence(self.robot, seq, expected, action))
+        self.sent += 1
+        reply = self.replies.get(seq)
+        if reply is None:
+            raise _EndOfRecording
+        return reply
+
+
+def robot_trace(run: RecordedRun, robot: int) -> tuple[list[m.Command], dict[int, m.Reply]]:
+    """Robot ``robot``'s applied commands in seq order and its first reply to each seq."""
+    commands: list[m.Command] = []
+    replies: dict[int, m.Reply] = {}
+    for r in run.records:
+        if r.kind not in ("rx", "tx") or keys.robot_of_key(r.key) != robot:
+            continue
+        try:
+            if r.kind == "rx":
+                commands.append(codec.decode(r.payload, m.Command))
+            else:
+                reply = codec.decode(r.payload, m.Reply)
+                replies.setdefault(reply.seq, reply)
+        except DecodeError as exc:
+            raise UserError(f"{run.folder}: a recorded message does not decode: {exc}") from None
+    commands.sort(key=lambda c: c.seq)
+    return commands, replies
+
+
+async def _drive(robot: Any, fn: Any, config: Any) -> None:
+    from circumnav.agents.robot import ActionRefused
+
+    # The same shape as circumnav.agents.runtime.run_robot, minus its catch-all: a divergence
+    # or the end of the recording must come out.
+    try:
+        await fn(robot, config)
+    except ActionRefused:
+        pass
+    if not robot.finished:
+        try:
+            await robot.finish()
+        except ActionRefused:
+            pass
+
+
+def check_agent(run: RecordedRun, robot: int) -> AgentCheck:
+    """Feed ``robot``'s recorded replies to a fresh agent and compare what it sends."""
+    import asyncio
+    import logging
+
+    from circumnav.agents.robot import Robot
+    from circumnav.agents.strategies import StrategyConfig, get_strategy
+
+    if robot not in range(run.settings.robots):
+        raise UserError(f"--agent: no robot {robot} in this run (0..{run.settings.robots - 1})")
+    commands, replies = robot_trace(run, robot)
+    link = RecordedLink(robot, commands, replies)
+    fn = get_strategy(run.settings.strategy)
+    config = StrategyConfig(
+        backtrack=run.settings.backtrack, wait_timeout=run.settings.wait_timeout
+    )
+    divergence = None
+    quiet = logging.getLogger("circumnav.agents")
+    level = quiet.level
+    quiet.setLevel(logging.CRITICAL)  # the replayed strategy's own complaints are not news
+    try:
+        asyncio.run(_drive(Robot(robot, link), fn, config))
+    except _Diverged as exc:
+        divergence = exc.divergence
+    except _EndOfRecording:
+        pass
+    finally:
+        quiet.setLevel(level)
+    if divergence is None and link.sent < len(commands):
+        divergence = Divergence(robot, link.sent, commands[link.sent].action, None)
+    return AgentCheck(robot, len(commands), link.sent, divergence)
+
+
+# ---------------------------------------------------------------------- whole-run rerun
+
+
+def wire_trace(records: Iterable[Record]) -> list[tuple[str, float, str, bytes]]:
+    """(kind, virtual time, key without the run id, payload) of applied commands and replies."""
+    out = []
+    for r in records:
+        if r.kind in ("rx", "tx"):
+            out.append((r.kind, r.vtime, "/".join(r.key.split("/")[2:]), r.payload))
+    return out
+
+
+@dataclass(frozen=True)
+class VerifyResult:
+    """The outcome of :func:`verify_run`."""
+
+    messages: int
+    rerun_messages: int
+    first_difference: int | None
+    recorded: tuple[str, float, str, bytes] | None
+    rerun: tuple[str, float, str, bytes] | None
+    rerun_dir: Path
+
+
+def verify_run(run: RecordedRun, out_dir: Path, timeout: float | None = 600) -> VerifyResult:
+    """Rerun the whole run (real processes, real Zenoh) from its recorded seed and configuration
+    and compare the new recording with the old one, message for message."""
+    import asyncio
+
+    import yaml
+
+    from circumnav.deploy.launch import launch
+    from circumnav.deploy.scenario import Scenario, check
+
+    spec_path = run.folder / "scenario.yaml"
+    if not spec_path.exists():
+        raise UserError(f"{run.folder}: no scenario.yaml to rerun")
+    spec = yaml.safe_load(spec_path.read_text()) or {}
+    map_path = (run.folder / "map.json").resolve()
+    spec.update(map=str(map_path), out=str(out_dir))
+    try:
+        scenario = check(Scenario(**spec), source=str(spec_path))
+    except TypeError as exc:
+        raise UserError(f"{spec_path}: {exc}") from None
+    asyncio.run(launch(scenario, map_path, out_dir, timeout=timeout))
+    old = wire_trace(run.records)
+    new = wire_trace(read_recording(out_dir / "recording.mcap"))
+    first = None
+    for i, (a, b) in enumerate(zip(old, new, strict=False)):
+        if a != b:
+            first = i
+            break
+    if first is None and len(old) != len(new):
+        first = min(len(old), len(new))
+    return VerifyResult(
+        len(old),
+        len(new),
+        first,
+        old[first] if first is not None and first < len(old) else None,
+        new[first] if first is not None and first < len(new) else None,
+        out_dir,
+    )
