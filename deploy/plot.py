@@ -214,6 +214,13 @@ def _by_robots(
     return {k[0]: v for k, v in group(rows, ("robots",), metric, where).items()}
 
 
+def _distinguishable_at(mp: str, h: int) -> Callable[[Mapping[str, Any]], bool]:
+    def where(r: Mapping[str, Any]) -> bool:
+        return r["map"] == mp and r["strategy"] == "distinguishable" and r["backtrack"] == h
+
+    return where
+
+
 def plot_all(rows: Iterable[Mapping[str, Any]], out: Path) -> list[Figure]:
     """Every figure the table has data for, as PNGs in ``out``; returns what was drawn."""
     rows = usable(rows)
@@ -323,11 +330,7 @@ def plot_all(rows: Iterable[Mapping[str, Any]], out: Path) -> list[Figure]:
                 _by_robots(
                     rows,
                     "execution_time",
-                    lambda r, h=h, mp=mp: (
-                        r["map"] == mp
-                        and r["strategy"] == "distinguishable"
-                        and r["backtrack"] == h
-                    ),
+                    _distinguishable_at(mp, h),
                 ),
             )
             for h in hs

@@ -39,7 +39,7 @@ def run_with_progress(
         TimeRemainingColumn(),
         console=console,
     ) as bar:
-        task = bar.add_task("sweep", total=0, failed=0, incomplete=0, last="")
+        task = bar.add_task("sweep", total=0, failed=0, incomplete=0)
         counts = {"failed": 0, "incomplete": 0}
 
         def on_start(todo: list[Any]) -> None:
@@ -50,7 +50,7 @@ def run_with_progress(
         def on_done(r: PointResult) -> None:
             if r.status in counts:
                 counts[r.status] += 1
-            bar.update(task, advance=1, last=f"{r.point.key}: {r.status}", **counts)
+            bar.update(task, advance=1, failed=counts["failed"], incomplete=counts["incomplete"])
             if r.status == "failed":
                 console.print(f"[red]failed[/red] {r.point.key}: {r.row.get('error')}")
 
