@@ -14,10 +14,11 @@ only: running them at every ``h`` would repeat the same experiment under differe
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import hashlib
 import json
 import time
-from collections.abc import Awaitable, Callable, Iterable, Mapping
+from collections.abc import AsyncIterator, Awaitable, Callable, Iterable, Mapping
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -328,6 +329,32 @@ async def run_point(
     return metrics_row(point, result.metrics, wall=time.perf_counter() - t0)
 
 
+#: Teams at least this large run alone, not beside another run (their processes fill the cores).
+HEAVY_ROBOTS = 200
+
+
+class Slots:
+    """A counting semaphore whose holders take several slots at once (a heavy run takes all)."""
+
+    def __init__(self, capacity: int) -> None:
+        self.capacity = capacity
+        self._free = capacity
+        self._cond = asyncio.Condition()
+
+    @contextlib.asynccontextmanager
+    async def take(self, n: int) -> AsyncIterator[None]:
+        n = min(n, self.capacity)
+        async with self._cond:
+            await self._cond.wait_for(lambda: self._free >= n)
+            self._free -= n
+        try:
+            yield
+        finally:
+            async with self._cond:
+                self._free += n
+                self._cond.notify_all()
+
+
 #: Runs one point into a runs folder and returns its table row.
 Runner = Callable[[Point, Path], Awaitable[dict[str, Any]]]
 
@@ -357,11 +384,13 @@ async def run_sweep(
     (out_dir / "sweep.yaml").write_text(yaml.safe_dump(spec.as_dict(), sort_keys=False))
     if on_start is not None:
         on_start(todo)
-    sem = asyncio.Semaphore(max(1, jobs))
+    slots = Slots(max(1, jobs))
     results: list[PointResult] = []
 
     async def one(p: Point) -> None:
-        async with sem:
+        # A large team's oracle and agent processes fill both cores by themselves: run it alone.
+        need = slots.capacity if p.robots >= HEAVY_ROBOTS else 1
+        async with slots.take(need):
             if runner is not None:
                 row = await runner(p, runs_dir)
             else:

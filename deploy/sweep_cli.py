@@ -152,11 +152,19 @@ def register(app: typer.Typer) -> None:
         timeout: Annotated[
             float | None, typer.Option("--timeout", help="Wall seconds allowed per run.")
         ] = None,
+        report_only: Annotated[
+            bool,
+            typer.Option("--report-only", help="Run nothing; draw and report what OUT holds."),
+        ] = False,
     ) -> None:
         """Run the paper's experiments (resumable), draw every figure, write OUT/report.md."""
-        from circumnav.deploy.paper import run_paper
+        from circumnav.deploy.paper import paper_plan, run_paper, write_report
 
-        report = run_paper(out, seeds=seeds, quick=quick, jobs=jobs, timeout=timeout)
+        if report_only:
+            plan = paper_plan(seeds=seeds, quick=quick, timeout=timeout)
+            report = write_report(out, plan=plan, quick=quick)
+        else:
+            report = run_paper(out, seeds=seeds, quick=quick, jobs=jobs, timeout=timeout)
         typer.echo(str(report))
 
 

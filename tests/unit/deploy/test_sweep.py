@@ -171,3 +171,31 @@ def test_run_point_records_an_unresolvable_map_as_failed(tmp_path: Path) -> None
     assert row["status"] == "failed"
     assert "nosuchkind" in row["error"]
     assert row["key"] == p.key and row["robots"] == 2
+
+
+def test_light_points_share_the_jobs_and_heavy_points_run_alone(tmp_path: Path) -> None:
+    from circumnav.deploy.sweep import HEAVY_ROBOTS
+
+    spec = SweepSpec.from_mapping(
+        {
+            "robots": [2, 3, HEAVY_ROBOTS, 4, 5],
+            "backtrack": [0],
+            "strategy": "distinguishable",
+            "maps": "grid:4",
+            "seeds": 1,
+        }
+    )
+    running: list[int] = []
+    seen: list[tuple[int, ...]] = []
+
+    async def runner(p: Point, runs: Path) -> dict[str, Any]:
+        running.append(p.robots)
+        seen.append(tuple(running))
+        await asyncio.sleep(0.02)
+        running.remove(p.robots)
+        return metrics_row(p, _fake_metrics(p), wall=0.02)
+
+    asyncio.run(run_sweep(spec, tmp_path, jobs=2, runner=runner))
+    assert max(len(s) for s in seen) == 2  # light points do run two at a time
+    assert all(len(s) == 1 for s in seen if HEAVY_ROBOTS in s)
+    assert len(read_rows(tmp_path / "results.csv")) == 5
