@@ -22,6 +22,9 @@ from shapely.geometry import Point, Polygon
 
 FRAME_MARGIN = 0.10
 DISC_QUAD_SEGMENTS = 64
+_NEAR_EDGES = 48  # edges of the first pass, whose hits bound the true ones from above
+_ANGLE_MARGIN = 1e-9  # radians; far above arctan2's rounding
+_TWO_PI = 2.0 * np.pi
 
 
 def frame(layout: VertexLayout) -> NDArray[np.float64]:
@@ -62,6 +65,12 @@ class VisibilityIndex:
             q = np.vstack([q, np.roll(f, -1, axis=0)])
         self.p = p
         self.q = q
+        # Frame or boundary edges: always in the first pass, so that escaping rays get a bound.
+        self.outer = np.zeros(p.shape[0], dtype=bool)
+        if layout.has_boundary:
+            self.outer[list(layout.polygon_vertices(BOUNDARY))] = True
+        else:
+            self.outer[layout.n_vertices :] = True
         self.vertices = p  # every vertex (and frame corner) starts exactly one edge
 
     def polygon(
@@ -101,7 +110,11 @@ class VisibilityIndex:
         else:
             order = np.argsort(ang, kind="stable")
         dirs = dirs[order]
-        r_minus, r_plus = self._limits(x, dirs, p, q)
+        sorted_ang = (rel if cone is not None else ang)[order]
+        base = float(ang[0]) if cone is not None else 0.0
+        dirs, r_minus, r_plus = self._sweep(
+            x, dirs, sorted_ang, base, p, q, self.outer[keep], cone is not None
+        )
         # No hit at all only happens on the solid side of a cone limit, which is dropped below.
         r_minus = np.where(np.isfinite(r_minus), r_minus, 0.0)
         r_plus = np.where(np.isfinite(r_plus), r_plus, 0.0)
@@ -118,6 +131,91 @@ class VisibilityIndex:
         if sensor_range is not None:
             poly = poly.intersection(sensor_disc((float(x[0]), float(x[1])), sensor_range))
         return poly
+
+    @classmethod
+    def _sweep(
+        cls,
+        x: NDArray[np.float64],
+        dirs: NDArray[np.float64],
+        ang: NDArray[np.float64],
+        base: float,
+        p: NDArray[np.float64],
+        q: NDArray[np.float64],
+        outer: NDArray[np.bool_],
+        is_cone: bool,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Limits of every direction (see _limits), without testing every edge.
+
+        ``dirs`` are sorted by ``ang`` (nondecreasing, radians ccw from ``base``). A first pass
+        against the nearest few edges (and the frame or boundary) bounds every direction's
+        limits from above; an edge whose distance from ``x`` exceeds the bound of every
+        direction inside its angular extent cannot be a nearest hit and is left out of the
+        second pass. The result is the same as testing every edge, to the last bit: the minima
+        are taken over the same float values.
+
+        Not done (yet): dropping hidden directions or merging collinear ones. Both look safe
+        in exact arithmetic but, with the float angle order and the float predicates of
+        _limits disagreeing for nearly collinear vertices, they lose visible area.
+        """
+        k = p.shape[0]
+        pr = p - x
+        e = q - p
+        ee = np.einsum("ij,ij->i", e, e)
+        s = np.clip(-np.einsum("ij,ij->i", pr, e) / np.where(ee > 0, ee, 1.0), 0.0, 1.0)
+        c = pr + e * s[:, None]
+        dmin = np.hypot(c[:, 0], c[:, 1])
+        near = None
+        if k > _NEAR_EDGES:
+            near = np.argpartition(dmin, _NEAR_EDGES)[:_NEAR_EDGES]
+            near = np.union1d(near, np.flatnonzero(outer))
+        if near is None:
+            r_minus, r_plus = cls._limits(x, dirs, p, q)
+        else:
+            r_minus, r_plus = cls._limits(x, dirs, p[near], q[near])
+        if near is None:
+            return dirs, r_minus, r_plus
+        bound = np.maximum(r_minus, r_plus) * np.hypot(dirs[:, 0], dirs[:, 1])
+        bound = np.where(np.isfinite(bound), bound, np.inf)
+        mk = dirs.shape[0]
+        # Angular extent of every edge, relative to base; ranges over a tripled direction list
+        # need no wrap-around logic.
+        qr = q - x
+        ap = np.mod(np.arctan2(pr[:, 1], pr[:, 0]) - base, _TWO_PI)
+        aq = np.mod(np.arctan2(qr[:, 1], qr[:, 0]) - base, _TWO_PI)
+        delta = np.mod(aq - ap + np.pi, _TWO_PI) - np.pi
+        lo = np.where(delta > 0, ap, aq) - _ANGLE_MARGIN
+        hi = lo + np.abs(delta) + 2 * _ANGLE_MARGIN
+        tang = np.concatenate([ang - _TWO_PI, ang, ang + _TWO_PI])
+        i0 = np.searchsorted(tang, lo, side="left")
+        i1 = np.searchsorted(tang, hi, side="right")
+        length = i1 - i0
+        # Sparse table for range maxima of the bounds.
+        b3 = np.tile(bound, 3)
+        levels = [b3]
+        span = 1
+        while 2 * span <= 3 * mk:
+            prev = levels[-1]
+            levels.append(np.maximum(prev[:-span], prev[span:]))
+            span *= 2
+        width = 3 * mk
+        table = np.full((len(levels), width), -np.inf)
+        for j, lev in enumerate(levels):
+            table[j, : lev.size] = lev
+        lvl = np.zeros(k, dtype=np.int64)
+        pos = length > 0
+        lvl[pos] = np.floor(np.log2(length[pos])).astype(np.int64)
+        lvl = np.minimum(lvl, len(levels) - 1)
+        top = np.maximum(
+            table[lvl, np.clip(i0, 0, width - 1)],
+            table[lvl, np.clip(i1 - (1 << lvl), 0, width - 1)],
+        )
+        top = np.where(pos, top, -np.inf)
+        wide = np.abs(delta) >= np.pi - 1e-6
+        needed = wide | (dmin * (1.0 - 1e-9) <= top)
+        needed[near] = True
+        sel = np.flatnonzero(needed)
+        r_minus, r_plus = cls._limits(x, dirs, p[sel], q[sel])
+        return dirs, r_minus, r_plus
 
     @staticmethod
     def _limits(
