@@ -26,10 +26,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
+
 from circumnav.world.geometry.candidates import candidate_pairs
 from circumnav.world.geometry.layout import VertexLayout
 from circumnav.world.geometry.predicates import orient_points, strictly_between
-from numpy.typing import NDArray
 
 KIND_BITANGENT = "bitangent"
 KIND_CORNER = "corner"

@@ -20,9 +20,10 @@ Three filters, all safe:
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
+
 from circumnav.world.geometry.layout import VertexLayout
 from circumnav.world.geometry.predicates import orient_points
-from numpy.typing import NDArray
 
 _BINS = 2048
 _BIN_WIDTH = 2.0 * np.pi / _BINS

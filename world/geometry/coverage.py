@@ -9,10 +9,11 @@ from __future__ import annotations
 import time
 
 import shapely
-from circumnav.world.geometry.environment import GeometricEnvironment
-from circumnav.world.geometry.visibility import VisibilityIndex, free_region
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
+
+from circumnav.world.geometry.environment import GeometricEnvironment
+from circumnav.world.geometry.visibility import VisibilityIndex, free_region
 
 
 class CoverageTracker:

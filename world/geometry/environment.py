@@ -10,6 +10,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+
 from circumnav.world.environment import BOUNDARY, Bitangent
 from circumnav.world.geometry.bitangents import (
     KIND_BITANGENT,

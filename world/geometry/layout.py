@@ -10,9 +10,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
+
 from circumnav.world.environment import BOUNDARY
 from circumnav.world.geometry.predicates import orient_points
-from numpy.typing import NDArray
 
 Point = tuple[float, float]
 

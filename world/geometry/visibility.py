@@ -15,10 +15,11 @@ from __future__ import annotations
 
 import numpy as np
 import shapely
-from circumnav.world.environment import BOUNDARY
-from circumnav.world.geometry.layout import VertexLayout
 from numpy.typing import NDArray
 from shapely.geometry import Point, Polygon
+
+from circumnav.world.environment import BOUNDARY
+from circumnav.world.geometry.layout import VertexLayout
 
 FRAME_MARGIN = 0.10
 DISC_QUAD_SEGMENTS = 64
