@@ -11,6 +11,7 @@ import time
 
 from circumnav.world.geometry.coverage import CoverageTracker
 from circumnav.world.geometry.environment import build_environment
+from circumnav.world.geometry.visibility import VisibilityIndex
 from circumnav.world.maps.generators import generate
 
 
@@ -62,11 +63,28 @@ def bench_coverage() -> None:
     )
 
 
+def bench_visibility(kind: str, n: int, sample: int) -> None:
+    env = build_environment(generate(kind, obstacles=n, seed=0))
+    index = VisibilityIndex(env.layout)
+    step = max(1, env.n_vertices // sample)
+    times = []
+    for v in range(0, env.n_vertices, step):
+        t = time.perf_counter()
+        index.polygon(env.position(v), vertex=v)
+        times.append(time.perf_counter() - t)
+    print(
+        f"visibility {kind} {n} ({env.n_vertices} vertices, {len(times)} sampled): "
+        f"mean {1000 * sum(times) / len(times):.2f} ms/vertex, max {1000 * max(times):.2f} ms"
+    )
+
+
 def main() -> None:
     print(machine())
     for kind, n in (("grid", 144), ("grid", 225), ("random", 1000)):
         bench_bitangents(kind, n)
     bench_coverage()
+    bench_visibility("grid", 144, 576)
+    bench_visibility("random", 1000, 40)
 
 
 if __name__ == "__main__":
