@@ -8,6 +8,7 @@ hundreds of robots fit on one machine.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import logging
 import os
 from collections.abc import Sequence
@@ -146,12 +147,32 @@ async def host_robots(
             )
             tokens.append(tr.declare_token(keys.robot_alive(run, rid)))
         resender = asyncio.create_task(Retransmitter(links.values()).run())
-        try:
-            results = await asyncio.gather(
-                *(run_robot(Robot(rid, links[rid]), fn, config) for rid in ids)
+        # If the oracle goes away (the run ended, stalled, or the oracle died) nobody will ever
+        # answer: stop instead of retransmitting for ever.
+        oracle_gone = asyncio.Event()
+        subs.append(
+            tr.watch_liveliness(
+                keys.oracle_alive(run),
+                lambda _k, alive: None if alive else oracle_gone.set(),
+                history=False,
             )
+        )
+        robots = [Robot(rid, links[rid]) for rid in ids]
+        team = asyncio.ensure_future(asyncio.gather(*(run_robot(r, fn, config) for r in robots)))
+        gone = asyncio.create_task(oracle_gone.wait())
+        try:
+            await asyncio.wait({team, gone}, return_when=asyncio.FIRST_COMPLETED)
+            if team.done():
+                results = team.result()
+            else:
+                log.warning("agents: the oracle is gone; stopping robots %s", list(ids))
+                team.cancel()
+                with contextlib.suppress(asyncio.CancelledError):
+                    await team
+                results = [r.finished for r in robots]
         finally:
             resender.cancel()
+            gone.cancel()
         return HostResult(
             robots=len(ids),
             failures=sum(1 for ok in results if not ok),

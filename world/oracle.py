@@ -116,6 +116,9 @@ class Oracle:
         if cmd.seq <= robot.last_seq:
             self._duplicate(robot.id, cmd.seq, key, payload)
             return
+        if self.stalled:
+            self._answer_now(rid, cmd.seq, m.Refused("stalled", "the run is over: it stalled"))
+            return
         if robot.phase is Phase.FINISHED or robot.phase is Phase.CRASHED:
             # Acting after finishing (or after being declared dead) is refused, not applied.
             self._answer_now(
@@ -161,6 +164,8 @@ class Oracle:
     def _answer_now(self, rid: int, seq: int, result: m.Result) -> None:
         robot = self.core.robots[rid]
         payload = codec.encode(m.Reply(rid, seq, robot.local_time, result))
+        if seq == robot.last_seq:
+            robot.cached_reply = payload  # a retransmission of it gets the same answer
         self._send(rid, payload)
         self._rec("tx", keys.robot_obs(self.run_id, rid), payload, robot.local_time)
 
@@ -225,10 +230,14 @@ class Oracle:
                 self._send(reply.robot, payload)
             if not isinstance(clock, VirtualClock):
                 break
-        if clock.stalled():
-            if not self.stalled:
-                log.warning("oracle: every live robot waits forever; the run is stalled")
+        if clock.stalled() and not self.stalled:
+            log.warning("oracle: every live robot waits forever; the run is stalled")
             self.stalled = True
+            # Tell the waiting robots, so that their processes end instead of waiting for ever.
+            for rid in self.core.live_robots:
+                pending = self.core.robots[rid].pending
+                if pending is not None:
+                    self._answer_now(rid, pending.seq, m.Refused("stalled", "the run stalled"))
 
     # ------------------------------------------------------------------ faults
 
