@@ -92,7 +92,9 @@ class Explorer:
                     and (msg.round, msg.travels) == token
                 )
 
-            msg = await hear(self.robot, from_scout, self.timeout)
+            msg = await hear(
+                self.robot, from_scout, self.timeout, lambda sender, _, s=scout: sender == s
+            )
             if isinstance(msg, share.Explored):
                 self.stack.merge(msg.stack)
                 return {r: t for r, t in msg.assignment.items() if r in team}
@@ -178,7 +180,8 @@ class Explorer:
         if leader == self.me:
             return await self._lead(others)
         while True:
-            batch = await listen(self.robot, self.timeout)
+            # Only the leader's messages matter here: the others' arrivals are not even decoded.
+            batch = await listen(self.robot, self.timeout, lambda sender, _: sender == leader)
             if batch is None:
                 log.warning("robot %d: leader %d did not come; going on alone", self.me, leader)
                 return await self._lead([])
@@ -200,7 +203,7 @@ class Explorer:
         pending = set(expected)
         here = [self.me]
         while pending:
-            batch = await listen(self.robot, self.timeout)
+            batch = await listen(self.robot, self.timeout, lambda sender, _: sender in pending)
             if batch is None:
                 log.warning("robot %d: %s did not come back to the root", self.me, sorted(pending))
                 break

@@ -115,7 +115,9 @@ class Scheduler:
                         and msg.travels == token
                     )
 
-                got = await hear(self.robot, from_scout, self.timeout)
+                got = await hear(
+                    self.robot, from_scout, self.timeout, lambda sender, _, s=scout: sender == s
+                )
                 if got is None:
                     log.warning("robot %d: scout %d did not report; carrying on", self.me, scout)
                     team = team[1:]

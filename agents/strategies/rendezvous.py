@@ -22,12 +22,23 @@ log = logging.getLogger(__name__)
 MUSTER_DELAY = 1e-6
 
 Accept = Callable[[int, share.Message], bool]
+# (sender, raw data) -> whether the message is worth decoding; see listen().
+Want = Callable[[int, Any], bool]
 
 
-async def listen(robot: Robot, timeout: float | None) -> list[tuple[int, share.Message]] | None:
+async def listen(
+    robot: Robot, timeout: float | None, want: Want | None = None
+) -> list[tuple[int, share.Message]] | None:
     """The next batch of valid messages, or ``None`` when ``timeout`` passed with nothing heard.
 
     Anything that does not decode as one of our messages is dropped here, with a log line.
+
+    ``want(sender, data)``, if given, says from the raw data whether the caller could use a
+    message at all (it must be true for every message the caller would act on). A message it
+    rejects is not decoded -- the caller would drop it anyway, and decoding a shared stack is
+    what a listener spends its time on in a large run. Such a message still ends the wait when
+    nothing else valid was heard and ``timeout`` is set (it is then decoded and returned for the
+    caller to ignore), exactly as without ``want``: a wait never depends on the filter.
     """
     start = robot.time
     while True:
@@ -38,30 +49,45 @@ async def listen(robot: Robot, timeout: float | None) -> list[tuple[int, share.M
                 continue
             return None
         out: list[tuple[int, share.Message]] = []
+        skipped: list[tuple[int, Any]] = []
         for sender, data in batch:
+            if want is not None and not want(sender, data):
+                skipped.append((sender, data))
+                continue
             msg = share.decode(data)
             if msg is None:
                 log.info("robot %d: ignored a message from %s it cannot parse", robot.id, sender)
                 continue
             out.append((sender, msg))
+        if not out and timeout is not None:
+            # Without the filter the first valid one would have ended this wait: keep that.
+            for sender, data in skipped:
+                msg = share.decode(data)
+                if msg is not None:
+                    out.append((sender, msg))
+                    break
         if out:
             return out
         if timeout is not None and robot.time >= start + timeout:
             return None
 
 
-async def hear(robot: Robot, accept: Accept, timeout: float | None) -> share.Message | None:
+async def hear(
+    robot: Robot, accept: Accept, timeout: float | None, want: Want | None = None
+) -> share.Message | None:
     """Wait for the first message that ``accept`` takes; ``None`` after ``timeout`` without one.
 
     Messages not accepted (stray, late, from other teams) are dropped: the timeout counts from
     the call, so a stream of them cannot keep the robot waiting longer than ``timeout``.
+    ``want`` is :func:`listen`'s cheap filter on the raw data (true for anything ``accept`` may
+    take).
     """
     start = robot.time
     while True:
         remaining = None if timeout is None else max(0.0, start + timeout - robot.time)
         if remaining is not None and remaining <= 0.0:
             return None
-        batch = await listen(robot, remaining)
+        batch = await listen(robot, remaining, want)
         if batch is None:
             return None
         for sender, msg in batch:

@@ -14,11 +14,11 @@ robot shares grows with the number of obstacles, not with time.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from circumnav.agents.strategies.route import ROOT, Node, NodeId, RouteError, ancestors, nearest
+from circumnav.agents.strategies.route import ROOT, Node, NodeId, ancestors, nearest
 
 # Ints per node on the wire: id (2), parent (2), offset, rank, colour, back, size.
 _NODE_INTS = 9
@@ -121,14 +121,9 @@ class Stack:
 
     def _drop_orphans(self) -> None:
         # A node whose chain does not reach the root cannot be walked to; never keep one.
-        good: dict[NodeId, Node] = {}
-        for nid in self.nodes:
-            try:
-                ancestors(self.nodes, nid)
-            except RouteError:
-                continue
-            good[nid] = self.nodes[nid]
-        self.nodes = good
+        good = _chained(self.nodes)
+        if len(good) != len(self.nodes):
+            self.nodes = {k: v for k, v in self.nodes.items() if k in good}
 
     # ---- wire form ---------------------------------------------------------------------------
 
@@ -147,52 +142,78 @@ class Stack:
 
     @classmethod
     def decode(cls, data: Any) -> Stack | None:
-        """The stack encoded by :meth:`encode`, or ``None`` if ``data`` is not a valid one."""
+        """The stack encoded by :meth:`encode`, or ``None`` if ``data`` is not a valid one.
+
+        Linear in the size of ``data``: every hearer of a shared stack validates it, so this is
+        on the hot path of a large run (see ``docs/algorithms.md``, "Cost of listening").
+        """
         if not isinstance(data, list | tuple) or len(data) != 4:
             return None
         flat, order, explored, assigned = data
-        if not all(_ints(x) for x in (flat, order, explored, assigned)):
+        if not (_ints(flat) and _ints(order) and _ints(explored) and _ints(assigned)):
             return None
         if len(flat) % _NODE_INTS:
             return None
-        s = cls()
-        for i in range(0, len(flat), _NODE_INTS):
-            a, b, pa, pb, offset, rank, colour, back, size = flat[i : i + _NODE_INTS]
+        nodes: dict[NodeId, Node] = {}
+        it = iter(flat)
+        for a, b, pa, pb, offset, rank, colour, back, size in zip(*(it,) * _NODE_INTS, strict=True):
             if offset < 0 or rank < 0 or back < -1 or size < 0:
                 return None
             nid = (a, b)
-            parent = None if (pa, pb) == (-1, -1) else (pa, pb)
-            if (parent is None) != (nid == ROOT) or nid in s.nodes:
+            parent = None if pa == -1 and pb == -1 else (pa, pb)
+            if (parent is None) != (nid == ROOT) or nid in nodes:
                 return None
-            s.nodes[nid] = Node(nid, parent, offset, rank, colour, back, size)
-        if ROOT not in s.nodes:
+            nodes[nid] = Node(nid, parent, offset, rank, colour, back, size)
+        if ROOT not in nodes or len(_chained(nodes)) != len(nodes):
             return None
-        for n in s.nodes.values():
-            try:
-                ancestors(s.nodes, n.id)
-            except RouteError:
-                return None
-            if (
-                n.parent is not None
-                and s.nodes[n.parent].size
-                and n.offset >= s.nodes[n.parent].size
-            ):
-                return None
-        s.order = _unique(order)
+        colours: set[int] = set()
+        for n in nodes.values():
+            if n.parent is not None:
+                psize = nodes[n.parent].size
+                if psize and n.offset >= psize:
+                    return None
+            colours.add(n.colour)
+        s = cls()
+        s.nodes = nodes
+        s.order = list(dict.fromkeys(order))
         s.explored = set(explored)
         s.assigned = set(assigned) - s.explored
-        if not {n.colour for n in s.nodes.values()} <= set(s.order):
+        if not colours <= set(s.order):
             return None
         return s
 
 
 def _ints(x: Any) -> bool:
-    return isinstance(x, list | tuple) and all(type(v) is int for v in x)
+    # ``type(v) is int`` for every item (bools and floats are not ints here), at C speed.
+    return isinstance(x, list | tuple) and (not x or set(map(type, x)) == _INT_TYPE)
 
 
-def _unique(xs: Iterable[int]) -> list[int]:
-    out: list[int] = []
-    for x in xs:
-        if x not in out:
-            out.append(x)
-    return out
+_INT_TYPE = {int}
+
+
+def _chained(nodes: Mapping[NodeId, Node]) -> set[NodeId]:
+    """The ids whose parent chain ends (at a node without parent) with no missing link or cycle.
+
+    Exactly the nodes for which :func:`~route.ancestors` succeeds, but each node is walked over
+    once -- a chain stops at the first node already judged -- so this is linear in the number of
+    nodes, where calling :func:`~route.ancestors` on every node is quadratic in the tree's depth.
+    """
+    good: set[NodeId] = set()
+    bad: set[NodeId] = set()
+    for nid in nodes:
+        if nid in good or nid in bad:
+            continue
+        path: list[NodeId] = []
+        on_path: set[NodeId] = set()
+        cur: NodeId | None = nid
+        ok = True
+        while cur is not None and cur not in good:
+            node = nodes.get(cur)
+            if node is None or cur in bad or cur in on_path:
+                ok = False
+                break
+            on_path.add(cur)
+            path.append(cur)
+            cur = node.parent
+        (good if ok else bad).update(path)
+    return good

@@ -105,3 +105,88 @@ json = st.recursive(
 def test_decode_never_raises(data: Any) -> None:
     Stack.decode(data)
     Stack.decode([data, [], [], []])
+
+
+def _reference_decode_ok(data: list[Any]) -> bool:
+    """The original, quadratic validation of a wire stack: the linear one must agree with it."""
+    from circumnav.agents.strategies.route import RouteError, ancestors
+
+    flat, order = data[0], data[1]
+    nodes: dict[tuple[int, int], Node] = {}
+    for i in range(0, len(flat), 9):
+        a, b, pa, pb, offset, rank, colour, back, size = flat[i : i + 9]
+        if offset < 0 or rank < 0 or back < -1 or size < 0:
+            return False
+        parent = None if (pa, pb) == (-1, -1) else (pa, pb)
+        if (parent is None) != ((a, b) == ROOT) or (a, b) in nodes:
+            return False
+        nodes[(a, b)] = Node((a, b), parent, offset, rank, colour, back, size)
+    if ROOT not in nodes:
+        return False
+    for n in nodes.values():
+        try:
+            ancestors(nodes, n.id)
+        except RouteError:
+            return False
+        if n.parent is not None and nodes[n.parent].size and n.offset >= nodes[n.parent].size:
+            return False
+    return {n.colour for n in nodes.values()} <= set(order)
+
+
+small = st.integers(-1, 3)
+
+
+@st.composite
+def wire_stacks(draw: st.DrawFn) -> list[Any]:
+    """Mostly well-formed trees, with the odd broken link, cycle, duplicate or bad field."""
+    ids = [(0, 0)] + [(draw(st.integers(1, 2)), k) for k in range(draw(st.integers(0, 7)))]
+    parents = {nid: draw(st.sampled_from(ids[:i])) for i, nid in enumerate(ids) if i}
+    parents[(0, 0)] = (-1, -1)
+    if draw(st.booleans()):
+        ids = draw(st.permutations(ids))
+    flat: list[int] = []
+    colours: list[int] = []
+    for nid in ids:
+        parent = parents[nid]
+        if draw(st.integers(0, 9)) == 0:
+            parent = draw(st.sampled_from([*ids, (-1, -1), (5, 5)]))
+        fields = [draw(st.integers(-1, 3)) if draw(st.integers(0, 9)) == 0 else 1 for _ in range(4)]
+        offset, rank, back, size = (
+            draw(st.integers(0, 4)),
+            fields[1] if fields[1] != 1 else 0,
+            fields[2] if fields[2] != 1 else -1,
+            draw(st.integers(0, 4)),
+        )
+        if fields[0] != 1:
+            offset = fields[0]
+        colour = draw(st.integers(0, 5))
+        colours.append(colour)
+        flat += [*nid, *parent, offset, rank, colour, back, size]
+    order = draw(st.lists(st.integers(0, 5), max_size=8))
+    if draw(st.integers(0, 4)):
+        order += colours
+    return [flat, order, draw(st.lists(small, max_size=3)), draw(st.lists(small, max_size=3))]
+
+
+@given(wire_stacks())
+def test_linear_decode_accepts_exactly_what_the_reference_does(data: list[Any]) -> None:
+    got = Stack.decode(data)
+    assert (got is not None) == _reference_decode_ok(data)
+    if got is not None:
+        assert got.order == list(dict.fromkeys(data[1]))
+        assert len(got.nodes) * 9 == len(data[0])
+        assert got.encode()[0] == data[0]
+        assert got.assigned == set(data[3]) - set(data[2])
+
+
+def test_decode_of_a_deep_tree_is_linear() -> None:
+    # A chain 20 000 deep: checking every node's chain separately would take minutes.
+    s = Stack.rooted(0)
+    prev = ROOT
+    for k in range(1, 20_001):
+        s.push(Node((1, k), prev, 0, 0, k, back=0, size=1))
+        prev = (1, k)
+    d = Stack.decode(s.encode())
+    assert d is not None and len(d.nodes) == 20_001
+    s.nodes[(1, 5)].parent = (1, 20_000)  # a cycle deep down
+    assert Stack.decode(s.encode()) is None
