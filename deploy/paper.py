@@ -181,8 +181,11 @@ def render_report(
         if f.holds is False and f.why_different:
             lines += [f"Why it may differ: {f.why_different}", ""]
     lines += [
-        f"Decision rules (fixed in advance, see `circumnav.deploy.findings`): majorities over "
-        f"robot counts or series; differences under {TOLERANCE:.0%} count as none.",
+        "Decision rules (fixed in advance, see `circumnav.deploy.findings`): majorities over "
+        f"robot counts or series; for (b) a saving under {TOLERANCE:.0%} or with overlapping "
+        "95% CIs counts as none; for (c) a series falls if its time at the largest team is 10% "
+        "below that at the smallest, and levels off if its drop per doubling of robots over the "
+        "last step is under half that over the first.",
         "",
         "## Figures",
         "",

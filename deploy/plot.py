@@ -351,4 +351,9 @@ def plot_all(rows: Iterable[Mapping[str, Any]], out: Path) -> list[Figure]:
             "execution time with distinguishable obstacles (one line "
             "per h) against indistinguishable obstacles",
         )
-    return figs
+    return sorted(figs, key=lambda f: (_fig_number(f.paper), f.paper, str(f.path)))
+
+
+def _fig_number(paper: str) -> int:
+    digits = "".join(c for c in paper.split()[-1] if c.isdigit())
+    return int(digits) if digits else 99

@@ -75,3 +75,17 @@ def test_plot_command(tmp_path: Path, capsys) -> None:  # type: ignore[no-untype
     out = capsys.readouterr().out
     assert "fig9a_distance_distinguishable_grid-9.png" in out
     assert (tmp_path / "figs" / "fig16_compare_grid-9.png").exists()
+
+
+def test_figures_come_in_the_papers_order(tmp_path: Path) -> None:
+    rows = make_rows(
+        maps=(("grid:9", "grid"), ("chain:4", "chain")),
+        robots=(5, 10),
+        hs=(0, 1),
+        seeds=(0,),
+        distance=paper_like,
+        time=paper_like_time,
+    )
+    papers = [f.paper for f in plot_all(rows, tmp_path)]
+    numbers = [int("".join(c for c in p.split()[-1] if c.isdigit())) for p in papers]
+    assert numbers == sorted(numbers) and papers[0] == "Fig 9a"
