@@ -16,6 +16,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 from circumnav.deploy.findings import TOLERANCE, Finding, check_findings
 from circumnav.deploy.plot import ERROR_BARS, Figure, plot_all
 from circumnav.deploy.sweep import PAPER_BACKTRACK, PAPER_ROBOTS, MapSpec, SweepSpec
@@ -64,10 +66,15 @@ def run_paper(
 
     out.mkdir(parents=True, exist_ok=True)
     plan = paper_plan(seeds=seeds, quick=quick, timeout=timeout)
+    (out / "plan.yaml").write_text(yaml.safe_dump([s.as_dict() for s in plan], sort_keys=False))
+    # One sweep over every point, small teams first: a partial run already covers every figure.
+    points = sorted((p for s in plan for p in s.points()), key=lambda p: p.robots)
     t0 = time.perf_counter()
-    ran = 0
-    for spec in plan:
-        ran += len(run_with_progress(spec, out, jobs=jobs, retry_failed=False, quiet=not progress))
+    ran = len(
+        run_with_progress(
+            plan[0], out, jobs=jobs, retry_failed=False, quiet=not progress, points=points
+        )
+    )
     wall = time.perf_counter() - t0
     return write_report(out, plan=plan, quick=quick, sweep_wall=wall, runs_this_call=ran)
 

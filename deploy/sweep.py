@@ -18,7 +18,7 @@ import contextlib
 import hashlib
 import json
 import time
-from collections.abc import AsyncIterator, Awaitable, Callable, Iterable, Mapping
+from collections.abc import AsyncIterator, Awaitable, Callable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -212,13 +212,15 @@ class SweepSpec:
         return cls.from_mapping(data, source=str(path))
 
     def points(self) -> list[Point]:
-        """Every point, in a stable order (map, strategy, robots, h, seed), without repeats."""
+        """Every point without repeats, in a stable order: robots, map, strategy, h, seed.
+
+        Small teams come first, so a partial sweep already covers every map and strategy."""
         seen: set[str] = set()
         out: list[Point] = []
-        for mp in self.maps:
-            for strat in self.strategy:
-                hs = (0,) if strat in IGNORES_BACKTRACK else self.backtrack
-                for n in self.robots:
+        for n in self.robots:
+            for mp in self.maps:
+                for strat in self.strategy:
+                    hs = (0,) if strat in IGNORES_BACKTRACK else self.backtrack
                     for h in hs:
                         for seed in self.seeds:
                             p = Point(mp, n, strat, h, seed, self.wait_timeout)
@@ -369,19 +371,24 @@ async def run_sweep(
     on_done: Callable[[PointResult], None] | None = None,
     env: dict[str, str] | None = None,
     runner: Runner | None = None,
+    points: Sequence[Point] | None = None,
 ) -> list[PointResult]:
     """Run every point of ``spec`` not yet in ``OUT/results.csv``, ``jobs`` at a time.
 
     Rows are appended as runs finish (an interrupted sweep keeps what it finished). Returns the
-    results of the points run by this call. ``runner`` replaces :func:`run_point` (tests run the
+    results of the points run by this call. ``points`` replaces ``spec.points()`` (several
+    specs' points in one sweep; ``spec`` then only gives the time limit and process layout).
+    ``runner`` replaces :func:`run_point` (tests run the
     sweep machinery without processes that way).
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     runs_dir = out_dir / "runs"
     table = ResultsTable(out_dir / "results.csv")
     done = table.finished_keys(include_failed=not retry_failed)
-    todo = [p for p in spec.points() if p.key not in done]
-    (out_dir / "sweep.yaml").write_text(yaml.safe_dump(spec.as_dict(), sort_keys=False))
+    if points is None:
+        points = spec.points()
+        (out_dir / "sweep.yaml").write_text(yaml.safe_dump(spec.as_dict(), sort_keys=False))
+    todo = [p for p in points if p.key not in done]
     if on_start is not None:
         on_start(todo)
     slots = Slots(max(1, jobs))

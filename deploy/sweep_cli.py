@@ -3,17 +3,24 @@
 from __future__ import annotations
 
 import asyncio
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 
-from circumnav.deploy.sweep import PointResult, SweepSpec, run_sweep
+from circumnav.deploy.sweep import Point, PointResult, SweepSpec, run_sweep
 from circumnav.protocol.errors import UserError
 
 
 def run_with_progress(
-    spec: SweepSpec, out: Path, *, jobs: int, retry_failed: bool, quiet: bool = False
+    spec: SweepSpec,
+    out: Path,
+    *,
+    jobs: int,
+    retry_failed: bool,
+    quiet: bool = False,
+    points: Sequence[Point] | None = None,
 ) -> list[PointResult]:
     """Run a sweep with a rich progress bar (points done / to do, failures so far)."""
     from rich.console import Console
@@ -27,9 +34,11 @@ def run_with_progress(
     )
 
     console = Console(stderr=True)
-    total = len(spec.points())
+    total = len(spec.points() if points is None else points)
     if quiet:
-        return asyncio.run(run_sweep(spec, out, jobs=jobs, retry_failed=retry_failed))
+        return asyncio.run(
+            run_sweep(spec, out, jobs=jobs, retry_failed=retry_failed, points=points)
+        )
     with Progress(
         TextColumn("[bold]sweep"),
         BarColumn(),
@@ -56,7 +65,13 @@ def run_with_progress(
 
         return asyncio.run(
             run_sweep(
-                spec, out, jobs=jobs, retry_failed=retry_failed, on_start=on_start, on_done=on_done
+                spec,
+                out,
+                jobs=jobs,
+                retry_failed=retry_failed,
+                on_start=on_start,
+                on_done=on_done,
+                points=points,
             )
         )
 
