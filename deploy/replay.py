@@ -15,6 +15,7 @@ served the recorded replies and must send exactly the recorded commands.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 from collections.abc import Callable, Iterable
@@ -321,11 +322,26 @@ def check_agent(run: RecordedRun, robot: int) -> AgentCheck:
 
 
 def wire_trace(records: Iterable[Record]) -> list[tuple[str, float, str, bytes]]:
-    """(kind, virtual time, key without the run id, payload) of applied commands and replies."""
+    """(kind, virtual time, key without the run id, payload) of applied commands and replies.
+
+    Refusals of commands that were never applied (sent by a robot already out of the run) are
+    left out: when they come depends on that robot's process, not on the world.
+    """
     out = []
+    applied: set[tuple[int, int]] = set()
     for r in records:
-        if r.kind in ("rx", "tx"):
-            out.append((r.kind, r.vtime, "/".join(r.key.split("/")[2:]), r.payload))
+        if r.kind not in ("rx", "tx"):
+            continue
+        if r.kind == "rx":
+            with contextlib.suppress(DecodeError):
+                cmd = codec.decode(r.payload, m.Command)
+                applied.add((cmd.robot, cmd.seq))
+        else:
+            with contextlib.suppress(DecodeError):
+                reply = codec.decode(r.payload, m.Reply)
+                if (reply.robot, reply.seq) not in applied:
+                    continue
+        out.append((r.kind, r.vtime, "/".join(r.key.split("/")[2:]), r.payload))
     return out
 
 

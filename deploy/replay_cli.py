@@ -133,4 +133,4 @@ def register(app: typer.Typer) -> None:
             render_run(run, render, frames=frames, fps=fps)
             console.print(f"wrote {render}")
         if failed:
-            raise typer.Exit(1)
+            raise SystemExit(1)
