@@ -98,7 +98,7 @@ def register(app: typer.Typer) -> None:
             str | None,
             typer.Option(
                 "--map",
-                help="Maps KIND[:OBSTACLES][@MAPSEED], e.g. grid:144,few:30,chain:20,world.",
+                help="Maps KIND:OBSTACLES@MAPSEED (last two optional), e.g. grid:144,few:30,world.",
             ),
         ] = None,
         seeds: Annotated[
