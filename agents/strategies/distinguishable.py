@@ -176,7 +176,11 @@ class Explorer:
         leader = self.group[0]
         others = [r for r in self.group if r != self.me]
         if others:
-            await self.robot.send(share.encode(share.Arrive(self.round, self.stack)), to=others)
+            # Only the leader uses an arrival; the leader's own wakes those already waiting, who
+            # answer it. (Telling the whole group woke every waiting robot for every arrival:
+            # n^2/2 deliveries of a stack, most of them to robots still away and so dropped.)
+            to = others if leader == self.me else [leader]
+            await self.robot.send(share.encode(share.Arrive(self.round, self.stack)), to=to)
         if leader == self.me:
             return await self._lead(others)
         while True:

@@ -1,7 +1,11 @@
 """The strategies' speed-ups change nothing: the same decisions, the same runs.
 
 The figures below were recorded with ``circumnav.deploy.sim.simulate`` before the strategies were
-made fast (linear stack validation, listeners that skip messages they would drop). Any change of
+made fast (linear stack validation, listeners that skip messages they would drop). One change
+since then is deliberate: a robot arriving at the root gathering (Sec 3.5) tells only its leader,
+not the whole group, so with backtracking ``actions`` (fewer wake-ups of robots waiting at the
+root) and ``delivered``/``dropped`` are lower than recorded before; distances, times, per-robot
+distances, bitangents travelled and messages sent are the originals. Any change of
 a decision -- a different route, split, scout, or an extra or missing action -- moves at least
 one of them. They also depend on the world (sensing, bitangents, the oracle's ordering): a
 deliberate change there may have to re-record them, which this test makes visible.
@@ -36,13 +40,13 @@ class P(NamedTuple):
 # fmt: off
 POINTS = [
     P("grid", 36, "distinguishable", 20, 0, 0, 14063.124270558445, 854.5348378960093, 4486, (10, 28, 0), "ab31edb1acee26f0", 286),  # noqa: E501
-    P("grid", 36, "distinguishable", 20, 1, 0, 2871.476750771749, 211.53546728511648, 1384, (91, 743, 512), "430d40565fecf1fb", 35),  # noqa: E501
-    P("grid", 36, "distinguishable", 40, 2, 1, 5524.288776315071, 200.86809340937745, 2492, (131, 1955, 1374), "4499b2e338418c3c", 58),  # noqa: E501
-    P("random", 50, "distinguishable", 30, 1, 2, 7605.75228837334, 406.9468615201554, 2022, (83, 988, 859), "6d78451f22adadf6", 49),  # noqa: E501
-    P("few", 10, "distinguishable", 7, 3, 0, 5066.8923379718, 1281.0593522666345, 431, (11, 35, 21), "7d1993cfa0f15ef2", 18),  # noqa: E501
+    P("grid", 36, "distinguishable", 20, 1, 0, 2871.476750771749, 211.53546728511648, 1136, (91, 177, 52), "430d40565fecf1fb", 35),  # noqa: E501
+    P("grid", 36, "distinguishable", 40, 2, 1, 5524.288776315071, 200.86809340937745, 1791, (131, 297, 68), "4499b2e338418c3c", 58),  # noqa: E501
+    P("random", 50, "distinguishable", 30, 1, 2, 7605.75228837334, 406.9468615201554, 1327, (83, 167, 56), "6d78451f22adadf6", 49),  # noqa: E501
+    P("few", 10, "distinguishable", 7, 3, 0, 5066.8923379718, 1281.0593522666345, 416, (11, 20, 6), "7d1993cfa0f15ef2", 18),  # noqa: E501
     P("grid", 36, "indistinguishable", 30, 0, 0, 26692.28411290977, 4121.484543669632, 9029, (12, 40, 0), "51d86ffe9f05b992", 670),  # noqa: E501
     P("random", 50, "indistinguishable", 25, 0, 3, 236623.90290870672, 47140.709189129884, 39121, (1, 24, 0), "08f09f5a25e6ae07", 2053),  # noqa: E501
-    pytest.param(P("grid", 144, "distinguishable", 200, 1, 0, 30791.648326427276, 297.5980665498539, 21363, (515, 41692, 38771), "cd7d68a242dbd202", 143), marks=pytest.mark.slow),  # noqa: E501
+    pytest.param(P("grid", 144, "distinguishable", 200, 1, 0, 30791.648326427276, 297.5980665498539, 6725, (515, 1270, 389), "cd7d68a242dbd202", 143), marks=pytest.mark.slow),  # noqa: E501
     pytest.param(P("grid", 144, "indistinguishable", 100, 0, 0, 307642.0268271374, 11059.95652061527, 63484, (34, 166, 0), "6ff175241b4c4a54", 4825), marks=pytest.mark.slow),  # noqa: E501
 ]
 # fmt: on
