@@ -25,7 +25,7 @@ from circumnav.agents.robot import ActionRefused, Robot
 from circumnav.agents.strategies import share
 from circumnav.agents.strategies.assignment import select_targets, split_evenly, team_of
 from circumnav.agents.strategies.registry import StrategyConfig, register_strategy
-from circumnav.agents.strategies.rendezvous import hear, listen, muster, tell
+from circumnav.agents.strategies.rendezvous import hear, listen, muster, sent_by, tell
 from circumnav.agents.strategies.route import ROOT, Node, NodeId, RouteError, Travel, plan
 from circumnav.agents.strategies.scout import DEFAULT_LIMIT, Circuit, circumnavigate
 from circumnav.agents.strategies.stack import Stack
@@ -92,12 +92,11 @@ class Explorer:
                     and (msg.round, msg.travels) == token
                 )
 
-            msg = await hear(
-                self.robot, from_scout, self.timeout, lambda sender, _, s=scout: sender == s
-            )
+            msg = await hear(self.robot, from_scout, self.timeout, sent_by(scout))
             if isinstance(msg, share.Explored):
                 self.stack.merge(msg.stack)
-                return {r: t for r, t in msg.assignment.items() if r in team}
+                members = set(team)
+                return {r: t for r, t in msg.assignment.items() if r in members}
             # The scout did not come back in time: carry on without it, the next id scouts.
             log.warning("robot %d: scout %d did not report; carrying on without it", self.me, scout)
             team = team[1:]
@@ -185,7 +184,7 @@ class Explorer:
             return await self._lead(others)
         while True:
             # Only the leader's messages matter here: the others' arrivals are not even decoded.
-            batch = await listen(self.robot, self.timeout, lambda sender, _: sender == leader)
+            batch = await listen(self.robot, self.timeout, sent_by(leader))
             if batch is None:
                 log.warning("robot %d: leader %d did not come; going on alone", self.me, leader)
                 return await self._lead([])

@@ -32,7 +32,7 @@ from circumnav.agents.robot import ActionRefused, Robot
 from circumnav.agents.strategies import share
 from circumnav.agents.strategies.assignment import distribute
 from circumnav.agents.strategies.registry import StrategyConfig, register_strategy
-from circumnav.agents.strategies.rendezvous import hear, muster, tell
+from circumnav.agents.strategies.rendezvous import hear, muster, sent_by, tell
 from circumnav.agents.strategies.scout import DEFAULT_LIMIT, circumnavigate
 from circumnav.agents.strategies.walk import follow, travel
 from circumnav.protocol.messages import MarkerView
@@ -115,9 +115,7 @@ class Scheduler:
                         and msg.travels == token
                     )
 
-                got = await hear(
-                    self.robot, from_scout, self.timeout, lambda sender, _, s=scout: sender == s
-                )
+                got = await hear(self.robot, from_scout, self.timeout, sent_by(scout))
                 if got is None:
                     log.warning("robot %d: scout %d did not report; carrying on", self.me, scout)
                     team = team[1:]

@@ -26,6 +26,11 @@ Accept = Callable[[int, share.Message], bool]
 Want = Callable[[int, Any], bool]
 
 
+def sent_by(robot_id: int) -> Want:
+    """The :data:`Want` filter for messages from ``robot_id`` only."""
+    return lambda sender, _data: sender == robot_id
+
+
 async def listen(
     robot: Robot, timeout: float | None, want: Want | None = None
 ) -> list[tuple[int, share.Message]] | None:

@@ -108,19 +108,25 @@ def encode(msg: Message) -> list[Any]:
     return [ABANDON, msg.travels]
 
 
+_INT_TYPE = {int}
+
+
 def _is_ints(x: Any) -> bool:
-    return isinstance(x, list | tuple) and all(type(v) is int for v in x)
+    # ``type(v) is int`` for every item (bools and floats are not ints here), at C speed.
+    return isinstance(x, list | tuple) and (not x or set(map(type, x)) == _INT_TYPE)
 
 
 def _assignment(flat: Any, stack: Stack) -> Assignment | None:
     if not _is_ints(flat) or len(flat) % 3:
         return None
     out: Assignment = {}
-    for i in range(0, len(flat), 3):
-        r, a, b = flat[i : i + 3]
-        if (a, b) not in stack.nodes or r in out:
+    nodes = stack.nodes
+    it = iter(flat)
+    for r, a, b in zip(it, it, it, strict=True):
+        nid = (a, b)
+        if nid not in nodes or r in out:
             return None
-        out[r] = (a, b)
+        out[r] = nid
     return out
 
 

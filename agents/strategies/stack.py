@@ -200,20 +200,23 @@ def _chained(nodes: Mapping[NodeId, Node]) -> set[NodeId]:
     """
     good: set[NodeId] = set()
     bad: set[NodeId] = set()
-    for nid in nodes:
+    for nid, node in nodes.items():
         if nid in good or nid in bad:
+            continue
+        if node.parent is None or node.parent in good:
+            good.add(nid)  # the usual case: a parent comes before its children
             continue
         path: list[NodeId] = []
         on_path: set[NodeId] = set()
         cur: NodeId | None = nid
         ok = True
         while cur is not None and cur not in good:
-            node = nodes.get(cur)
-            if node is None or cur in bad or cur in on_path:
+            link = nodes.get(cur)
+            if link is None or cur in bad or cur in on_path:
                 ok = False
                 break
             on_path.add(cur)
             path.append(cur)
-            cur = node.parent
+            cur = link.parent
         (good if ok else bad).update(path)
     return good
