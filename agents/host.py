@@ -13,6 +13,7 @@ import logging
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import msgpack
 
@@ -161,7 +162,8 @@ async def host_robots(
         team = asyncio.ensure_future(asyncio.gather(*(run_robot(r, fn, config) for r in robots)))
         gone = asyncio.create_task(oracle_gone.wait())
         try:
-            await asyncio.wait({team, gone}, return_when=asyncio.FIRST_COMPLETED)
+            either: set[asyncio.Future[Any]] = {team, gone}
+            await asyncio.wait(either, return_when=asyncio.FIRST_COMPLETED)
             if team.done():
                 results = team.result()
             else:

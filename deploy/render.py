@@ -125,7 +125,7 @@ def render_run(run: Any, path: Path, *, frames: int = 120, fps: int = 12) -> Non
     try:
         from circumnav.world.maps.draw import draw_map
 
-        draw_map(ax, session.map, env=env, bitangents=False)
+        draw_map(ax, session.map, env=env, bitangents=False)  # type: ignore[arg-type]
     except ImportError:
         for o in range(env.n_obstacles):
             xy = [env.position(v) for v in env.obstacle_vertices(o)]
@@ -169,7 +169,8 @@ def render_run(run: Any, path: Path, *, frames: int = 120, fps: int = 12) -> Non
                 f"t = {t:7.1f}   messages delivered {heard_so_far}   out {len(gone)}/{n}"
             )
             fig.canvas.draw()
-            images.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
+            rgba = fig.canvas.buffer_rgba()  # type: ignore[attr-defined]
+            images.append(np.asarray(rgba)[..., :3].copy())
             bar.advance(task)
     plt.close(fig)
     stack = np.stack(images)

@@ -80,18 +80,18 @@ def register(app: typer.Typer) -> None:
             console.print(f"[yellow]{run.damage}; replaying up to there[/yellow]")
         failed = False
         if agent is not None:
-            res = check_agent(run, agent)
-            d = res.divergence
+            check = check_agent(run, agent)
+            d = check.divergence
             if d is None:
                 console.print(
-                    f"robot {agent}: the fresh agent sent exactly the {res.commands} recorded "
+                    f"robot {agent}: the fresh agent sent exactly the {check.commands} recorded "
                     "commands"
                 )
             else:
                 failed = True
                 console.print(
                     f"[red]robot {agent} diverges at seq {d.seq}[/red]: expected {d.expected!r}, "
-                    f"got {d.got!r} ({res.matched} commands matched before)"
+                    f"got {d.got!r} ({check.matched} commands matched before)"
                 )
         elif verify:
             out = verify_out or Path(tempfile.mkdtemp(prefix="circumnav-verify-"))

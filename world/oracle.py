@@ -280,8 +280,8 @@ class Oracle:
             self._bad(key, payload, f"bad fault report: {exc}")
             return
         self.link_faults["commands"][kind] += 1
-        rid = keys.robot_of_key(where)
-        robot = self.core.robots.get(rid) if rid is not None else None
+        about = keys.robot_of_key(where)
+        robot = self.core.robots.get(about) if about is not None else None
         vtime = robot.local_time if robot is not None else self.clock.now()
         self._rec("fault", where, payload, vtime)
 
