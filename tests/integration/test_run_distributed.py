@@ -227,7 +227,16 @@ def test_oracle_survives_garbage_on_its_keys(tmp_path: Path) -> None:
             except Exception:
                 time.sleep(0.2)
         assert session is not None
-        time.sleep(1.0)
+        # Wait until this session sees the oracle's liveliness token: then it is connected and
+        # knows the oracle's subscriptions, so the garbage below really reaches the oracle.
+        seen = False
+        while not seen and time.time() < deadline + 20:
+            for reply in session.liveliness().get("circumnav/g1/alive/oracle", timeout=1.0):
+                seen = seen or reply.ok is not None
+            if not seen:
+                time.sleep(0.2)
+        assert seen, "the oracle never became visible"
+        time.sleep(0.5)
         junk = [
             b"",
             b"\xff\xfe",
