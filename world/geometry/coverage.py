@@ -76,12 +76,7 @@ class CoverageTracker:
             vertex = self._pending.pop()
             if self._unseen.is_empty or self._unseen.area <= 0.0:
                 continue
-            seen = shapely.clip_by_rect(self.visibility(vertex), *self._unseen.bounds)
-            try:
-                self._unseen = self._unseen.difference(seen)
-            except shapely.errors.GEOSException:
-                # Visibility polygons touch themselves at vertices; GEOS occasionally objects.
-                self._unseen = shapely.make_valid(self._unseen).difference(shapely.make_valid(seen))
+            self._unseen = _subtract(self._unseen, self.visibility(vertex))
 
     def unseen(self) -> BaseGeometry:
         """The free region nobody has sensed yet (exact: finishes pending work)."""
@@ -102,3 +97,26 @@ class CoverageTracker:
             return 1.0
         self.update(budget)
         return max(0.0, min(1.0, 1.0 - float(self._unseen.area) / self.free_area))
+
+
+def _subtract(unseen: BaseGeometry, seen: BaseGeometry) -> BaseGeometry:
+    """``unseen - seen``, robust to GEOS's objections to nearly degenerate geometry.
+
+    Visibility polygons touch themselves at vertices and, on lattice maps, carry zero-width
+    spikes; clipping or differencing them occasionally makes GEOS raise (an invalid ring, a side
+    location conflict). Each fallback is exact set arithmetic on repaired inputs, so the result
+    only ever differs by slivers of zero area.
+    """
+    try:
+        return unseen.difference(shapely.clip_by_rect(seen, *unseen.bounds))
+    except shapely.errors.GEOSException:
+        pass
+    try:
+        return unseen.difference(seen)
+    except shapely.errors.GEOSException:
+        pass
+    a, b = shapely.make_valid(unseen), shapely.make_valid(seen)
+    try:
+        return a.difference(b)
+    except shapely.errors.GEOSException:
+        return a.buffer(0).difference(b.buffer(0))

@@ -78,3 +78,15 @@ def test_lower_bound_parts() -> None:
     assert b.perimeters == pytest.approx(sum(env.perimeter(k) for k in range(4)))
     assert b.components == 1 and b.spanning_tree > 0
     assert b.total == pytest.approx(b.perimeters + b.spanning_tree)
+
+
+@pytest.mark.parametrize("seed", [5, 8])
+def test_coverage_survives_degenerate_clipping(seed: int) -> None:
+    # Regression: these maps, with the vertices visited in a real run's order, made GEOS raise
+    # "Invalid number of points in LinearRing" while clipping a visibility polygon.
+    from circumnav.deploy.sim import simulate
+
+    metrics = simulate(
+        generate("random", obstacles=10, seed=seed), "indistinguishable", 20, seed=seed
+    )
+    assert metrics["coverage"] == pytest.approx(1.0, abs=1e-6)
