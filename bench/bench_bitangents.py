@@ -28,14 +28,16 @@ def machine() -> str:
     )
 
 
-def bench_bitangents(kind: str, n: int) -> None:
-    m = generate(kind, obstacles=n, seed=1)
-    t = time.perf_counter()
+def bench_bitangents(kind: str, n: int, seed: int = 1) -> None:
+    """Wall and CPU time of building the environment (almost all of it: the bitangents). The
+    machine is often shared, so CPU time (``time.process_time``) is the steadier figure."""
+    m = generate(kind, obstacles=n, seed=seed)
+    t, c = time.perf_counter(), time.process_time()
     env = build_environment(m)
-    dt = time.perf_counter() - t
+    dt, dc = time.perf_counter() - t, time.process_time() - c
     print(
-        f"{kind:>6} {n:>5} obstacles {env.n_vertices:>6} vertices "
-        f"{len(env.bitangent_pairs()):>7} bitangents  {dt:7.3f} s"
+        f"{kind:>6} {n:>5} seed {seed} {env.n_vertices:>6} vertices "
+        f"{len(env.bitangent_pairs()):>7} bitangents  wall {dt:6.2f} s  cpu {dc:6.2f} s"
     )
 
 
@@ -82,6 +84,7 @@ def main() -> None:
     print(machine())
     for kind, n in (("grid", 144), ("grid", 225), ("random", 1000)):
         bench_bitangents(kind, n)
+    bench_bitangents("random", 1000, seed=0)
     bench_coverage()
     bench_visibility("grid", 144, 576)
     bench_visibility("random", 1000, 40)

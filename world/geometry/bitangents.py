@@ -14,18 +14,20 @@ additionally gets ``"corner"`` segments to every obstacle vertex ``w`` where (b)
 1. only strictly convex obstacle corners (and strictly reflex boundary vertices) can carry a
    bitangent;
 2. :mod:`.candidates` discards, conservatively and in bulk, pairs that fail the local support
-   test or are hidden behind nearby edges or vertices;
+   test or are hidden behind nearby obstacles (an angular horizon per source vertex, used from
+   both ends of a pair) or vertices (grazes);
 3. the survivors are checked exactly: (a) and (b) with exact orientations, and (c) against every
-   edge whose bounding box meets the segment's (shapely's STRtree over the edges), with exact
-   orientation predicates (:mod:`.predicates`).
+   edge of every obstacle whose bounding box the segment may cross (shapely's STRtree over the
+   obstacle boxes, then float tests that only drop certain misses), with exact orientation
+   predicates (:mod:`.predicates`).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 
 from circumnav.world.geometry.candidates import candidate_pairs
@@ -34,7 +36,7 @@ from circumnav.world.geometry.predicates import orient_points, strictly_between
 
 KIND_BITANGENT = "bitangent"
 KIND_CORNER = "corner"
-_CHUNK = 200_000  # segment-edge pairs per exact batch: keeps the arrays in cache
+_SEGMENTS = 20_000  # segments per STRtree query and exact batch: bounds the memory
 
 
 @dataclass(frozen=True)
@@ -58,34 +60,6 @@ def _supports_exact(
     s0 = orient_points(pts[a], pts[b], pts[layout.prv[a]])
     s1 = orient_points(pts[a], pts[b], pts[layout.nxt[a]])
     return s0 * s1 >= 0
-
-
-class _EdgeGrid:
-    """Uniform grid over the edges: cell -> edges whose bounding box meets the cell (CSR)."""
-
-    def __init__(self, p: NDArray[np.float64], q: NDArray[np.float64]):
-        lo = np.minimum(p, q)
-        hi = np.maximum(p, q)
-        self.origin = lo.min(axis=0)
-        extent = hi.max(axis=0) - self.origin
-        area = max(float(extent[0] * extent[1]), 1e-12)
-        self.h = max(math.sqrt(area / max(p.shape[0], 1)), float(extent.max()) / 4096, 1e-9)
-        self.shape = np.floor(extent / self.h).astype(np.int64) + 1
-        c0 = self._cell(lo)
-        c1 = self._cell(hi)
-        nx = c1[:, 0] - c0[:, 0] + 1
-        ny = c1[:, 1] - c0[:, 1] + 1
-        edge, k = _expand(np.zeros_like(nx), nx * ny)
-        cx = c0[edge, 0] + k % nx[edge]
-        cy = c0[edge, 1] + k // nx[edge]
-        cell = cx * self.shape[1] + cy
-        order = np.argsort(cell, kind="stable")
-        self.edges = edge[order]
-        self.start = np.searchsorted(cell[order], np.arange(self.shape[0] * self.shape[1] + 1))
-
-    def _cell(self, xy: NDArray[np.float64]) -> NDArray[np.int64]:
-        c = np.floor((xy - self.origin) / self.h).astype(np.int64)
-        return np.clip(c, 0, self.shape - 1)
 
 
 def _expand(
@@ -119,73 +93,91 @@ def _hits(
     return hit
 
 
+def _items(layout: VertexLayout) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Runs of consecutive edges indexed together: each obstacle's edges, and every boundary
+    edge on its own (the boundary's box would hold every segment). ``(first edge, count)``."""
+    k = layout.n_obstacles
+    first = np.asarray(layout.offsets[:k], dtype=np.int64)
+    count = np.diff(np.asarray(layout.offsets[: k + 1], dtype=np.int64))
+    if layout.has_boundary:
+        edges = np.arange(layout.offsets[k], layout.offsets[k + 1], dtype=np.int64)
+        first = np.concatenate((first, edges))
+        count = np.concatenate((count, np.ones_like(edges)))
+    return first, count
+
+
+def _clear_of(
+    ax: NDArray[np.float64],
+    ay: NDArray[np.float64],
+    dx: NDArray[np.float64],
+    dy: NDArray[np.float64],
+    px: NDArray[np.float64],
+    py: NDArray[np.float64],
+) -> NDArray[np.int64]:
+    """Float side of points ``p`` of the line through ``a`` with direction ``d``: +1 or -1 where
+    certainly strictly on that side, 0 where it may be on the line (a tolerance far above the
+    float error of the determinant)."""
+    ex, ey = px - ax, py - ay
+    det = dx * ey - dy * ex
+    tol = 1e-10 * (np.abs(dx) + np.abs(dy)) * (np.abs(ex) + np.abs(ey))
+    return (det > tol).astype(np.int64) - (det < -tol)
+
+
 def _blocked(layout: VertexLayout, a: NDArray[np.int64], b: NDArray[np.int64]) -> NDArray[np.bool_]:
     """Step 3 (c): does the open segment ``a b`` meet any edge? Exact.
 
-    Segments march through the edge grid from ``a`` one slab of the dominant axis at a time,
-    all segments in step; a blocked segment leaves the march, and most are blocked near ``a``,
-    so long hidden segments cost little. Each slab is tested against every edge registered in
-    the cells the segment's slab portion can touch (one cell of margin), which is conservative.
+    An STRtree over the obstacles' bounding boxes (boundary edges one by one) gives the boxes
+    that overlap a segment's box; a float test with a wide tolerance drops boxes whose corners
+    are all strictly on one side of the segment's line, then edges whose endpoints are, or whose
+    line has both segment ends strictly on one side. Every remaining edge is tested with exact
+    orientation predicates. The float tests only drop edges that certainly miss the segment, so
+    the answer is the exact test against every edge.
     """
-    pts = layout.points
     blocked = np.zeros(a.size, dtype=bool)
     if a.size == 0:
         return blocked
+    pts = layout.points
+    x, y = pts[:, 0], pts[:, 1]
     p, q = layout.edge_endpoints()
-    grid = _EdgeGrid(p, q)
-    h = grid.h
+    first, count = _items(layout)
+    ends = first + count - 1
+    # Box of each item: its edges' endpoints are its vertices (a boundary edge: two vertices).
+    lo = np.minimum(np.minimum.reduceat(p, first, axis=0), np.minimum(p[first], q[ends]))
+    hi = np.maximum(np.maximum.reduceat(p, first, axis=0), np.maximum(p[first], q[ends]))
+    tree = shapely.STRtree(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
     sa, sb = pts[a], pts[b]
-    d = sb - sa
-    major = (np.abs(d[:, 1]) > np.abs(d[:, 0])).astype(np.int64)
-    rows = np.arange(a.size)
-    minor = 1 - major
-    # Work in grid units; slabs are the grid's own columns (or rows) along the major axis.
-    ua = (sa - grid.origin) / h
-    ub = (sb - grid.origin) / h
-    a_major, b_major = ua[rows, major], ub[rows, major]
-    a_minor, b_minor = ua[rows, minor], ub[rows, minor]
-    first = np.floor(np.minimum(a_major, b_major)).astype(np.int64)
-    last = np.floor(np.maximum(a_major, b_major)).astype(np.int64)
-    span = np.where(b_major != a_major, b_major - a_major, 1.0)
-    forward = b_major >= a_major
-    nmax = grid.shape - 1
-    active = rows
-    t = 0
-    while active.size:
-        active = active[last[active] - first[active] >= t]
-        if active.size == 0:
-            break
-        # March from the ``a`` end so that segments blocked near their source stop early.
-        col = np.where(forward[active], first[active] + t, last[active] - t)
-        lo_m = np.maximum(col, np.minimum(a_major[active], b_major[active]))
-        hi_m = np.minimum(col + 1, np.maximum(a_major[active], b_major[active]))
-        f0 = (lo_m - a_major[active]) / span[active]
-        f1 = (hi_m - a_major[active]) / span[active]
-        m0 = a_minor[active] + f0 * (b_minor[active] - a_minor[active])
-        m1 = a_minor[active] + f1 * (b_minor[active] - a_minor[active])
-        # A small margin in the minor direction absorbs the float error of m0 and m1.
-        r0 = np.floor(np.minimum(m0, m1) - 1e-6).astype(np.int64)
-        r1 = np.floor(np.maximum(m0, m1) + 1e-6).astype(np.int64)
-        maj = major[active]
-        r0 = np.clip(r0, 0, nmax[1 - maj])
-        r1 = np.clip(r1, 0, nmax[1 - maj])
-        colc = np.clip(col, 0, nmax[maj])
-        seg, k = _expand(np.zeros_like(r0), r1 - r0 + 1)
-        rr = r0[seg] + k
-        cc = colc[seg]
-        cx = np.where(maj[seg] == 0, cc, rr)
-        cy = np.where(maj[seg] == 0, rr, cc)
-        cell = cx * grid.shape[1] + cy
-        count = grid.start[cell + 1] - grid.start[cell]
-        pair, pos = _expand(grid.start[cell], count)
-        s_i = active[seg[pair]]
-        e_i = grid.edges[pos]
-        for lo in range(0, s_i.size, _CHUNK):
-            ss, ee = s_i[lo : lo + _CHUNK], e_i[lo : lo + _CHUNK]
-            hit = _hits(sa[ss], sb[ss], p[ee], q[ee])
-            blocked[ss[hit]] = True
-        active = active[~blocked[active]]
-        t += 1
+    slo, shi = np.minimum(sa, sb), np.maximum(sa, sb)
+    for start in range(0, a.size, _SEGMENTS):
+        stop = min(start + _SEGMENTS, a.size)
+        boxes = shapely.box(
+            slo[start:stop, 0], slo[start:stop, 1], shi[start:stop, 0], shi[start:stop, 1]
+        )
+        seg, item = tree.query(boxes)
+        seg += start
+        ax, ay = x[a[seg]], y[a[seg]]
+        dx, dy = x[b[seg]] - ax, y[b[seg]] - ay
+        side = np.zeros(seg.size, dtype=np.int64)
+        mixed = np.zeros(seg.size, dtype=bool)
+        for cx, cy in ((lo, lo), (lo, hi), (hi, lo), (hi, hi)):
+            s = _clear_of(ax, ay, dx, dy, cx[item, 0], cy[item, 1])
+            mixed |= (s == 0) | (s * side < 0)
+            side = np.where(side == 0, s, side)
+        seg, item = seg[mixed], item[mixed]
+        pair, edge = _expand(first[item], count[item])
+        seg = seg[pair]
+        ax, ay = x[a[seg]], y[a[seg]]
+        bx, by = x[b[seg]], y[b[seg]]
+        px, py = x[edge], y[edge]
+        qx, qy = x[layout.nxt[edge]], y[layout.nxt[edge]]
+        s1 = _clear_of(ax, ay, bx - ax, by - ay, px, py)
+        s2 = _clear_of(ax, ay, bx - ax, by - ay, qx, qy)
+        maybe = s1 * s2 <= 0
+        s3 = _clear_of(px, py, qx - px, qy - py, ax, ay)
+        s4 = _clear_of(px, py, qx - px, qy - py, bx, by)
+        maybe &= ((s1 == 0) | (s2 == 0)) | (s3 * s4 <= 0)
+        seg, edge = seg[maybe], edge[maybe]
+        hit = _hits(pts[a[seg]], pts[b[seg]], p[edge], q[edge])
+        blocked[seg[hit]] = True
     return blocked
 
 

@@ -33,3 +33,18 @@ def digest(kind: str, n: int | None) -> tuple[int, str]:
 @pytest.mark.parametrize(("kind", "n"), list(GOLDEN))
 def test_bitangent_set_is_unchanged(kind: str, n: int | None) -> None:
     assert digest(kind, n) == GOLDEN[(kind, n)]
+
+
+@pytest.mark.parametrize(("kind", "n"), [("grid", 36), ("random", 50), ("room", None)])
+def test_bitangent_set_is_unchanged_with_small_blocks(
+    kind: str, n: int | None, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Big maps take the code paths that small maps skip: a source's horizon from only its
+    # nearest obstacles, several source blocks, several exact batches.
+    from circumnav.world.geometry import bitangents, candidates
+
+    monkeypatch.setattr(candidates, "_NEAR_GROUPS", 5)
+    monkeypatch.setattr(candidates, "_GRAZE_GROUPS", 2)
+    monkeypatch.setattr(candidates, "_BLOCK_ELEMENTS", 500)
+    monkeypatch.setattr(bitangents, "_SEGMENTS", 97)
+    assert digest(kind, n) == GOLDEN[(kind, n)]
