@@ -25,7 +25,15 @@ from circumnav.agents.robot import ActionRefused, Robot
 from circumnav.agents.strategies import share
 from circumnav.agents.strategies.assignment import select_targets, split_evenly, team_of
 from circumnav.agents.strategies.registry import StrategyConfig, register_strategy
-from circumnav.agents.strategies.rendezvous import hear, listen, muster, sent_by, tell
+from circumnav.agents.strategies.rendezvous import (
+    ack,
+    hear,
+    listen,
+    muster,
+    sent_by,
+    tell,
+    tell_acked,
+)
 from circumnav.agents.strategies.route import ROOT, Node, NodeId, RouteError, Travel, plan
 from circumnav.agents.strategies.scout import DEFAULT_LIMIT, Circuit, circumnavigate
 from circumnav.agents.strategies.stack import Stack
@@ -43,6 +51,10 @@ class Explorer:
         self.me = robot.id
         self.h = max(0, int(config.backtrack))
         self.timeout = config.wait_timeout
+        # Fault tolerance (docs/algorithms.md, "Faults") is on when waits are bounded: acked
+        # shares, a gathering also at h = 0, a new leader when the leader never comes.
+        self.ft = config.wait_timeout is not None
+        self.longest = 0.0  # the longest circumnavigation this robot has seen (virtual s)
         self.limit = int(config.params.get("max_circuit", DEFAULT_LIMIT))
         self.stack = Stack.rooted(colour)
         self.pos = Position(ROOT, 0)
@@ -55,13 +67,20 @@ class Explorer:
 
     # ---- the main loop -----------------------------------------------------------------------
 
+    def patience(self) -> float | None:
+        """How long to wait for a team mate: ``wait_timeout``, but at least twice the longest
+        circumnavigation this robot has seen (a scout on a big obstacle is slow, not dead)."""
+        if self.timeout is None:
+            return None
+        return max(self.timeout, 2.0 * self.longest)
+
     async def run(self) -> None:
         team = self.group
         while True:
             assignment = await self.explore(team)
             target = assignment.get(self.me)
             if target is None:
-                if self.h == 0:
+                if self.h == 0 and not self.ft:
                     break
                 assignment = await self.gather()
                 target = assignment.get(self.me)
@@ -92,8 +111,12 @@ class Explorer:
                     and (msg.round, msg.travels) == token
                 )
 
-            msg = await hear(self.robot, from_scout, self.timeout, sent_by(scout))
+            started = self.robot.time
+            msg = await hear(self.robot, from_scout, self.patience(), sent_by(scout))
             if isinstance(msg, share.Explored):
+                if self.ft:
+                    self.longest = max(self.longest, self.robot.time - started)
+                    await ack(self.robot, scout, share.EXPLORED, *token)
                 self.stack.merge(msg.stack)
                 members = set(team)
                 return {r: t for r, t in msg.assignment.items() if r in members}
@@ -104,14 +127,30 @@ class Explorer:
     async def _scout(self, team: list[int]) -> share.Assignment:
         obs = self.robot.observation or await self.robot.observe()
         colour = self._here_colour(obs)
+        started = self.robot.time
         circuit = await circumnavigate(self.robot, limit=self.limit)
+        self.longest = max(self.longest, self.robot.time - started)
         self._record(circuit, colour)
         assignment = self._split(team)
         others = [r for r in team if r != self.me]
         if others:
             msg = share.Explored(self.round, self.travels, self.stack, assignment)
-            await tell(self.robot, share.encode(msg), others)
+            await self._say(msg, others, (share.EXPLORED, self.round, self.travels))
         return assignment
+
+    async def _say(self, msg: share.Message, to: list[int], token: tuple[int, int, int]) -> None:
+        """Tell ``to``; with fault tolerance, again until each has acknowledged (or left).
+
+        ``token`` is the acknowledgement expected: (tag, round, travels)."""
+        data = share.encode(msg)
+        if not self.ft:
+            await tell(self.robot, data, to)
+            return
+
+        def acked(_sender: int, m: share.Message) -> bool:
+            return isinstance(m, share.Ack) and (m.kind, m.round, m.travels) == token
+
+        await tell_acked(self.robot, data, to, acked)
 
     def _here_colour(self, obs: Observation) -> int:
         node = self.stack.nodes[self.pos.node]
@@ -182,20 +221,42 @@ class Explorer:
             await self.robot.send(share.encode(share.Arrive(self.round, self.stack)), to=to)
         if leader == self.me:
             return await self._lead(others)
+        # With fault tolerance any lower id of the group may have taken the lead (see below).
+        lower = {r for r in self.group if r < self.me}
+        gone: set[int] = set()
         while True:
             # Only the leader's messages matter here: the others' arrivals are not even decoded.
-            batch = await listen(self.robot, self.timeout, sent_by(leader))
+            want = (lambda s, _d: s in lower) if self.ft else sent_by(leader)
+            batch = await listen(self.robot, self.patience(), want)
             if batch is None:
-                log.warning("robot %d: leader %d did not come; going on alone", self.me, leader)
-                return await self._lead([])
+                if not self.ft:
+                    log.warning("robot %d: leader %d did not come; going on alone", self.me, leader)
+                    return await self._lead([])
+                # The leader has crashed (or is very late): the lowest id here takes the lead.
+                gone.add(leader)
+                obs = await self.robot.observe()
+                here = sorted(
+                    {self.me, *(r for r in self.group if r in obs.robots and r not in gone)}
+                )
+                log.warning("robot %d: leader %d did not come; %d leads", self.me, leader, here[0])
+                leader = here[0]
+                if leader == self.me:
+                    if len(here) > 1:
+                        ask = share.Arrive(self.round, self.stack)
+                        await self.robot.send(share.encode(ask), to=here[1:])
+                    return await self._lead(here[1:])
+                continue
             for sender, msg in batch:
-                if sender != leader:
+                if sender != leader and not (self.ft and sender in lower):
                     continue
                 if isinstance(msg, share.Arrive) and msg.round == self.round:
                     # The leader came after us and did not hear our arrival: tell it again.
+                    leader = sender
                     reply = share.Arrive(self.round, self.stack)
                     await self.robot.send(share.encode(reply), to=[leader])
                 elif isinstance(msg, share.Go) and msg.round == self.round:
+                    if self.ft:
+                        await ack(self.robot, sender, share.GO, self.round, 0)
                     if self.me not in msg.group:
                         return await self._lead([])
                     self.stack = msg.stack
@@ -205,8 +266,29 @@ class Explorer:
     async def _lead(self, expected: list[int]) -> share.Assignment:
         pending = set(expected)
         here = [self.me]
+        last = self.robot.time  # the last arrival heard (fault tolerance: the wait counts from it)
         while pending:
-            batch = await listen(self.robot, self.timeout, lambda sender, _: sender in pending)
+            if self.ft:
+                patience = self.patience()
+                assert patience is not None
+                remaining = last + patience - self.robot.time
+                if remaining <= 0:
+                    batch = None
+                else:
+                    batch = await listen(
+                        self.robot, min(remaining, patience / 8), lambda s, _: s in pending
+                    )
+                    if batch is None:
+                        # Ask again those of the group who stand here unheard: their arrival,
+                        # or our call that they answer, was lost.
+                        obs = await self.robot.observe()
+                        ask = sorted(pending & set(obs.robots))
+                        if ask:
+                            call = share.Arrive(self.round, self.stack)
+                            await self.robot.send(share.encode(call), to=ask)
+                        continue
+            else:
+                batch = await listen(self.robot, self.timeout, lambda s, _: s in pending)
             if batch is None:
                 log.warning("robot %d: %s did not come back to the root", self.me, sorted(pending))
                 break
@@ -215,8 +297,10 @@ class Explorer:
                     self.stack.merge(msg.stack)
                     pending.discard(sender)
                     here.append(sender)
+                    last = self.robot.time
         # Everything assigned in the last round was explored by the robots now here, or by one
-        # that is missing: in both cases it is safe (complete) to assign it afresh.
+        # that is missing: in both cases it is safe (complete) to assign it afresh -- and a robot
+        # missing because it crashed has its obstacles taken over here.
         self.stack.assigned.clear()
         self.stack.prune(ROOT)
         old_round = self.round
@@ -224,7 +308,11 @@ class Explorer:
         assignment = self._assign(self.group, ROOT)
         if len(self.group) > 1:
             go = share.Go(old_round, self.stack, assignment, self.group)
-            await self.robot.send(share.encode(go), to=[r for r in self.group if r != self.me])
+            to = [r for r in self.group if r != self.me]
+            if self.ft:
+                await self._say(go, to, (share.GO, old_round, 0))
+            else:
+                await self.robot.send(share.encode(go), to=to)
         return assignment
 
     def _new_round(self, group: list[int]) -> None:

@@ -137,3 +137,57 @@ async def tell(robot: Robot, data: Any, to: Sequence[int], *, patience: int = 3)
             break
         await _pause(robot, robot.time + MUSTER_DELAY)
     await robot.send(data, to=list(to))
+
+
+# Fault tolerance (only with a wait_timeout; docs/algorithms.md, "Faults"): how often a message
+# is said again to team mates that have not acknowledged it, and how long each time the speaker
+# waits for the acknowledgements. Team mates stand on the same vertex, so in a run without loss
+# every acknowledgement arrives at the same instant and no virtual time passes.
+RETRIES = 8
+ACK_PAUSE = 1e-3
+
+
+async def tell_acked(
+    robot: Robot,
+    data: Any,
+    to: Sequence[int],
+    acked: Accept,
+    *,
+    retries: int = RETRIES,
+    pause: float = ACK_PAUSE,
+) -> None:
+    """:func:`tell`, then say ``data`` again to those of ``to`` still here who did not ack it.
+
+    ``acked(sender, msg)`` recognises an acknowledgement. A team mate who is no longer on the
+    vertex heard the message (it only leaves after hearing it, or after giving up on this robot):
+    it is not asked again. Bounded by ``retries``; without loss it costs one wait per batch of
+    acknowledgements, all at the same instant.
+    """
+    await tell(robot, data, to)
+    pending = set(to)
+
+    def waiting_for(sender: int, _data: Any) -> bool:
+        return sender in pending
+
+    for attempt in range(retries + 1):
+        deadline = robot.time + pause
+        while pending and robot.time < deadline:
+            batch = await listen(robot, deadline - robot.time, waiting_for)
+            if batch is None:
+                break
+            for sender, msg in batch:
+                if sender in pending and acked(sender, msg):
+                    pending.discard(sender)
+        if not pending:
+            return
+        obs = await robot.observe()
+        pending &= set(obs.robots)
+        if not pending or attempt == retries:
+            return
+        log.info("robot %d: saying it again to %s", robot.id, sorted(pending))
+        await robot.send(data, to=sorted(pending))
+
+
+async def ack(robot: Robot, to: int, kind: int, round_: int, travels: int) -> None:
+    """Acknowledge a message of tag ``kind`` and this token to its sender."""
+    await robot.send(share.encode(share.Ack(kind, round_, travels)), to=[to])

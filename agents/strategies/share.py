@@ -22,6 +22,7 @@ ARRIVE = 32  # distinguishable: a robot at the root gathering -> the others (Sec
 GO = 33  # distinguishable: the gathering's leader -> everybody gathered (Sec 3.5)
 NODE = 41  # indistinguishable: scout -> team, case 1 of Sec 4.3 (the node N_c)
 ABANDON = 42  # indistinguishable: scout -> team, case 2 of Sec 4.3
+ACK = 30  # fault tolerance: "I heard your message of this kind and token" (docs/algorithms.md)
 
 Assignment = dict[int, NodeId]
 
@@ -70,7 +71,19 @@ class Abandon:
     travels: int
 
 
-Message = Explored | Arrive | Go | NodeReport | Abandon
+@dataclass(frozen=True)
+class Ack:
+    """Fault tolerance: the sender heard a message with tag ``kind`` and this token.
+
+    Indistinguishable messages carry no round: ``round`` is 0 for them.
+    """
+
+    kind: int
+    round: int
+    travels: int
+
+
+Message = Explored | Arrive | Go | NodeReport | Abandon | Ack
 
 
 def _flat_assignment(a: Assignment) -> list[int]:
@@ -105,6 +118,8 @@ def encode(msg: Message) -> list[Any]:
         for q, j in msg.bitangents:
             flat += [q, j]
         return [NODE, msg.travels, msg.size, flat]
+    if isinstance(msg, Ack):
+        return [ACK, msg.kind, msg.round, msg.travels]
     return [ABANDON, msg.travels]
 
 
@@ -167,4 +182,6 @@ def _decode(data: Any) -> Message | None:
         return NodeReport(travels, size, items)
     if tag == ABANDON and len(data) == 2 and type(data[1]) is int:
         return Abandon(data[1])
+    if tag == ACK and len(data) == 4 and _is_ints(data):
+        return Ack(data[1], data[2], data[3])
     return None
