@@ -32,7 +32,7 @@ from circumnav.agents.robot import ActionRefused, Robot
 from circumnav.agents.strategies import share
 from circumnav.agents.strategies.assignment import distribute
 from circumnav.agents.strategies.registry import StrategyConfig, register_strategy
-from circumnav.agents.strategies.rendezvous import hear, muster, sent_by, tell
+from circumnav.agents.strategies.rendezvous import ack, hear, muster, sent_by, tell, tell_acked
 from circumnav.agents.strategies.scout import DEFAULT_LIMIT, circumnavigate
 from circumnav.agents.strategies.walk import follow, travel
 from circumnav.protocol.messages import MarkerView
@@ -71,6 +71,12 @@ class Scheduler:
         self.robot = robot
         self.me = robot.id
         self.timeout = config.wait_timeout
+        # Fault tolerance (docs/algorithms.md, "Faults") is on when waits are bounded.
+        self.ft = config.wait_timeout is not None
+        self.longest = 0.0  # the longest circumnavigation this robot has seen (virtual s)
+        # Robots known to have crashed: team mates given up on, owners of starting markers that
+        # stayed put. Their starting markers are no reason to abandon an obstacle.
+        self.dead: set[int] = set()
         self.limit = int(config.params.get("max_circuit", DEFAULT_LIMIT))
         self.frames: list[Frame] = []
         self.travels = 0  # bitangents travelled: equal for all members of a team (the token)
@@ -78,8 +84,48 @@ class Scheduler:
     def alarm(self, markers: Iterable[MarkerView]) -> bool:
         """Sec 4.3 case 2: a generic marker, or a starting marker of a lower id than ours."""
         return any(
-            m.kind == "generic" or (m.kind == "start" and m.owner < self.me) for m in markers
+            m.kind == "generic"
+            or (m.kind == "start" and m.owner < self.me and m.owner not in self.dead)
+            for m in markers
         )
+
+    def hold(self) -> float:
+        """Fault tolerance: how long a scout waits at a lower id's starting marker for its owner
+        to come round (``wait_timeout``, at least the longest circumnavigation seen)."""
+        assert self.timeout is not None
+        return max(self.timeout, self.longest)
+
+    def patience(self) -> float | None:
+        """How long the team waits for its scout: room for a circumnavigation and a hold."""
+        if self.timeout is None:
+            return None
+        return 3.0 * self.timeout + 3.0 * self.longest
+
+    async def confirm(self, markers: list[MarkerView]) -> bool:
+        """Fault tolerance: is the alarm real? A generic marker is. For a lower id's starting
+        marker, wait here for its owner to come round: it then leaves a generic marker (explored,
+        case 2) or picks its marker up (it abandoned for someone else's sake, case 2). A marker
+        still lying after :meth:`hold` belongs to a crashed robot: not a reason to abandon."""
+        if any(m.kind == "generic" for m in markers):
+            return True
+        owners = {m.owner for m in markers if m.kind == "start" and m.owner < self.me}
+        owners -= self.dead
+        start = self.robot.time
+        hold = self.hold()
+        while owners:
+            left = start + hold - self.robot.time
+            if left <= 0:
+                break
+            await self.robot.wait(min(left, hold / 10))  # messages here are not for a scout
+            obs = await self.robot.observe()
+            if any(m.kind == "generic" for m in obs.markers):
+                return True
+            lying = {m.owner for m in obs.markers if m.kind == "start"}
+            if owners - lying:
+                return True
+        log.warning("robot %d: starting markers of %s stay put; exploring", self.me, sorted(owners))
+        self.dead |= owners
+        return False
 
     async def run(self, team: list[int]) -> None:
         back: int | None = None
@@ -115,11 +161,18 @@ class Scheduler:
                         and msg.travels == token
                     )
 
-                got = await hear(self.robot, from_scout, self.timeout, sent_by(scout))
+                started = self.robot.time
+                got = await hear(self.robot, from_scout, self.patience(), sent_by(scout))
                 if got is None:
                     log.warning("robot %d: scout %d did not report; carrying on", self.me, scout)
+                    self.dead.add(scout)
                     team = team[1:]
                     continue
+                if self.ft:
+                    kind = share.NODE if isinstance(got, share.NodeReport) else share.ABANDON
+                    await ack(self.robot, scout, kind, 0, token)
+                    if isinstance(got, share.NodeReport):
+                        self.longest = max(self.longest, self.robot.time - started)
                 report = got if isinstance(got, share.NodeReport) else None
             if report is None:
                 return ABANDONED
@@ -129,8 +182,14 @@ class Scheduler:
         others = [r for r in team if r != self.me]
         obs = self.robot.observation or await self.robot.observe()
         report: share.NodeReport | None = None
-        if not self.alarm(obs.markers):
-            circuit = await circumnavigate(self.robot, self.alarm, self.limit)
+        confirm = self.confirm if self.ft else None
+        alarmed = self.alarm(obs.markers)
+        if alarmed and confirm is not None:
+            alarmed = await confirm(list(obs.markers))
+        if not alarmed:
+            started = self.robot.time
+            circuit = await circumnavigate(self.robot, self.alarm, self.limit, confirm)
+            self.longest = max(self.longest, self.robot.time - started)
             if not circuit.complete:
                 raise ActionRefused("lost", "the starting marker disappeared")
             if not circuit.alarmed:
@@ -144,7 +203,15 @@ class Scheduler:
                 report = share.NodeReport(self.travels, circuit.size, items)
         if others:
             msg: share.Message = report if report is not None else share.Abandon(self.travels)
-            await tell(self.robot, share.encode(msg), others)
+            if self.ft:
+                token = (share.NODE if report is not None else share.ABANDON, 0, self.travels)
+
+                def acked(_sender: int, m: share.Message) -> bool:
+                    return isinstance(m, share.Ack) and (m.kind, m.round, m.travels) == token
+
+                await tell_acked(self.robot, share.encode(msg), others, acked)
+            else:
+                await tell(self.robot, share.encode(msg), others)
         return report
 
     def _frame(self, team: list[int], report: share.NodeReport, back: int | None) -> Frame:

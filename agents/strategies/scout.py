@@ -10,7 +10,7 @@ number of steps taken.
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Iterable
+from collections.abc import Awaitable, Callable, Iterable
 from dataclasses import dataclass, field
 
 from circumnav.agents.robot import Robot
@@ -22,6 +22,8 @@ log = logging.getLogger(__name__)
 DEFAULT_LIMIT = 100_000
 
 Alarm = Callable[[Iterable[MarkerView]], bool]
+# Fault tolerance: asked when the alarm fires, may wait; false means "a false alarm after all".
+Confirm = Callable[[list[MarkerView]], Awaitable[bool]]
 
 
 @dataclass
@@ -39,7 +41,10 @@ class Circuit:
 
 
 async def circumnavigate(
-    robot: Robot, alarm: Alarm | None = None, limit: int = DEFAULT_LIMIT
+    robot: Robot,
+    alarm: Alarm | None = None,
+    limit: int = DEFAULT_LIMIT,
+    confirm: Confirm | None = None,
 ) -> Circuit:
     """Walk once around the current obstacle as its scout; the robot ends where it started.
 
@@ -56,8 +61,10 @@ async def circumnavigate(
     while True:
         obs = await robot.follow_boundary()
         steps += 1
-        if alarm is not None and alarm(m for m in obs.markers if m != mine):
-            alarmed = True
+        if not alarmed and alarm is not None:
+            others = [m for m in obs.markers if m != mine]
+            if alarm(others) and (confirm is None or await confirm(others)):
+                alarmed = True
         if mine in obs.markers:
             break
         views.append(obs.bitangents)
