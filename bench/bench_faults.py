@@ -190,6 +190,13 @@ def write_outputs(summary: list[dict[str, Any]], args: argparse.Namespace, total
 
 USAGE = [
     "",
+    "The strategies' fault-tolerant protocol (acknowledged shares, crash takeover at the "
+    "root gathering, a new leader when the leader never comes, bounded holds at a crashed "
+    'robot\'s starting marker) is described in `docs/algorithms.md`, "Faults". Before it, the '
+    "same command gave distance x4.45 / time x6.11 for 5% radio loss, x4.45 / x7.93 for 20%, "
+    "x3.47 / x3.54 for 1 in 10 crashes (a lost share was waited out for 60 s, then each robot "
+    "went on alone), and a 4-robot run with a crash at t=5 left 1 of 9 obstacles unexplored.",
+    "",
     "## Injecting faults",
     "",
     "`circumnav run` takes `--radio-loss P`, `--link-loss P`, "
