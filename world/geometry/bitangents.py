@@ -98,7 +98,8 @@ def _items(layout: VertexLayout) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     edge on its own (the boundary's box would hold every segment). ``(first edge, count)``."""
     k = layout.n_obstacles
     first = np.asarray(layout.offsets[:k], dtype=np.int64)
-    count = np.diff(np.asarray(layout.offsets[: k + 1], dtype=np.int64))
+    offsets = np.asarray(layout.offsets[: k + 1], dtype=np.int64)
+    count = np.asarray(offsets[1:] - offsets[:-1], dtype=np.int64)
     if layout.has_boundary:
         edges = np.arange(layout.offsets[k], layout.offsets[k + 1], dtype=np.int64)
         first = np.concatenate((first, edges))
