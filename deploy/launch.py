@@ -117,6 +117,22 @@ async def _kill_later(
         transport.put(key, payload)
 
 
+def check_faults(scenario: Scenario) -> Any:
+    """The scenario's fault plan, checked against the run (``None`` without faults).
+
+    Called before anything is written, so a bad plan costs the user no half-made run folder.
+    """
+    plan = parse_fault_plan(scenario.faults) if scenario.faults is not None else None
+    processes = len(id_ranges(scenario.robots, scenario.robots_per_process))
+    for k, _after in plan.kill if plan is not None else ():
+        if k >= processes:
+            raise UserError(
+                f"kill_process: there is no agent process {k} (this run has {processes}, "
+                f"numbered from 0)"
+            )
+    return plan
+
+
 @dataclass
 class Launch:
     """What a launched run produced."""
@@ -147,14 +163,8 @@ async def launch(
     port = free_port()
     endpoint = f"tcp/127.0.0.1:{port}"
     run_id = f"run{port}{os.getpid() % 1000}"
-    plan = parse_fault_plan(scenario.faults) if scenario.faults is not None else None
+    plan = check_faults(scenario)
     ranges = id_ranges(scenario.robots, scenario.robots_per_process)
-    for k, _after in plan.kill if plan is not None else ():
-        if k >= len(ranges):
-            raise UserError(
-                f"kill_process: there is no agent process {k} (this run has {len(ranges)}, "
-                f"numbered from 0)"
-            )
     resolved = out_dir / "scenario.yaml"
     spec = scenario.as_dict()
     spec["map"] = str(map_path.resolve())

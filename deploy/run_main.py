@@ -144,11 +144,12 @@ def run_scenario(s: Scenario, *, progress: bool = True) -> dict[str, Any]:
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from circumnav.agents.strategies import get_strategy
-    from circumnav.deploy.launch import launch
+    from circumnav.deploy.launch import check_faults, launch
     from circumnav.deploy.summary import summary_table
     from circumnav.world.maps.io import save_map
 
     get_strategy(s.strategy)
+    check_faults(s)
     map_ = resolve_map(s)
     out = _out_dir(s)
     out.mkdir(parents=True, exist_ok=True)
