@@ -85,6 +85,36 @@ ScenarioArg = Annotated[
 ]
 
 
+def _fault_flags(
+    plan_file: Path | None,
+    radio_loss: float | None,
+    link_loss: float | None,
+    duplicate: float | None,
+    delay: float | None,
+    delay_distribution: str | None,
+    reorder: float | None,
+    crash: list[str] | None,
+    seed: int | None,
+    *,
+    kill_process: list[str] | None = None,
+) -> dict[str, Any]:
+    """The fault flags of `run` and `oracle`, keyed as :func:`build_scenario` expects them."""
+    flags: dict[str, Any] = {
+        "plan_file": plan_file,
+        "radio_loss": radio_loss,
+        "link_loss": link_loss,
+        "duplicate": duplicate,
+        "radio_delay": delay,
+        "delay_distribution": delay_distribution,
+        "radio_reorder": reorder,
+        "crash": crash,
+        "seed": seed,
+    }
+    if kill_process is not None:
+        flags["kill_process"] = kill_process
+    return flags
+
+
 def build_scenario(
     scenario: Path | None,
     *,
@@ -177,18 +207,18 @@ def register(app: typer.Typer) -> None:
             robots_per_process=robots_per_process,
             wait_timeout=wait_timeout,
             out=str(out) if out is not None else None,
-            faults={
-                "plan_file": fault_plan,
-                "radio_loss": radio_loss,
-                "link_loss": link_loss,
-                "duplicate": duplicate,
-                "radio_delay": delay,
-                "delay_distribution": delay_distribution,
-                "radio_reorder": reorder,
-                "crash": crash,
-                "kill_process": kill_process,
-                "seed": fault_seed,
-            },
+            faults=_fault_flags(
+                fault_plan,
+                radio_loss,
+                link_loss,
+                duplicate,
+                delay,
+                delay_distribution,
+                reorder,
+                crash,
+                fault_seed,
+                kill_process=kill_process,
+            ),
         )
         run_scenario(s, progress=not quiet)
 
@@ -250,17 +280,17 @@ def register(app: typer.Typer) -> None:
             clock=clock,
             realtime_scale=realtime_scale,
             out=str(out) if out is not None else None,
-            faults={
-                "plan_file": fault_plan,
-                "radio_loss": radio_loss,
-                "link_loss": link_loss,
-                "duplicate": duplicate,
-                "radio_delay": delay,
-                "delay_distribution": delay_distribution,
-                "radio_reorder": reorder,
-                "crash": crash,
-                "seed": fault_seed,
-            },
+            faults=_fault_flags(
+                fault_plan,
+                radio_loss,
+                link_loss,
+                duplicate,
+                delay,
+                delay_distribution,
+                reorder,
+                crash,
+                fault_seed,
+            ),
         )
         serve_oracle(
             s,
