@@ -10,22 +10,24 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from circumnav.world.environment import BOUNDARY
+from circumnav.world.maps.draw import draw_map
 
 
-def draw_run(session: Any, path: Path, *, title: str | None = None) -> None:
-    """Draw a finished (or stopped) run of ``session`` (a WorldSession) into ``path``."""
+def draw_run(
+    session: Any,
+    path: Path,
+    *,
+    title: str | None = None,
+    metrics: dict[str, Any] | None = None,
+) -> None:
+    """Draw a finished (or stopped) run of ``session`` (a WorldSession) into ``path``.
+
+    ``metrics`` (the run's, if already computed) gives the title; otherwise they are computed.
+    """
     env = session.env
     core = session.core
     fig, ax = plt.subplots(figsize=(8, 8), dpi=110)
-    try:
-        from circumnav.world.maps.draw import draw_map
-
-        draw_map(ax, session.map, env=env, bitangents=False)
-    except ImportError:
-        for o in range(env.n_obstacles):
-            xy = [env.position(v) for v in env.obstacle_vertices(o)]
-            ax.fill(*zip(*xy, strict=True), color="0.25", zorder=1)
+    draw_map(ax, session.map, env=env, bitangents=False)
     n = len(core.robots)
     cmap = plt.get_cmap("hsv" if n > 10 else "tab10")
     # Offsets keep the paths of robots that share an edge apart, so every colour stays visible.
@@ -58,8 +60,8 @@ def draw_run(session: Any, path: Path, *, title: str | None = None) -> None:
         ax.plot(x, y, "o", ms=3, color="k", zorder=5)
     sx, sy = env.position(env.start_vertex)
     ax.plot(sx, sy, "s", ms=9, mfc="none", mec="red", mew=1.5, zorder=6, label="start")
-    m = session.metrics(wall_seconds=0.0) if title is None else None
-    if title is None and m is not None:
+    m = metrics if metrics is not None else session.metrics(wall_seconds=0.0)
+    if title is None:
         title = (
             f"{m.get('strategy')} - {m.get('robots')} robots - h={m.get('backtrack')} - "
             f"{m['obstacles_circumnavigated']}/{m['obstacles']} obstacles - "
@@ -76,8 +78,7 @@ def draw_run(session: Any, path: Path, *, title: str | None = None) -> None:
 def _span(env: Any) -> float:
     xs, ys = [], []
     for v in range(env.n_vertices):
-        if env.obstacle_of(v) != BOUNDARY or True:
-            x, y = env.position(v)
-            xs.append(x)
-            ys.append(y)
+        x, y = env.position(v)
+        xs.append(x)
+        ys.append(y)
     return max(max(xs) - min(xs), max(ys) - min(ys), 1e-9)

@@ -213,7 +213,7 @@ async def serve(
             try:
                 from circumnav.world.picture import draw_run
 
-                draw_run(session, out_dir / "final.png")
+                draw_run(session, out_dir / "final.png", metrics=metrics)
             except Exception:  # a picture must never cost the run its metrics
                 log.exception("oracle: could not draw final.png")
         return metrics
