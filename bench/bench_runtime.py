@@ -31,12 +31,28 @@ def machine() -> str:
     return f"{os.cpu_count()} cores, {mem:.0f} GiB RAM, Python {py}, {platform.machine()}"
 
 
-def watch_peaks(root: psutil.Process, peaks: dict[str, float], stop: threading.Event) -> None:
+def _parent_cmd(proc: psutil.Process) -> str:
+    try:
+        parent = proc.parent()
+        return " " + " ".join(parent.cmdline()) + " " if parent is not None else ""
+    except psutil.Error:
+        return ""
+
+
+def watch_peaks(
+    root: psutil.Process,
+    peaks: dict[str, float],
+    stop: threading.Event,
+    cpu_seconds: dict[str, float] | None = None,
+) -> None:
     """Sample every 0.1 s the RSS (MiB) of the oracle and agent processes under ``root``.
 
     ``peaks`` gets the peak of each process by name (``oracle``, ``agents:<ids>``) and, under
     ``"total"``, the peak of their sum at one instant (what the whole run held at once).
+    ``cpu_seconds`` (if given) gets each process's CPU time (user + system) at its last sample.
     """
+    if cpu_seconds is None:
+        cpu_seconds = {}
     while not stop.is_set():
         total = 0.0
         try:
@@ -44,15 +60,20 @@ def watch_peaks(root: psutil.Process, peaks: dict[str, float], stop: threading.E
                 try:
                     cmd = " ".join(child.cmdline())
                     rss = child.memory_info().rss / 2**20
+                    cpu = child.cpu_times()
                 except psutil.Error:
                     continue
                 if " oracle " in f" {cmd} ":
                     name = "oracle"
+                elif "multiprocessing" in cmd and " oracle " in _parent_cmd(child):
+                    # The oracle's coverage worker, or multiprocessing's resource tracker.
+                    name = "oracle-coverage" if "spawn_main" in cmd else "oracle-tracker"
                 elif " agents " in f" {cmd} ":
                     name = "agents:" + cmd.split("--ids", 1)[1].split()[0]
                 else:
                     continue
                 peaks[name] = max(peaks.get(name, 0.0), rss)
+                cpu_seconds[name] = cpu.user + cpu.system
                 total += rss
         except psutil.Error:
             pass
@@ -92,11 +113,12 @@ def main() -> None:
         "--quiet",
     ]
     peaks: dict[str, float] = {}
+    cpu: dict[str, float] = {}
     stop = threading.Event()
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, env=env, cwd=ROOT, stdout=subprocess.DEVNULL)
     watcher = threading.Thread(
-        target=watch_peaks, args=(psutil.Process(proc.pid), peaks, stop), daemon=True
+        target=watch_peaks, args=(psutil.Process(proc.pid), peaks, stop, cpu), daemon=True
     )
     watcher.start()
     rc = proc.wait()
@@ -123,9 +145,13 @@ def main() -> None:
     )
     print(f"virtual clock batches: {metrics.get('batches')}")
     print(
-        f"peak RSS: oracle {peaks.get('oracle', 0):.0f} MiB; agent processes max "
-        f"{max(agent_peaks, default=0):.0f} MiB, total "
-        f"{peaks.get('oracle', 0) + sum(agent_peaks):.0f} MiB over {len(agent_peaks)} processes"
+        f"peak RSS: oracle {peaks.get('oracle', 0):.0f} MiB "
+        f"(+ its coverage worker {peaks.get('oracle-coverage', 0):.0f} MiB); agent processes "
+        f"max {max(agent_peaks, default=0):.0f} MiB; all at once {peaks.get('total', 0):.0f} MiB "
+        f"over {len(agent_peaks)} agent processes"
+    )
+    print(
+        "CPU seconds (incl. start-up): " + ", ".join(f"{k} {v:.1f}" for k, v in sorted(cpu.items()))
     )
 
 

@@ -46,6 +46,10 @@ def travel_times(env: Environment, speed: float) -> NDArray[np.float32] | None:
     return np.nextafter(dist.astype(np.float32), np.float32(0.0))
 
 
+#: How many of the earliest events are tested against every event first (see releasable).
+PREFILTER = 8
+
+
 def releasable(
     times: NDArray[np.float64], vertices: NDArray[np.int64], dist: NDArray[np.float32]
 ) -> NDArray[np.bool_]:
@@ -53,8 +57,29 @@ def releasable(
 
     Event ``j`` is releasable when no other event ``i`` with ``times[i] < times[j]`` can reach
     ``vertices[j]`` by ``times[j]``. The earliest event is always releasable.
+
+    The test is the full pairwise one, done in two stages so that it is not O(K^2) on every
+    batch: the few earliest events already block most of the later ones, so they are tested
+    against everything first, and only the survivors are tested against the remaining events
+    earlier than them. The answer is the same as the pairwise test's (a test checks it against
+    the plain matrix).
     """
-    reach = times[:, None] + dist[np.ix_(vertices, vertices)]
-    earlier = times[:, None] < times[None, :]
-    blocked = (earlier & (reach <= times[None, :])).any(axis=0)
+    k = times.shape[0]
+    if k <= 1:
+        return np.ones(k, dtype=np.bool_)
+    t = times
+    h = min(k, PREFILTER)
+    reach = t[:h, None] + dist[np.ix_(vertices[:h], vertices)]
+    blocked: NDArray[np.bool_] = np.asarray(
+        ((t[:h, None] < t[None, :]) & (reach <= t[None, :])).any(axis=0), dtype=np.bool_
+    )
+    cand = np.flatnonzero(~blocked)
+    # Events at or after the latest survivor's time cannot block any survivor.
+    n_blockers = int(np.searchsorted(t, t[cand].max(), side="left"))
+    if n_blockers > h:
+        tc = t[cand]
+        tb = t[h:n_blockers]
+        reach = tb[:, None] + dist[np.ix_(vertices[h:n_blockers], vertices[cand])]
+        late = ((tb[:, None] < tc[None, :]) & (reach <= tc[None, :])).any(axis=0)
+        blocked[cand[late]] = True
     return np.asarray(~blocked, dtype=np.bool_)

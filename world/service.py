@@ -48,6 +48,14 @@ class ServiceOptions:
     wall_limit: float | None = None
     #: Wall seconds without progress after which the replies the barrier waits on are re-sent.
     nudge_after: float = 0.3
+    #: Compute coverage in a worker process, off the oracle's critical path
+    #: (:mod:`circumnav.world.coverage_worker`); ``None``: when the map has at least
+    #: :data:`COVERAGE_WORKER_VERTICES` vertices (on small maps a process costs more than it saves).
+    coverage_worker: bool | None = None
+
+
+#: Maps with at least this many vertices get a coverage worker by default.
+COVERAGE_WORKER_VERTICES = 200
 
 
 async def serve(
@@ -103,7 +111,12 @@ async def serve(
         else:
             batcher.add(dest, keys.robot_obs(run, rid), payload)
 
-    session = WorldSession(map_, settings, send=send, recorder=recorder, faults=faults)
+    use_worker = options.coverage_worker
+    if use_worker is None:
+        use_worker = _n_vertices(map_) >= COVERAGE_WORKER_VERTICES
+    session = WorldSession(
+        map_, settings, send=send, recorder=recorder, faults=faults, coverage_worker=use_worker
+    )
     oracle = session.oracle
     wake = asyncio.Event()
 
@@ -222,8 +235,16 @@ async def serve(
             s.undeclare()
         token.undeclare()
         recorder.close()
+        session.close()
         if own_transport:
             await tr.close()
+
+
+def _n_vertices(map_: Any) -> int:
+    rings = [*getattr(map_, "obstacles", ())]
+    if getattr(map_, "boundary", None) is not None:
+        rings.append(map_.boundary)
+    return sum(len(r) for r in rings)
 
 
 def _status(session: WorldSession, exact: bool = False) -> m.Status:

@@ -70,12 +70,13 @@ class WorldSession:
         send: Callable[[int, bytes], None],
         recorder: RecordSink | None = None,
         faults: FaultPlan | None = None,
+        coverage_worker: bool = False,
     ):
         self.settings = settings
         self.faults = faults
         self.map = map_
         self.env = _build_environment(map_)
-        self.coverage = _coverage_tracker(self.env, settings.sensor_range)
+        self.coverage = _coverage_tracker(self.env, settings.sensor_range, coverage_worker)
         self.core = WorldCore(
             self.env,
             settings.robots,
@@ -97,6 +98,12 @@ class WorldSession:
         self.oracle = Oracle(self.core, clock, run_id=run_id, send=send, recorder=recorder)
         self.started = time.perf_counter()
         self._bounds: dict[str, float] | None = None
+
+    def close(self) -> None:
+        """Release what the session holds outside this process (the coverage worker)."""
+        close = getattr(self.coverage, "close", None)
+        if close is not None:
+            close()
 
     def coverage_now(self, budget: float | None = None) -> float:
         """Fraction of the free area seen so far (with a ``budget`` in seconds: a lower bound
@@ -158,10 +165,14 @@ class WorldSession:
         )
 
 
-def _coverage_tracker(env: Environment, sensor_range: float | None) -> Any:
+def _coverage_tracker(env: Environment, sensor_range: float | None, worker: bool) -> Any:
     try:
         from circumnav.world.geometry.coverage import CoverageTracker
     except ImportError:
         log.warning("coverage is not available: circumnav.world.geometry.coverage is missing")
         return None
+    if worker:
+        from circumnav.world.coverage_worker import CoverageWorker
+
+        return CoverageWorker(env.layout, sensor_range=sensor_range)  # type: ignore[attr-defined]
     return CoverageTracker(env, sensor_range=sensor_range)  # type: ignore[arg-type]

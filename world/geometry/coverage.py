@@ -13,6 +13,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from circumnav.world.geometry.environment import GeometricEnvironment
+from circumnav.world.geometry.layout import VertexLayout
 from circumnav.world.geometry.visibility import VisibilityIndex, free_region
 
 
@@ -30,11 +31,14 @@ class CoverageTracker:
     bounding box before the difference.
     """
 
-    def __init__(self, env: GeometricEnvironment, sensor_range: float | None = None):
-        self.env = env
+    def __init__(self, env: GeometricEnvironment | VertexLayout, sensor_range: float | None = None):
+        # Only the vertex layout is needed, so that a worker process can track coverage
+        # without building the bitangents (see circumnav.world.coverage_worker).
+        layout = env if isinstance(env, VertexLayout) else env.layout
+        self.layout = layout
         self.sensor_range = sensor_range
-        self._index = VisibilityIndex(env.layout)
-        self.free = free_region(env.layout)
+        self._index = VisibilityIndex(layout)
+        self.free = free_region(layout)
         self.free_area = float(self.free.area)
         self._cache: dict[int, Polygon] = {}
         self._visited: set[int] = set()
@@ -45,8 +49,9 @@ class CoverageTracker:
         """The (cached) visibility polygon of a vertex."""
         poly = self._cache.get(vertex)
         if poly is None:
+            x, y = self.layout.points[vertex]
             poly = self._index.polygon(
-                self.env.position(vertex), vertex=vertex, sensor_range=self.sensor_range
+                (float(x), float(y)), vertex=vertex, sensor_range=self.sensor_range
             )
             self._cache[vertex] = poly
         return poly

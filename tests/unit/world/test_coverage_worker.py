@@ -1,0 +1,93 @@
+"""The coverage worker gives the in-process tracker's figures and survives its own death."""
+
+from __future__ import annotations
+
+import random
+import time
+
+import pytest
+
+from circumnav.world.coverage_worker import CoverageWorker
+from circumnav.world.geometry.coverage import CoverageTracker
+from circumnav.world.geometry.environment import build_environment
+from circumnav.world.maps.generators import generate
+
+
+@pytest.fixture(scope="module")
+def env():  # type: ignore[no-untyped-def]
+    return build_environment(generate("grid", obstacles=16, seed=0))
+
+
+def _order(n: int, seed: int) -> list[int]:
+    vs = list(range(n))
+    random.Random(seed).shuffle(vs)
+    return vs
+
+
+def test_exact_coverage_matches_the_in_process_tracker(env) -> None:  # type: ignore[no-untyped-def]
+    order = _order(env.n_vertices, 1)[: env.n_vertices // 3]
+    worker = CoverageWorker(env.layout)
+    local = CoverageTracker(env)
+    try:
+        for v in order:
+            worker.visit(v)
+            local.visit(v)
+        exact = worker.coverage()
+        assert not worker.in_process
+        assert 0.0 < exact < 1.0
+        assert exact == pytest.approx(local.coverage(), abs=1e-9)
+        for v in range(env.n_vertices):
+            worker.visit(v)
+        assert worker.coverage() == pytest.approx(1.0, abs=1e-6)
+    finally:
+        worker.close()
+
+
+def test_budgeted_figures_never_wait_and_are_lower_bounds(env) -> None:  # type: ignore[no-untyped-def]
+    worker = CoverageWorker(env.layout)
+    try:
+        values = []
+        for v in _order(env.n_vertices, 2):
+            worker.visit(v)
+            t0 = time.perf_counter()
+            values.append(worker.coverage(budget=0.0))
+            assert time.perf_counter() - t0 < 0.05
+        exact = worker.coverage()
+        assert values == sorted(values)
+        assert all(0.0 <= x <= exact + 1e-12 for x in values)
+        # Once the worker has caught up, the budgeted figure is the exact one.
+        deadline = time.monotonic() + 10
+        while worker.coverage(budget=0.0) < exact and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert worker.coverage(budget=0.0) == pytest.approx(exact)
+    finally:
+        worker.close()
+
+
+def test_a_killed_worker_falls_back_without_losing_visits(env) -> None:  # type: ignore[no-untyped-def]
+    order = _order(env.n_vertices, 3)[:20]
+    worker = CoverageWorker(env.layout)
+    local = CoverageTracker(env)
+    try:
+        for v in order[:10]:
+            worker.visit(v)
+            local.visit(v)
+        worker.coverage(budget=0.0)
+        worker._proc.kill()  # the worker dies mid-run
+        worker._proc.join()
+        for v in order[10:]:
+            worker.visit(v)
+            local.visit(v)
+        assert worker.coverage() == pytest.approx(local.coverage(), abs=1e-9)
+        assert worker.in_process
+    finally:
+        worker.close()
+
+
+def test_close_stops_the_process_and_is_idempotent(env) -> None:  # type: ignore[no-untyped-def]
+    worker = CoverageWorker(env.layout)
+    proc = worker._proc
+    assert proc.is_alive()
+    worker.close()
+    worker.close()
+    assert not proc.is_alive()

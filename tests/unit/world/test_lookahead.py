@@ -1,0 +1,49 @@
+"""The two-stage lookahead test gives exactly the plain pairwise answer."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from circumnav.world.lookahead import PREFILTER, releasable
+
+
+def pairwise(times: np.ndarray, vertices: np.ndarray, dist: np.ndarray) -> np.ndarray:
+    """Brute force, one pair at a time: j is blocked by any earlier i that reaches it in time."""
+    k = len(times)
+    ok = np.ones(k, dtype=bool)
+    for j in range(k):
+        for i in range(k):
+            if times[i] < times[j] and times[i] + dist[vertices[i], vertices[j]] <= times[j]:
+                ok[j] = False
+                break
+    return ok
+
+
+@st.composite
+def events(draw: st.DrawFn) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    n = draw(st.integers(1, 30))
+    # Mostly more events than the first stage tests, so that the second stage has work.
+    k = draw(st.one_of(st.integers(0, PREFILTER), st.integers(PREFILTER + 1, 5 * PREFILTER)))
+    # Coarse values make ties in time and exact reach == time cases common; times spread less
+    # than the distances, so that the first stage leaves survivors for the second.
+    raw = draw(st.lists(st.integers(1, 12), min_size=n * n, max_size=n * n))
+    dist = np.asarray(raw, dtype=np.float32).reshape(n, n) / 4
+    np.fill_diagonal(dist, 0.0)
+    times = np.sort(np.asarray(draw(st.lists(st.integers(0, 8), min_size=k, max_size=k))) / 4)
+    verts = np.asarray(
+        draw(st.lists(st.integers(0, n - 1), min_size=k, max_size=k)), dtype=np.int64
+    )
+    return times.astype(np.float64), verts, dist
+
+
+@settings(max_examples=400, deadline=None)
+@given(events())
+def test_two_stage_equals_pairwise(case: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+    times, verts, dist = case
+    got = releasable(times, verts, dist)
+    assert got.dtype == np.bool_
+    assert got.tolist() == pairwise(times, verts, dist).tolist()
+    if len(times):
+        assert got[0]  # the earliest event is always released
