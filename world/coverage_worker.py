@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import logging
 import multiprocessing as mp
+import os
 import time
 from multiprocessing.connection import Connection
 from typing import Any
@@ -34,12 +35,15 @@ log = logging.getLogger(__name__)
 
 #: Seconds of geometry the worker does between looks at its inbox (keeps it responsive).
 SLICE = 0.05
+#: How much lower the worker's scheduling priority is than the oracle's.
+NICENESS = 10
 #: Visits are handed over in batches of at least this many vertices, or at a coverage query.
 HANDOFF = 32
 
 
 def _serve(conn: Connection, layout: VertexLayout, sensor_range: float | None) -> None:
     """The worker's loop: take visits, shrink the unseen region, report the figure."""
+    _background()
     tracker = CoverageTracker(layout, sensor_range=sensor_range)
     last = -1.0
     while True:
@@ -63,6 +67,23 @@ def _serve(conn: Connection, layout: VertexLayout, sensor_range: float | None) -
         if value != last:
             conn.send(("value", value))
             last = value
+
+
+def _background() -> None:
+    """Make this process background work: the oracle and the robots come first.
+
+    SCHED_IDLE (Linux) runs the worker only on otherwise idle CPU time, and any runnable thread
+    of the run preempts it at once; a high niceness is the fallback elsewhere.
+    """
+    try:
+        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))  # type: ignore[attr-defined]
+        return
+    except (AttributeError, OSError):
+        pass
+    try:
+        os.nice(NICENESS)
+    except (AttributeError, OSError):
+        pass
 
 
 class CoverageWorker:
@@ -117,6 +138,11 @@ class CoverageWorker:
         waits); without one the exact figure (waits for the worker to finish)."""
         if self._local is not None:
             return self._local.coverage(budget)
+        if self.sensor_range is None and len(self._visited) == self.layout.n_vertices:
+            # Theorem 2: every vertex visited, so everything is seen (see
+            # CoverageTracker.everything_seen); no need to wait for the worker's geometry.
+            self._value = 1.0
+            return 1.0
         self._hand_over()
         if self._local is not None:  # the hand-over found the worker gone
             return self._local.coverage(budget)

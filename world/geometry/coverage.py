@@ -31,12 +31,20 @@ class CoverageTracker:
     bounding box before the difference.
     """
 
-    def __init__(self, env: GeometricEnvironment | VertexLayout, sensor_range: float | None = None):
+    def __init__(
+        self,
+        env: GeometricEnvironment | VertexLayout,
+        sensor_range: float | None = None,
+        *,
+        theorem2: bool = True,
+    ):
         # Only the vertex layout is needed, so that a worker process can track coverage
         # without building the bitangents (see circumnav.world.coverage_worker).
         layout = env if isinstance(env, VertexLayout) else env.layout
         self.layout = layout
         self.sensor_range = sensor_range
+        #: Use Theorem 2 (see :attr:`everything_seen`); tests switch it off to check the geometry.
+        self.theorem2 = theorem2
         self._index = VisibilityIndex(layout)
         self.free = free_region(layout)
         self.free_area = float(self.free.area)
@@ -72,8 +80,26 @@ class CoverageTracker:
         """Visited vertices not yet accounted for."""
         return len(self._pending)
 
+    @property
+    def everything_seen(self) -> bool:
+        """True when Theorem 2 applies: every vertex visited with an unbounded sensor.
+
+        Then every point of free space is visible from some visited vertex (Lemma 2 inside the
+        obstacles' convex hull; outside it, from a vertex of the hull), so coverage is exactly 1
+        and no visibility polygon needs computing.
+        """
+        return (
+            self.theorem2
+            and self.sensor_range is None
+            and len(self._visited) == self.layout.n_vertices
+        )
+
     def update(self, budget: float | None = None) -> None:
         """Account for pending visits, for at most ``budget`` seconds (``None``: all of them)."""
+        if self._pending and self.everything_seen:
+            self._pending.clear()
+            self._unseen = Polygon()
+            return
         deadline = None if budget is None else time.perf_counter() + budget
         while self._pending:
             if deadline is not None and time.perf_counter() > deadline:

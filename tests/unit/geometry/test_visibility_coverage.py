@@ -49,7 +49,8 @@ def test_visibility_matches_ray_sampling(kind: str) -> None:
 @pytest.mark.parametrize("kind", ["grid", "few", "chain", "random", "world"])
 def test_coverage_is_complete_once_every_vertex_is_visited(kind: str) -> None:
     env = build_environment(generate(kind, obstacles=10, seed=1))
-    tracker = CoverageTracker(env)
+    # The geometry itself, without the Theorem 2 short cut.
+    tracker = CoverageTracker(env, theorem2=False)
     values = []
     for v in range(env.n_vertices):
         tracker.visit(v)
@@ -57,6 +58,29 @@ def test_coverage_is_complete_once_every_vertex_is_visited(kind: str) -> None:
             values.append(tracker.coverage())
     assert all(b >= a - 1e-12 for a, b in itertools.pairwise(values))  # monotone
     assert tracker.coverage() == pytest.approx(1.0, abs=1e-6)
+    assert not tracker.everything_seen
+
+
+@pytest.mark.parametrize("kind", ["grid", "random", "world"])
+def test_theorem2_short_cut_agrees_with_the_geometry(kind: str) -> None:
+    env = build_environment(generate(kind, obstacles=10, seed=3))
+    fast, exact = CoverageTracker(env), CoverageTracker(env, theorem2=False)
+    for v in range(env.n_vertices - 1):
+        fast.visit(v)
+        exact.visit(v)
+    # One vertex short: no short cut, the same geometry.
+    assert not fast.everything_seen
+    assert fast.coverage() == exact.coverage()
+    fast.visit(env.n_vertices - 1)
+    exact.visit(env.n_vertices - 1)
+    assert fast.everything_seen
+    assert fast.coverage() == 1.0
+    assert exact.coverage() == pytest.approx(1.0, abs=1e-6)
+    # With a bounded sensor, Theorem 2 does not apply.
+    ranged = CoverageTracker(env, sensor_range=0.5)
+    for v in range(env.n_vertices):
+        ranged.visit(v)
+    assert not ranged.everything_seen and ranged.coverage() < 1.0
 
 
 def test_sensor_range_limits_coverage() -> None:
