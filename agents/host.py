@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import gc
 import logging
 import os
 from collections.abc import Sequence
@@ -159,6 +160,10 @@ async def host_robots(
             )
         )
         robots = [Robot(rid, links[rid]) for rid in ids]
+        # What lives for the whole run leaves the collector's generations (shorter pauses).
+        gc.collect()
+        gc.freeze()
+        gc.set_threshold(50_000, 20, 20)
         team = asyncio.ensure_future(asyncio.gather(*(run_robot(r, fn, config) for r in robots)))
         gone = asyncio.create_task(oracle_gone.wait())
         try:

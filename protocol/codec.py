@@ -37,6 +37,9 @@ _DECODERS: dict[type, _Decoder] = {}
 _ENCODERS: dict[type, _Encoder] = {}
 
 
+_INT_ONLY = frozenset({int})
+
+
 def _fail(path: str, what: str) -> typing.NoReturn:
     raise DecodeError(f"{path}: {what}")
 
@@ -91,6 +94,19 @@ def _decoder_for(tp: Any, meta: typing.Mapping[str, Any]) -> _Decoder:
         if len(args) != 2 or args[1] is not Ellipsis:
             raise TypeError(f"only tuple[X, ...] is supported, got {tp!r}")
         item = _decoder_for(args[0], {})
+        if args[0] is int:
+            # Robot id lists can be hundreds long (everyone at the start vertex): check the
+            # element types at C speed, and only walk item by item to name a bad one.
+            def dec_int_tuple(v: Any, path: str) -> Any:
+                if not isinstance(v, (list, tuple)):
+                    _fail(path, f"expected a list, got {type(v).__name__}")
+                if len(v) > MAX_ITEMS:
+                    _fail(path, f"{len(v)} items is more than {MAX_ITEMS}")
+                if set(map(type, v)) <= _INT_ONLY:
+                    return tuple(v)
+                return tuple(item(x, f"{path}[{i}]") for i, x in enumerate(v))
+
+            return dec_int_tuple
 
         def dec_tuple(v: Any, path: str) -> Any:
             if not isinstance(v, (list, tuple)):
@@ -256,25 +272,43 @@ def _encode_bitangents(views: Any) -> list[Any]:
 _ANGLE_MAX = dict(dataclasses.fields(m.BitangentView)[1].metadata)["max"]
 
 
+# A receiver sees the same vertex's list many times too: decoded lists are cached by value, so
+# that a repeated list costs a hash instead of one dataclass per bitangent. The views are frozen,
+# so sharing them is safe; the cache is bounded.
+_BT_DECODED: dict[tuple[Any, ...], tuple[m.BitangentView, ...]] = {}
+_BT_DECODED_MAX = 50_000
+
+
 def _decode_bitangents(v: Any, path: str) -> Any:
     if not isinstance(v, list) or len(v) != 2:
         _fail(path, "expected [angles, colours]")
     angles, colours = v
     if not isinstance(angles, list) or len(angles) > MAX_ITEMS:
         _fail(path, "angles must be a list")
+    # Checked before the cache is consulted: 1 == 1.0 == True, so a hit proves nothing of types.
     for a in angles:
         if type(a) is not float or not 0.0 <= a <= _ANGLE_MAX:
             _fail(path, f"angle {a!r} is not a number in [0, {_ANGLE_MAX}]")
-    if colours is None:
-        view = m.BitangentView
-        return tuple([view(i, a, None) for i, a in enumerate(angles)])
-    if not isinstance(colours, list) or len(colours) != len(angles):
-        _fail(path, "colours must be a list as long as the angles")
-    for c in colours:
-        if c is not None and (type(c) is not int or c < 0):
-            _fail(path, f"colour {c!r} is not a non-negative int")
+    if colours is not None:
+        if not isinstance(colours, list) or len(colours) != len(angles):
+            _fail(path, "colours must be a list as long as the angles")
+        for c in colours:
+            if c is not None and (type(c) is not int or c < 0):
+                _fail(path, f"colour {c!r} is not a non-negative int")
+    # Angles are floats and colours ints or None: the key cannot mix up two different lists.
+    key = (*angles, None) if colours is None else (*angles, *colours, len(angles))
+    hit = _BT_DECODED.get(key)
+    if hit is not None:
+        return hit
     view = m.BitangentView
-    return tuple([view(i, a, c) for i, (a, c) in enumerate(zip(angles, colours, strict=True))])
+    if colours is None:
+        views = tuple([view(i, a, None) for i, a in enumerate(angles)])
+    else:
+        views = tuple([view(i, a, c) for i, (a, c) in enumerate(zip(angles, colours, strict=True))])
+    if len(_BT_DECODED) >= _BT_DECODED_MAX:
+        _BT_DECODED.clear()
+    _BT_DECODED[key] = views
+    return views
 
 
 def _encode_any(obj: Any) -> Any:

@@ -16,6 +16,7 @@ its tail. :func:`read_recording` reads a truncated file up to its last intact ch
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import math
 import os
@@ -148,6 +149,86 @@ class Recorder:
             self._file.close()
 
     def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class DeferredRecorder:
+    """A :class:`Recorder` that writes in the asyncio loop's idle moments.
+
+    The oracle's loop thread is the critical path of every virtual-clock batch: the robots wait
+    for its replies. :meth:`record` only queues the message; the queue is written one loop
+    iteration later, so the replies queued in the same turn (:class:`~.envelope.Batcher`) go out
+    first and the writing overlaps the robots' computing. Records keep their order. (A writer
+    thread was measured too: GIL contention ate the gain.)
+
+    Use it from the loop thread only. :meth:`close` writes everything still queued.
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        metadata: Mapping[str, str],
+        loop: asyncio.AbstractEventLoop,
+        **kw: Any,
+    ):
+        self._inner = Recorder(path, metadata, **kw)
+        self.path = self._inner.path
+        self._loop = loop
+        self._queue: list[tuple[str, str, bytes, float, float]] = []
+        self._scheduled = False
+        self._closed = False
+
+    @property
+    def count(self) -> int:
+        """Messages recorded so far (queued ones included)."""
+        return self._inner.count + len(self._queue)
+
+    def record(
+        self, kind: str, key: str, payload: bytes, vtime: float, wall: float | None = None
+    ) -> None:
+        """Queue one message (checked at once, as :meth:`Recorder.record` checks it)."""
+        if self._closed:
+            raise RuntimeError(f"recorder {self.path} is closed")
+        if kind not in KINDS:
+            raise ValueError(f"unknown record kind {kind!r}; one of {', '.join(KINDS)}")
+        _ns(vtime, "virtual time")
+        self._queue.append((kind, key, payload, vtime, time.time() if wall is None else wall))
+        if not self._scheduled:
+            self._scheduled = True
+            # Two hops: what this turn scheduled (the replies' envelopes) runs first.
+            self._loop.call_soon(self._loop.call_soon, self.write_queued)
+
+    def record_event(
+        self, key: str, data: Mapping[str, Any], vtime: float, wall: float | None = None
+    ) -> None:
+        """Queue oracle bookkeeping (see :meth:`Recorder.record_event`)."""
+        self.record("event", key, msgpack.packb(dict(data), use_bin_type=True), vtime, wall)
+
+    def write_queued(self) -> None:
+        """Write everything queued now."""
+        self._scheduled = False
+        queue, self._queue = self._queue, []
+        record = self._inner.record
+        for item in queue:
+            record(*item)
+
+    def flush(self, now: float | None = None) -> None:
+        """Write the queue and close the open chunk (see :meth:`Recorder.flush`)."""
+        self.write_queued()
+        self._inner.flush(now)
+
+    def close(self) -> None:
+        """Write everything queued, then the index; close the file. Idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        self.write_queued()
+        self._inner.close()
+
+    def __enter__(self) -> DeferredRecorder:
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -131,7 +131,14 @@ class WorldCore:
     def observation(self, robot: RobotState, traveled: float = 0.0) -> m.Observation:
         """What ``robot`` senses where it stands: local, abstract, no coordinates (Sec 2)."""
         v = robot.vertex
-        others = tuple(sorted(r for r in self.at_vertex.get(v, ()) if r != robot.id))
+        here = self.at_vertex.get(v)
+        if here:
+            ordered = sorted(here)  # C speed: everyone may stand at the start vertex
+            if robot.id in here:
+                ordered.remove(robot.id)
+            others: tuple[int, ...] = tuple(ordered)
+        else:
+            others = ()
         return m.Observation(
             bitangents=self._bitangent_views(v),
             markers=tuple(self.markers.get(v, ())),

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
+import gc
 import json
 import logging
 import time
@@ -24,7 +25,7 @@ from circumnav.protocol import messages as m
 from circumnav.protocol.envelope import Batcher, decode_envelope
 from circumnav.protocol.errors import DecodeError
 from circumnav.protocol.faults import STREAM_LINK_ORACLE, FaultyTransport, fault_rng
-from circumnav.protocol.recording import Recorder
+from circumnav.protocol.recording import DeferredRecorder
 from circumnav.protocol.transport import Transport, TransportConfig, open_transport
 from circumnav.world.clock import RealtimeClock
 from circumnav.world.faults import FaultPlan
@@ -78,7 +79,7 @@ async def serve(
     loop = asyncio.get_running_loop()
     own_transport = transport is None
     tr = transport if transport is not None else open_transport(transport_cfg, loop)
-    recorder = Recorder(
+    recorder = DeferredRecorder(
         out_dir / "recording.mcap",
         metadata={
             "settings": json.dumps(settings.as_dict(), sort_keys=True),
@@ -86,6 +87,7 @@ async def serve(
             "schema_version": str(m.SCHEMA_VERSION),
             "faults": json.dumps(faults.as_dict() if faults is not None else None),
         },
+        loop=loop,
     )
     run = settings.run_id
     keys.check_run_id(run)
@@ -118,6 +120,12 @@ async def serve(
         map_, settings, send=send, recorder=recorder, faults=faults, coverage_worker=use_worker
     )
     oracle = session.oracle
+    # The map, environment and lookahead matrix live for the whole run: moving them out of the
+    # garbage collector's generations keeps its full collections short (they were pauses of
+    # milliseconds on the batches' critical path).
+    gc.collect()
+    gc.freeze()
+    gc.set_threshold(50_000, 20, 20)
     wake = asyncio.Event()
 
     def on_cmd(key: str, payload: bytes) -> None:

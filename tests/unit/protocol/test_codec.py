@@ -197,3 +197,25 @@ def test_too_many_items_is_refused() -> None:
     )
     with pytest.raises(DecodeError, match="more than"):
         codec.decode(payload)
+
+
+@pytest.mark.parametrize("bad", [[1, 2, True], [1, 2.0], [1, "2"], [1, None], [[1]]])
+def test_int_lists_refuse_anything_but_ints(bad: list[Any]) -> None:
+    # The fast path for robot id lists must refuse what the item-by-item path refuses.
+    obs = m.Observation(bitangents=(), markers=(), robots=(1, 2))
+    good = codec.encode(m.Reply(robot=0, seq=1, time=0.0, result=obs))
+    assert codec.decode(good, m.Reply).result.robots == (1, 2)
+    raw = msgpack.unpackb(good, raw=False)
+    text = repr(raw)
+    assert "[1, 2]" in text
+    hostile = msgpack.packb(_replace_list(raw, [1, 2], bad), use_bin_type=True)
+    with pytest.raises(DecodeError):
+        codec.decode(hostile, m.Reply)
+
+
+def _replace_list(obj: Any, old: list[Any], new: list[Any]) -> Any:
+    if obj == old and isinstance(obj, list):
+        return new
+    if isinstance(obj, list):
+        return [_replace_list(x, old, new) for x in obj]
+    return obj

@@ -150,3 +150,35 @@ def test_missing_or_foreign_files_are_user_errors(tmp_path: Path, content: bytes
 def test_metadata_must_be_strings(tmp_path: Path) -> None:
     with pytest.raises(TypeError):
         Recorder(tmp_path / "x.mcap", {"seed": 1})  # type: ignore[dict-item]
+
+
+def test_deferred_recorder_writes_in_order_after_the_loop_turn(tmp_path: Path) -> None:
+    import asyncio
+
+    from circumnav.protocol.recording import DeferredRecorder
+
+    path = tmp_path / "run.mcap"
+    records = sample_records(300)
+
+    async def main() -> tuple[int, int]:
+        rec = DeferredRecorder(path, {"seed": "1"}, loop=asyncio.get_running_loop())
+        for r in records[:200]:
+            rec.record(r.kind, r.key, r.payload, r.vtime, r.wall)
+        queued_then = rec._inner.count  # nothing written during the turn that recorded
+        with pytest.raises(ValueError, match="kind"):
+            rec.record("nonsense", "k", b"", 0.0)
+        with pytest.raises(ValueError, match="virtual time"):
+            rec.record("rx", "k", b"", float("nan"))
+        for _ in range(3):
+            await asyncio.sleep(0)
+        written = rec._inner.count
+        for r in records[200:]:
+            rec.record(r.kind, r.key, r.payload, r.vtime, r.wall)
+        rec.close()  # writes what is still queued
+        return queued_then, written
+
+    queued_then, written = asyncio.run(main())
+    assert queued_then == 0 and written == 200
+    back = list(read_recording(path))
+    assert len(back) == len(records)
+    assert all(same(a, b) for a, b in zip(records, back, strict=True))
