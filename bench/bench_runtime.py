@@ -4,7 +4,7 @@ Default: 576 robots on a 144-obstacle grid (the paper's video experiment size), 
 CIRCUMNAV_BENCH_STEPS moves. Reports robot actions per wall second, messages per second and the
 peak memory (RSS) of the oracle and of each agent process.
 
-    python bench/bench_runtime.py [--robots 576] [--obstacles 144] [--steps 100] [--per-process 96]
+    python bench/bench_runtime.py [--robots 576] [--obstacles 144] [--steps 100] [--per-process 192]
 """
 
 from __future__ import annotations
@@ -88,7 +88,7 @@ def main() -> None:
     ap.add_argument("--robots", type=int, default=576)
     ap.add_argument("--obstacles", type=int, default=144)
     ap.add_argument("--steps", type=int, default=100)
-    ap.add_argument("--per-process", type=int, default=96)
+    ap.add_argument("--per-process", type=int, default=192)
     ap.add_argument("--strategy", default="bench.walkers:walk")
     args = ap.parse_args()
     out = Path(tempfile.mkdtemp(prefix="circumnav-bench-"))

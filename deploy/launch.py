@@ -11,6 +11,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import json
+import math
 import os
 import signal
 import socket
@@ -37,6 +38,27 @@ def free_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         s.bind(("127.0.0.1", 0))
         return int(s.getsockname()[1])
+
+
+#: Robots per agent process when the scenario does not say.
+ROBOTS_PER_PROCESS = 50
+
+
+def auto_robots_per_process(robots: int, cores: int | None = None) -> int:
+    """The default split: 50 robots per agent process, but no more processes than cores + 1.
+
+    Every agent process costs a Python start-up (1-2 s of CPU) and its share of the machine;
+    one more process than cores keeps the cores busy while one waits on the network. Measured
+    on 2 cores (``bench/bench_runtime.py``): 576 robots run fastest in 3 processes of 192.
+    """
+    cores = cores if cores is not None else (os.cpu_count() or 1)
+    processes = max(1, min(math.ceil(robots / ROBOTS_PER_PROCESS), cores + 1))
+    return math.ceil(robots / processes)
+
+
+def agent_ranges(robots: int, per_process: int | None) -> list[tuple[int, int]]:
+    """The robot ids of each agent process (``per_process=None``: the default split)."""
+    return id_ranges(robots, per_process or auto_robots_per_process(robots))
 
 
 def id_ranges(n: int, per_process: int) -> list[tuple[int, int]]:
@@ -123,7 +145,7 @@ def check_faults(scenario: Scenario) -> Any:
     Called before anything is written, so a bad plan costs the user no half-made run folder.
     """
     plan = parse_fault_plan(scenario.faults) if scenario.faults is not None else None
-    processes = len(id_ranges(scenario.robots, scenario.robots_per_process))
+    processes = len(agent_ranges(scenario.robots, scenario.robots_per_process))
     for k, _after in plan.kill if plan is not None else ():
         if k >= processes:
             raise UserError(
@@ -164,7 +186,7 @@ async def launch(
     endpoint = f"tcp/127.0.0.1:{port}"
     run_id = f"run{port}{os.getpid() % 1000}"
     plan = check_faults(scenario)
-    ranges = id_ranges(scenario.robots, scenario.robots_per_process)
+    ranges = agent_ranges(scenario.robots, scenario.robots_per_process)
     resolved = out_dir / "scenario.yaml"
     spec = scenario.as_dict()
     spec["map"] = str(map_path.resolve())

@@ -40,7 +40,7 @@ def paper_plan(
         "robots": robots,
         "seeds": tuple(range(seeds)),
         "timeout": limit,
-        "robots_per_process": 50,
+        "robots_per_process": None,
     }
     dist = SweepSpec(strategy=("distinguishable",), backtrack=PAPER_BACKTRACK, maps=maps, **common)
     indist = SweepSpec(

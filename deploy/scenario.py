@@ -9,7 +9,7 @@ Example::
     seed: 7
     clock: virtual            # or realtime
     realtime_scale: 1.0
-    robots_per_process: 50
+    robots_per_process: 50    # default: 50, but at most cores + 1 agent processes
     out: runs/grid36
     faults: {radio_loss: 0.05, crash: [3@40]}   # see circumnav.deploy.faults
 
@@ -60,7 +60,8 @@ class Scenario:
     seed: int = 0
     clock: str = "virtual"
     realtime_scale: float = 1.0
-    robots_per_process: int = 50
+    #: ``None``: :func:`circumnav.deploy.launch.auto_robots_per_process`.
+    robots_per_process: int | None = None
     out: str | None = None
     speed: float = 1.0
     sensor_range: float | None = None
@@ -108,7 +109,8 @@ def check(s: Scenario, *, source: str) -> Scenario:
     _int(d, "robots", source, 1, 100_000)
     _int(d, "backtrack", source, 0, 1000)
     _int(d, "seed", source, 0, 2**63 - 1)
-    _int(d, "robots_per_process", source, 1, 100_000)
+    if d.get("robots_per_process") is not None:
+        _int(d, "robots_per_process", source, 1, 100_000)
     _num(d, "realtime_scale", source, positive=True)
     _num(d, "speed", source, positive=True)
     _num(d, "sensor_range", source, positive=True, optional=True)

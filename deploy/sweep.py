@@ -150,7 +150,7 @@ class SweepSpec:
     strategy: tuple[str, ...] = ("distinguishable", "indistinguishable")
     maps: tuple[MapSpec, ...] = (MapSpec("grid", 36),)
     seeds: tuple[int, ...] = (0, 1, 2)
-    robots_per_process: int = 50
+    robots_per_process: int | None = None  # None: the launcher's default split
     timeout: float = 600.0
     wait_timeout: float | None = None
 
@@ -298,7 +298,7 @@ async def run_point(
     point: Point,
     runs_dir: Path,
     *,
-    robots_per_process: int = 50,
+    robots_per_process: int | None = None,
     timeout: float | None = 600.0,
     env: dict[str, str] | None = None,
 ) -> dict[str, Any]:

@@ -309,32 +309,36 @@ class WorldCore:
     def pop_batch_by_distance(self, dist: Any, before: float | None = None) -> list[int]:
         """Pop every event that no earlier event can influence in time (see :mod:`.lookahead`);
         with ``before``, only events due strictly before that time (a timed world event)."""
-        events = self._events
+        robots = self.robots
         valid: list[tuple[float, int, int, int]] = []
         later: list[tuple[float, int, int, int]] = []
-        while events:
-            entry = heapq.heappop(events)
-            p = self.robots[entry[1]].pending
+        verts: list[int] = []
+        # The whole heap is examined anyway, so it is filtered and sorted in one go (C speed)
+        # instead of popped and pushed back entry by entry; stale entries are dropped here.
+        for entry in self._events:
+            p = robots[entry[1]].pending
             if p is not None and p.token == entry[3]:
-                (later if before is not None and entry[0] >= before else valid).append(entry)
-        for entry in later:
-            heapq.heappush(events, entry)
+                if before is not None and entry[0] >= before:
+                    later.append(entry)
+                else:
+                    valid.append(entry)
         if not valid:
+            self._events = later
+            heapq.heapify(later)
             return []
         valid.sort()
-        times = np.fromiter((e[0] for e in valid), dtype=np.float64, count=len(valid))
-        verts = np.fromiter(
-            (self.robots[e[1]].pending.vertex for e in valid),  # type: ignore[union-attr]
-            dtype=np.int64,
-            count=len(valid),
-        )
-        ok = releasable(times, verts, dist)
+        for e in valid:
+            verts.append(robots[e[1]].pending.vertex)  # type: ignore[union-attr]
+        times = np.array([e[0] for e in valid], dtype=np.float64)
+        ok = releasable(times, np.array(verts, dtype=np.int64), dist)
         chosen = []
-        for entry, free in zip(valid, ok, strict=True):
+        for entry, free in zip(valid, ok.tolist(), strict=True):
             if free:
                 chosen.append(entry[1])
             else:
-                heapq.heappush(events, entry)
+                later.append(entry)
+        heapq.heapify(later)
+        self._events = later
         return chosen
 
     def pop_batch(
