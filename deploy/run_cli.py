@@ -135,6 +135,10 @@ def build_scenario(
         overrides["faults"] = merge_faults(s.faults, **faults)
     if scenario is None:
         s = Scenario(**{**s.__dict__, "base_dir": "."})
+        if overrides.get("robots") is not None and overrides.get("robots_per_process") is None:
+            # The bundled split (5 per process) is for its 10 robots: another team size gets
+            # the default split rather than, say, 100 processes for 500 robots.
+            s = Scenario(**{**s.__dict__, "robots_per_process": None})
     if map_file is not None and generate is not None:
         raise UserError("give --map or --generate, not both")
     if map_file is not None:
