@@ -177,8 +177,11 @@ async def launch(
     on_status: Callable[[m.Status], None] | None = None,
     env: dict[str, str] | None = None,
     timeout: float | None = None,
+    picture: bool = True,
 ) -> Launch:
-    """Start one oracle and ``ceil(robots / robots_per_process)`` agent processes; await the end."""
+    """Start the oracle and the agent processes (:func:`agent_ranges`); await the end.
+
+    ``picture=False``: no final.png (sweeps: drawing hundreds of them costs minutes)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     logs = out_dir / "logs"
     logs.mkdir(exist_ok=True)
@@ -205,6 +208,7 @@ async def launch(
         run_id,
         "--out",
         str(out_dir),
+        *(() if picture else ("--no-picture",)),
         stdout=oracle_log,
         stderr=asyncio.subprocess.STDOUT,
         env=penv,

@@ -266,6 +266,9 @@ def register(app: typer.Typer) -> None:
         reorder: ReorderOpt = None,
         crash: CrashOpt = None,
         fault_seed: FaultSeedOpt = None,
+        picture: Annotated[
+            bool, typer.Option("--picture/--no-picture", help="Draw final.png at the end.")
+        ] = True,
         verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
     ) -> None:
         """Start the world oracle alone (runs across hosts); agents join with `circumnav agents`."""
@@ -304,6 +307,7 @@ def register(app: typer.Typer) -> None:
             mode=mode,
             zenoh_config=zenoh_config,
             join_timeout=join_timeout,
+            picture=picture,
         )
 
     @app.command("agents")

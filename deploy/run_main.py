@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import time
 from pathlib import Path
 from typing import Any
@@ -60,8 +61,9 @@ def serve_oracle(
     mode: str,
     zenoh_config: Path | None,
     join_timeout: float,
+    picture: bool = True,
 ) -> dict[str, Any]:
-    """Run the oracle process until the run ends."""
+    """Run the oracle process until the run ends (``picture``: draw final.png)."""
     from circumnav.deploy.faults import parse_fault_plan, plan_yaml
     from circumnav.protocol import keys
     from circumnav.world.service import ServiceOptions, serve
@@ -71,13 +73,13 @@ def serve_oracle(
     cfg = _transport_cfg(mode, listen, connect, zenoh_config)
     out = _out_dir(s)
     plan = parse_fault_plan(s.faults) if s.faults is not None else None
-    options = ServiceOptions(join_timeout=join_timeout)
+    options = ServiceOptions(join_timeout=join_timeout, picture=picture)
     if plan is not None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "faults.yaml").write_text(plan_yaml(plan))
         if plan.link_active:
             # Lost messages stall the virtual clock's barrier: re-send sooner.
-            options = ServiceOptions(join_timeout=join_timeout, nudge_after=0.1)
+            options = dataclasses.replace(options, nudge_after=0.1)
     return asyncio.run(serve(map_, _settings(s, run_id), cfg, out, options, faults=plan))
 
 

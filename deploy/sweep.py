@@ -153,6 +153,8 @@ class SweepSpec:
     robots_per_process: int | None = None  # None: the launcher's default split
     timeout: float = 600.0
     wait_timeout: float | None = None
+    #: Draw each run's final.png (off by default: hundreds of pictures cost minutes).
+    pictures: bool = False
 
     _KEYS = (
         "robots",
@@ -163,6 +165,7 @@ class SweepSpec:
         "robots_per_process",
         "timeout",
         "wait_timeout",
+        "pictures",
     )
 
     @classmethod
@@ -193,9 +196,11 @@ class SweepSpec:
                 kw["seeds"] = tuple(range(seeds))
             else:
                 kw["seeds"] = _ints(seeds, "seeds")
-        for k in ("robots_per_process", "timeout", "wait_timeout"):
+        for k in ("robots_per_process", "timeout", "wait_timeout", "pictures"):
             if d.get(k) is not None:
                 kw[k] = d[k]
+        if not isinstance(kw.get("pictures", False), bool):
+            raise UserError(f"{source}: pictures must be true or false, got {kw['pictures']!r}")
         return replace(s, **kw)
 
     @classmethod
@@ -301,6 +306,7 @@ async def run_point(
     robots_per_process: int | None = None,
     timeout: float | None = 600.0,
     env: dict[str, str] | None = None,
+    picture: bool = False,
 ) -> dict[str, Any]:
     """Run one point through the distributed path; return its table row (never raises for a
     failed run: the failure is the row)."""
@@ -325,14 +331,17 @@ async def run_point(
         out.mkdir(parents=True, exist_ok=True)
         map_path = out / "map.json"
         save_map(map_, map_path)
-        result = await launch(scenario, map_path, out, env=env, timeout=timeout)
+        result = await launch(scenario, map_path, out, env=env, timeout=timeout, picture=picture)
     except Exception as exc:  # a sweep records every failure as a row and goes on
         return failed_row(point, f"{type(exc).__name__}: {exc}", wall=time.perf_counter() - t0)
     return metrics_row(point, result.metrics, wall=time.perf_counter() - t0)
 
 
-#: Teams at least this large run alone, not beside another run (their processes fill the cores).
-HEAVY_ROBOTS = 200
+#: Teams at least this large run alone, not beside another run. Measured on 2 cores: two
+#: 500-robot runs side by side took 99 s against 142 s one after the other (one run's oracle
+#: fills one core, its agents little of the other), so only much larger teams, whose memory
+#: adds up too, run alone.
+HEAVY_ROBOTS = 1000
 
 
 class Slots:
@@ -395,7 +404,7 @@ async def run_sweep(
     results: list[PointResult] = []
 
     async def one(p: Point) -> None:
-        # A large team's oracle and agent processes fill both cores by themselves: run it alone.
+        # A very large team runs alone (see HEAVY_ROBOTS).
         need = slots.capacity if p.robots >= HEAVY_ROBOTS else 1
         async with slots.take(need):
             if runner is not None:
@@ -407,6 +416,7 @@ async def run_sweep(
                     robots_per_process=spec.robots_per_process,
                     timeout=spec.timeout,
                     env=env,
+                    picture=spec.pictures,
                 )
         table.append(row)
         r = PointResult(p, row)

@@ -112,6 +112,10 @@ def register(app: typer.Typer) -> None:
             float | None, typer.Option("--timeout", help="Wall seconds allowed per run.")
         ] = None,
         jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Runs at a time.")] = 2,
+        pictures: Annotated[
+            bool | None,
+            typer.Option("--pictures/--no-pictures", help="Draw each run's final.png (off)."),
+        ] = None,
         retry_failed: Annotated[
             bool, typer.Option("--retry-failed", help="Run failed points again.")
         ] = False,
@@ -128,6 +132,7 @@ def register(app: typer.Typer) -> None:
             "maps": maps,
             "robots_per_process": robots_per_process,
             "timeout": timeout,
+            "pictures": pictures,
         }
         if seeds is not None:
             flags["seeds"] = int(seeds) if seeds.strip().isdigit() else seeds

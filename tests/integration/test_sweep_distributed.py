@@ -25,7 +25,7 @@ def sweep(*args: str) -> subprocess.CompletedProcess[str]:
 def test_sweep_runs_resumes_and_records_failures(tmp_path: Path) -> None:
     out = tmp_path / "sw"
     grid = ["--map", "grid:4", "--robots", "2", "--strategy", "distinguishable", "--seeds", "1"]
-    res = sweep(*grid, "--backtrack", "0,1", "-o", str(out))
+    res = sweep(*grid, "--backtrack", "0,1", "--pictures", "-o", str(out))
     assert res.returncode == 0, res.stderr
     assert "2 runs, 0 failed" in res.stdout
     rows = read_rows(out / "results.csv")
@@ -45,12 +45,20 @@ def test_sweep_runs_resumes_and_records_failures(tmp_path: Path) -> None:
     assert "0 runs, 0 failed" in again.stdout
     assert len(read_rows(out / "results.csv")) == 2
 
+    # Without --pictures a run leaves no final.png (but its metrics and recording).
+    plain = sweep(*grid, "--backtrack", "3", "-o", str(out))
+    assert plain.returncode == 0, plain.stderr
+    row = next(r for r in read_rows(out / "results.csv") if r["backtrack"] == 3)
+    run = out / "runs" / str(row["key"])
+    assert (run / "metrics.json").exists() and (run / "recording.mcap").exists()
+    assert not (run / "final.png").exists()
+
     # A run that cannot finish in its time limit is a failed row, and the sweep goes on.
     bad = sweep(*grid, "--backtrack", "2", "--timeout", "0.2", "-o", str(out))
     assert bad.returncode == 0, bad.stderr
     assert "1 runs, 1 failed" in bad.stdout
     rows = read_rows(out / "results.csv")
-    assert len(rows) == 3
+    assert len(rows) == 4
     failed = [r for r in rows if r["status"] == "failed"]
     assert len(failed) == 1 and failed[0]["backtrack"] == 2
     assert "did not finish" in failed[0]["error"] or "oracle" in failed[0]["error"]
