@@ -63,7 +63,8 @@ def timed(cmd: list[str], limit: float) -> tuple[int | None, float, dict[str, fl
 def memory(peaks: dict[str, float]) -> str:
     agents = [v for k, v in peaks.items() if k.startswith("agents")]
     return (
-        f"peak RSS: oracle {peaks.get('oracle', 0):.0f} MiB; agent process max "
+        f"peak RSS: oracle {peaks.get('oracle', 0):.0f} MiB (+ coverage worker "
+        f"{peaks.get('oracle-coverage', 0):.0f} MiB); agent process max "
         f"{max(agents, default=0):.0f} MiB; all processes at once {peaks.get('total', 0):.0f} MiB"
     )
 
@@ -99,7 +100,7 @@ def bench_paper(full: bool, seeds: int, limit: float, jobs: int) -> None:
     print(f"  {memory(peaks)}")
 
 
-def bench_scale(robots: int, obstacles: int, limit: float, per_process: int) -> None:
+def bench_scale(robots: int, obstacles: int, limit: float, per_process: int | None) -> None:
     out = Path(tempfile.mkdtemp(prefix=f"circumnav-scale-{robots}-"))
     cmd = [
         *CLI,
@@ -114,8 +115,7 @@ def bench_scale(robots: int, obstacles: int, limit: float, per_process: int) -> 
         "distinguishable",
         "--backtrack",
         "1",
-        "--robots-per-process",
-        str(per_process),
+        *(("--robots-per-process", str(per_process)) if per_process else ()),
         "--out",
         str(out),
         "--quiet",
@@ -123,7 +123,7 @@ def bench_scale(robots: int, obstacles: int, limit: float, per_process: int) -> 
     rc, wall, peaks = timed(cmd, limit)
     print(
         f"scale run: {robots} robots on grid {obstacles}, distinguishable, h = 1, "
-        f"{per_process} robots per process"
+        + (f"{per_process} robots per process" if per_process else "the default process split")
     )
     m: dict[str, Any] = {}
     if (out / "metrics.json").exists():
@@ -153,7 +153,9 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--limit", type=float, default=1800.0, help="wall s allowed per command")
-    ap.add_argument("--per-process", type=int, default=96)
+    ap.add_argument(
+        "--per-process", type=int, default=None, help="robots per agent process (default split)"
+    )
     ap.add_argument("--skip-paper", action="store_true")
     ap.add_argument("--skip-scale", action="store_true")
     args = ap.parse_args()
