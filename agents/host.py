@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import gc
 import logging
 import os
 from collections.abc import Sequence
@@ -26,6 +25,7 @@ from circumnav.protocol import keys
 from circumnav.protocol.envelope import Batcher, decode_envelope
 from circumnav.protocol.errors import DecodeError
 from circumnav.protocol.faults import STREAM_LINK_ROBOT, Fault, FaultyTransport, fault_rng
+from circumnav.protocol.gc_tuning import freeze_long_lived
 from circumnav.protocol.transport import Transport, TransportConfig, open_transport
 
 log = logging.getLogger(__name__)
@@ -160,10 +160,7 @@ async def host_robots(
             )
         )
         robots = [Robot(rid, links[rid]) for rid in ids]
-        # What lives for the whole run leaves the collector's generations (shorter pauses).
-        gc.collect()
-        gc.freeze()
-        gc.set_threshold(50_000, 20, 20)
+        freeze_long_lived()
         team = asyncio.ensure_future(asyncio.gather(*(run_robot(r, fn, config) for r in robots)))
         gone = asyncio.create_task(oracle_gone.wait())
         try:

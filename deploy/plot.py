@@ -234,44 +234,39 @@ def plot_all(rows: Iterable[Mapping[str, Any]], out: Path) -> list[Figure]:
 
     for mp in maps:
         k, slug = kind[mp], _slug(mp)
-        fid = _DIST_FIG.get(k, "9-like")
-        title = f"Fig {fid}: cumulative distance, distinguishable, {mp}"
-        p = out / f"fig{fid}_distance_distinguishable_{slug}.png"
-        ok = bars_by_robots(
-            rows,
-            map_label=mp,
-            strategy="distinguishable",
-            metric="cumulative_distance",
-            title=title,
-            path=p,
-        )
-        add(
-            ok,
-            p,
-            f"Fig {fid}",
-            title,
-            "cumulative distance of all robots at the end of the run, "
-            "grouped by robot count, one bar per backtracking height h",
-        )
-        fid = _TIME_FIG.get(k, "12-like")
-        title = f"Fig {fid}: execution time, distinguishable, {mp}"
-        p = out / f"fig{fid}_time_distinguishable_{slug}.png"
-        ok = bars_by_robots(
-            rows,
-            map_label=mp,
-            strategy="distinguishable",
-            metric="execution_time",
-            title=title,
-            path=p,
-        )
-        add(
-            ok,
-            p,
-            f"Fig {fid}",
-            title,
-            "time until the last robot finished (virtual seconds), "
-            "grouped by robot count, one bar per backtracking height h",
-        )
+        for metric, tag, fid, what, shows in (
+            (
+                "cumulative_distance",
+                "distance",
+                _DIST_FIG.get(k, "9-like"),
+                "cumulative distance",
+                "cumulative distance of all robots at the end of the run",
+            ),
+            (
+                "execution_time",
+                "time",
+                _TIME_FIG.get(k, "12-like"),
+                "execution time",
+                "time until the last robot finished (virtual seconds)",
+            ),
+        ):
+            title = f"Fig {fid}: {what}, distinguishable, {mp}"
+            p = out / f"fig{fid}_{tag}_distinguishable_{slug}.png"
+            ok = bars_by_robots(
+                rows,
+                map_label=mp,
+                strategy="distinguishable",
+                metric=metric,
+                title=title,
+                path=p,
+            )
+            add(
+                ok,
+                p,
+                f"Fig {fid}",
+                title,
+                f"{shows}, grouped by robot count, one bar per backtracking height h",
+            )
 
         def ind(r: Mapping[str, Any], mp: str = mp) -> bool:
             return r.get("map") == mp and r.get("strategy") == "indistinguishable"

@@ -44,6 +44,11 @@ class Counters:
     refusals: dict[str, int] = field(default_factory=dict)
 
 
+def _is_current(p: Pending | None, entry: tuple[float, int, int, int]) -> bool:
+    """An event heap entry still stands for its robot's pending action (not superseded)."""
+    return p is not None and p.token == entry[3]
+
+
 class WorldCore:
     """The oracle's model of the run: the environment plus every robot's true state."""
 
@@ -299,10 +304,9 @@ class WorldCore:
         """Virtual time of the earliest live event, or ``None`` if nothing is scheduled."""
         events = self._events
         while events:
-            due, rid, _seq, token = events[0]
-            p = self.robots[rid].pending
-            if p is not None and p.token == token:
-                return due
+            entry = events[0]
+            if _is_current(self.robots[entry[1]].pending, entry):
+                return entry[0]
             heapq.heappop(events)
         return None
 
@@ -310,35 +314,23 @@ class WorldCore:
         """Pop every event that no earlier event can influence in time (see :mod:`.lookahead`);
         with ``before``, only events due strictly before that time (a timed world event)."""
         robots = self.robots
-        valid: list[tuple[float, int, int, int]] = []
-        later: list[tuple[float, int, int, int]] = []
-        verts: list[int] = []
         # The whole heap is examined anyway, so it is filtered and sorted in one go (C speed)
         # instead of popped and pushed back entry by entry; stale entries are dropped here.
-        for entry in self._events:
-            p = robots[entry[1]].pending
-            if p is not None and p.token == entry[3]:
-                if before is not None and entry[0] >= before:
-                    later.append(entry)
+        live = [e for e in self._events if _is_current(robots[e[1]].pending, e)]
+        valid = sorted(e for e in live if before is None or e[0] < before)
+        kept = [e for e in live if before is not None and e[0] >= before]
+        chosen: list[int] = []
+        if valid:
+            times = np.array([e[0] for e in valid], dtype=np.float64)
+            verts = np.array([robots[e[1]].pending.vertex for e in valid], dtype=np.int64)  # type: ignore[union-attr]
+            ok = releasable(times, verts, dist)
+            for entry, free in zip(valid, ok.tolist(), strict=True):
+                if free:
+                    chosen.append(entry[1])
                 else:
-                    valid.append(entry)
-        if not valid:
-            self._events = later
-            heapq.heapify(later)
-            return []
-        valid.sort()
-        for e in valid:
-            verts.append(robots[e[1]].pending.vertex)  # type: ignore[union-attr]
-        times = np.array([e[0] for e in valid], dtype=np.float64)
-        ok = releasable(times, np.array(verts, dtype=np.int64), dist)
-        chosen = []
-        for entry, free in zip(valid, ok.tolist(), strict=True):
-            if free:
-                chosen.append(entry[1])
-            else:
-                later.append(entry)
-        heapq.heapify(later)
-        self._events = later
+                    kept.append(entry)
+        heapq.heapify(kept)
+        self._events = kept
         return chosen
 
     def pop_batch(
@@ -368,9 +360,9 @@ class WorldCore:
             due, rid, seq, token = events[0]
             if not (due < end or due == t0) or (until is not None and due > until):
                 break
-            heapq.heappop(events)
+            entry = heapq.heappop(events)
             p = self.robots[rid].pending
-            if p is None or p.token != token:
+            if p is None or not _is_current(p, entry):
                 continue
             first = first_at.setdefault(p.vertex, due)
             if due == first:

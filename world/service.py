@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
-import gc
 import json
 import logging
 import time
@@ -25,6 +24,7 @@ from circumnav.protocol import messages as m
 from circumnav.protocol.envelope import Batcher, decode_envelope
 from circumnav.protocol.errors import DecodeError
 from circumnav.protocol.faults import STREAM_LINK_ORACLE, FaultyTransport, fault_rng
+from circumnav.protocol.gc_tuning import freeze_long_lived
 from circumnav.protocol.recording import DeferredRecorder
 from circumnav.protocol.transport import Transport, TransportConfig, open_transport
 from circumnav.world.clock import RealtimeClock
@@ -50,13 +50,9 @@ class ServiceOptions:
     #: Wall seconds without progress after which the replies the barrier waits on are re-sent.
     nudge_after: float = 0.3
     #: Compute coverage in a worker process, off the oracle's critical path
-    #: (:mod:`circumnav.world.coverage_worker`); ``None``: when the map has at least
-    #: :data:`COVERAGE_WORKER_VERTICES` vertices (on small maps a process costs more than it saves).
+    #: (:mod:`circumnav.world.coverage_worker`); ``None``: on maps of at least
+    #: :data:`~circumnav.world.session.COVERAGE_WORKER_VERTICES` vertices.
     coverage_worker: bool | None = None
-
-
-#: Maps with at least this many vertices get a coverage worker by default.
-COVERAGE_WORKER_VERTICES = 200
 
 
 async def serve(
@@ -113,19 +109,16 @@ async def serve(
         else:
             batcher.add(dest, keys.robot_obs(run, rid), payload)
 
-    use_worker = options.coverage_worker
-    if use_worker is None:
-        use_worker = _n_vertices(map_) >= COVERAGE_WORKER_VERTICES
     session = WorldSession(
-        map_, settings, send=send, recorder=recorder, faults=faults, coverage_worker=use_worker
+        map_,
+        settings,
+        send=send,
+        recorder=recorder,
+        faults=faults,
+        coverage_worker=options.coverage_worker,
     )
     oracle = session.oracle
-    # The map, environment and lookahead matrix live for the whole run: moving them out of the
-    # garbage collector's generations keeps its full collections short (they were pauses of
-    # milliseconds on the batches' critical path).
-    gc.collect()
-    gc.freeze()
-    gc.set_threshold(50_000, 20, 20)
+    freeze_long_lived()
     wake = asyncio.Event()
 
     def on_cmd(key: str, payload: bytes) -> None:
@@ -246,13 +239,6 @@ async def serve(
         session.close()
         if own_transport:
             await tr.close()
-
-
-def _n_vertices(map_: Any) -> int:
-    rings = [*getattr(map_, "obstacles", ())]
-    if getattr(map_, "boundary", None) is not None:
-        rings.append(map_.boundary)
-    return sum(len(r) for r in rings)
 
 
 def _status(session: WorldSession, exact: bool = False) -> m.Status:

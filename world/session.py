@@ -59,8 +59,17 @@ def default_run_id(settings: RunSettings, map_name: str) -> str:
     return "r" + hashlib.sha1(text.encode()).hexdigest()[:10]
 
 
+#: Maps with at least this many vertices get a coverage worker when the caller leaves it open
+#: (``coverage_worker=None``); on smaller maps a process costs more than it saves.
+COVERAGE_WORKER_VERTICES = 200
+
+
 class WorldSession:
-    """The oracle of one run, with its environment, clock, coverage tracker and metrics."""
+    """The oracle of one run, with its environment, clock, coverage tracker and metrics.
+
+    ``coverage_worker``: track coverage in a worker process (:mod:`.coverage_worker`); ``None``
+    decides by the map's size (:data:`COVERAGE_WORKER_VERTICES`); ``False`` keeps it here.
+    """
 
     def __init__(
         self,
@@ -70,12 +79,14 @@ class WorldSession:
         send: Callable[[int, bytes], None],
         recorder: RecordSink | None = None,
         faults: FaultPlan | None = None,
-        coverage_worker: bool = False,
+        coverage_worker: bool | None = False,
     ):
         self.settings = settings
         self.faults = faults
         self.map = map_
         self.env = _build_environment(map_)
+        if coverage_worker is None:
+            coverage_worker = self.env.n_vertices >= COVERAGE_WORKER_VERTICES
         self.coverage = _coverage_tracker(self.env, settings.sensor_range, coverage_worker)
         self.core = WorldCore(
             self.env,

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import os
 import random
+import signal
 import time
 
 import pytest
@@ -47,11 +49,20 @@ def test_budgeted_figures_never_wait_and_are_lower_bounds(env) -> None:  # type:
     worker = CoverageWorker(env.layout)
     try:
         values = []
-        for v in _order(env.n_vertices, 2):
+        order = _order(env.n_vertices, 2)[:-1]  # one short: no Theorem 2 short cut
+        for v in order[: len(order) // 2]:
             worker.visit(v)
-            t0 = time.perf_counter()
             values.append(worker.coverage(budget=0.0))
-            assert time.perf_counter() - t0 < 0.05
+        # With the worker frozen, a budgeted figure must still come back (a call that waited
+        # for the worker's geometry would never return).
+        os.kill(worker._proc.pid, signal.SIGSTOP)
+        try:
+            for v in order[len(order) // 2 :]:
+                worker.visit(v)
+            frozen = worker.coverage(budget=0.0)
+        finally:
+            os.kill(worker._proc.pid, signal.SIGCONT)
+        values.append(frozen)
         exact = worker.coverage()
         assert values == sorted(values)
         assert all(0.0 <= x <= exact + 1e-12 for x in values)
