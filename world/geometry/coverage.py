@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
 import shapely
+from numpy.typing import NDArray
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
@@ -51,7 +53,11 @@ class CoverageTracker:
         self._cache: dict[int, Polygon] = {}
         self._visited: set[int] = set()
         self._pending: list[int] = []
-        self._unseen: BaseGeometry = self.free
+        # The unseen region as separate polygons: a visibility polygon is cut only out of the
+        # pieces it meets (found with an R-tree), instead of out of one multipolygon whose
+        # thousands of scattered slivers every difference would walk through.
+        self._pieces: NDArray[np.object_] = _parts(np.array([self.free], dtype=object))
+        self._unseen_area = float(shapely.area(self._pieces).sum())
 
     def visibility(self, vertex: int) -> Polygon:
         """The (cached) visibility polygon of a vertex."""
@@ -98,21 +104,40 @@ class CoverageTracker:
         """Account for pending visits, for at most ``budget`` seconds (``None``: all of them)."""
         if self._pending and self.everything_seen:
             self._pending.clear()
-            self._unseen = Polygon()
+            self._pieces = np.array([], dtype=object)
+            self._unseen_area = 0.0
             return
         deadline = None if budget is None else time.perf_counter() + budget
         while self._pending:
             if deadline is not None and time.perf_counter() > deadline:
                 return
             vertex = self._pending.pop()
-            if self._unseen.is_empty or self._unseen.area <= 0.0:
+            if self._unseen_area <= 0.0:
                 continue
-            self._unseen = _subtract(self._unseen, self.visibility(vertex))
+            self._cut(self.visibility(vertex))
+
+    def _cut(self, seen: BaseGeometry) -> None:
+        """Remove ``seen`` from the unseen pieces it intersects."""
+        pieces = self._pieces
+        hit = shapely.STRtree(pieces).query(seen, predicate="intersects")
+        if hit.size == 0:
+            return
+        touched = pieces[hit]
+        try:
+            rest = shapely.difference(touched, seen)
+        except shapely.errors.GEOSException:
+            rest = np.array([_subtract(p, seen) for p in touched], dtype=object)
+        keep = np.ones(pieces.size, dtype=bool)
+        keep[hit] = False
+        self._pieces = np.concatenate([pieces[keep], _parts(rest)])
+        self._unseen_area = float(shapely.area(self._pieces).sum())
 
     def unseen(self) -> BaseGeometry:
         """The free region nobody has sensed yet (exact: finishes pending work)."""
         self.update()
-        return self._unseen
+        if self._pieces.size == 0:
+            return Polygon()
+        return shapely.MultiPolygon(list(self._pieces))
 
     def seen(self) -> BaseGeometry:
         """The region sensed so far."""
@@ -127,7 +152,16 @@ class CoverageTracker:
         if self.free_area <= 0:
             return 1.0
         self.update(budget)
-        return max(0.0, min(1.0, 1.0 - float(self._unseen.area) / self.free_area))
+        return max(0.0, min(1.0, 1.0 - self._unseen_area / self.free_area))
+
+
+def _parts(geoms: NDArray[np.object_]) -> NDArray[np.object_]:
+    """The polygons of ``geoms`` with positive area (lines and points left by GEOS dropped)."""
+    parts = shapely.get_parts(geoms)
+    if parts.size == 0:
+        return parts
+    parts = parts[shapely.get_type_id(parts) == shapely.GeometryType.POLYGON]
+    return parts[shapely.area(parts) > 0.0]
 
 
 def _subtract(unseen: BaseGeometry, seen: BaseGeometry) -> BaseGeometry:

@@ -16,7 +16,8 @@ from __future__ import annotations
 import numpy as np
 import shapely
 from numpy.typing import NDArray
-from shapely.geometry import Point, Polygon
+from shapely.geometry import MultiPolygon, Point, Polygon
+from shapely.geometry.base import BaseGeometry
 
 from circumnav.world.environment import BOUNDARY
 from circumnav.world.geometry.layout import VertexLayout
@@ -128,7 +129,7 @@ class VisibilityIndex:
             ring = np.vstack([x[None, :], ring[1:-1]])
         poly = Polygon(ring)
         if not poly.is_valid:
-            poly = shapely.make_valid(poly).buffer(0)
+            poly = _repair(poly)
         if sensor_range is not None:
             poly = poly.intersection(sensor_disc((float(x[0]), float(x[1])), sensor_range))
         return poly
@@ -213,28 +214,70 @@ class VisibilityIndex:
         top = np.where(pos, top, -np.inf)
         wide = np.abs(delta) >= np.pi - 1e-6
         needed = wide | (dmin * (1.0 - 1e-9) <= top)
-        needed[near] = True
+        # The near edges were tested against every direction in the first pass; every other
+        # needed edge is tested only against the directions inside its angular extent (all of
+        # them for an edge seen nearly edge-on), which is most of the work saved: a ray
+        # outside an edge's extent cannot meet it.
+        needed[near] = False
         sel = np.flatnonzero(needed)
-        r_minus, r_plus = cls._limits(x, dirs, p[sel], q[sel])
+        counts = np.where(wide[sel], mk, np.minimum(length[sel], mk))
+        starts = np.where(wide[sel], 0, i0[sel])
+        total = int(counts.sum())
+        if total == 0:
+            return dirs, r_minus, r_plus
+        edge = np.repeat(sel, counts)
+        first = np.cumsum(counts) - counts
+        step = np.arange(total) - np.repeat(first, counts)
+        di = (np.repeat(starts, counts) + step) % mk
+        m2, p2 = cls._pair_limits(x, dirs[di], p[edge], q[edge])
+        np.minimum.at(r_minus, di, m2)
+        np.minimum.at(r_plus, di, p2)
         return dirs, r_minus, r_plus
 
-    @staticmethod
+    @classmethod
     def _limits(
+        cls,
         x: NDArray[np.float64],
         dirs: NDArray[np.float64],
         p: NDArray[np.float64],
         q: NDArray[np.float64],
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Nearest hit (in units of each direction's length) just clockwise and just
-        counter-clockwise of each direction."""
+        counter-clockwise of each direction, over every edge."""
         px, py = p[None, :, 0] - x[0], p[None, :, 1] - x[1]
         qx, qy = q[None, :, 0] - x[0], q[None, :, 1] - x[1]
         dx, dy = dirs[:, 0:1], dirs[:, 1:2]
+        r_minus, r_plus = cls._hits(px, py, qx, qy, dx, dy)
+        return r_minus.min(axis=1), r_plus.min(axis=1)
+
+    @classmethod
+    def _pair_limits(
+        cls,
+        x: NDArray[np.float64],
+        dirs: NDArray[np.float64],
+        p: NDArray[np.float64],
+        q: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Like :meth:`_limits` for the pairs ``(dirs[i], edge i)`` only (same float values)."""
+        return cls._hits(
+            p[:, 0] - x[0], p[:, 1] - x[1], q[:, 0] - x[0], q[:, 1] - x[1], dirs[:, 0], dirs[:, 1]
+        )
+
+    @staticmethod
+    def _hits(
+        px: NDArray[np.float64],
+        py: NDArray[np.float64],
+        qx: NDArray[np.float64],
+        qy: NDArray[np.float64],
+        dx: NDArray[np.float64],
+        dy: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Hit distance of each ray-edge pair just cw and just ccw of the ray (inf: none)."""
         sp = dx * py - dy * px
         sq = dx * qy - dy * qx
         ex, ey = qx - px, qy - py
         denom = dx * ey - dy * ex
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             t = (px * ey - py * ex) / denom
             # An endpoint exactly on the ray: its distance along the ray, even when parallel.
             tp = (px * dx + py * dy) / (dx * dx + dy * dy)
@@ -245,9 +288,21 @@ class VisibilityIndex:
         cw = proper | ((sp == 0) & (sq < 0)) | ((sq == 0) & (sp < 0))
         ahead = t > 0
         big = np.inf
-        r_plus = np.where(ccw & ahead, t, big).min(axis=1)
-        r_minus = np.where(cw & ahead, t, big).min(axis=1)
-        return r_minus, r_plus
+        return np.where(cw & ahead, t, big), np.where(ccw & ahead, t, big)
+
+
+def _repair(poly: Polygon) -> BaseGeometry:
+    """A valid polygon of the same area as a star-shaped ring with zero-width spikes.
+
+    Collinear vertices (lattice maps) make the ring run out and back along one ray. GEOS's
+    "structure" repair keeps the enclosed area and drops the spikes, about 3 times faster than
+    the default "linework" repair followed by buffer(0), which was measured to give the same
+    region (symmetric difference 0 on grid, random and world maps).
+    """
+    fixed = shapely.make_valid(poly, method="structure")
+    if isinstance(fixed, (Polygon, MultiPolygon)):
+        return fixed
+    return shapely.make_valid(poly).buffer(0)
 
 
 def visibility_polygon(

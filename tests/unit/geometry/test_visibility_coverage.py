@@ -7,6 +7,9 @@ import math
 
 import numpy as np
 import pytest
+import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from shapely.geometry import LineString, Point
 
 from circumnav.world.geometry.bounds import lower_bound
@@ -114,3 +117,28 @@ def test_coverage_survives_degenerate_clipping(seed: int) -> None:
         generate("random", obstacles=10, seed=seed), "indistinguishable", 20, seed=seed
     )
     assert metrics["coverage"] == pytest.approx(1.0, abs=1e-6)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.sampled_from([("grid", 16), ("random", 12), ("world", 10), ("chain", 6), ("room", 8)]),
+    st.integers(0, 50),
+    st.lists(st.integers(0, 10**6), min_size=1, max_size=25),
+)
+def test_incremental_coverage_equals_the_union_of_what_was_seen(
+    spec: tuple[str, int], seed: int, picks: list[int]
+) -> None:
+    # Reference, computed independently of the tracker's piecewise bookkeeping: the free area
+    # minus the union of every visited vertex's visibility polygon, in one go.
+    kind, obstacles = spec
+    env = build_environment(generate(kind, obstacles=obstacles, seed=seed))
+    tracker = CoverageTracker(env, theorem2=False)
+    visited = []
+    for i, pick in enumerate(picks):
+        v = pick % env.n_vertices
+        tracker.visit(v)
+        visited.append(v)
+        if i % 5 == 4 or i == len(picks) - 1:
+            seen = shapely.union_all([tracker.visibility(u) for u in visited])
+            expected = seen.intersection(tracker.free).area / tracker.free_area
+            assert tracker.coverage() == pytest.approx(expected, rel=1e-9, abs=1e-12)
