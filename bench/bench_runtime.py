@@ -66,8 +66,13 @@ def watch_peaks(
                 if " oracle " in f" {cmd} ":
                     name = "oracle"
                 elif "multiprocessing" in cmd and " oracle " in _parent_cmd(child):
-                    # The oracle's coverage worker, or multiprocessing's resource tracker.
-                    name = "oracle-coverage" if "spawn_main" in cmd else "oracle-tracker"
+                    # The oracle's helpers (named by set_process_name), or multiprocessing's
+                    # resource tracker.
+                    comm = child.name()
+                    if comm.startswith("cn-"):
+                        name = "oracle-" + comm[3:]
+                    else:
+                        name = "oracle-helper" if "spawn_main" in cmd else "oracle-tracker"
                 elif " agents " in f" {cmd} ":
                     name = "agents:" + cmd.split("--ids", 1)[1].split()[0]
                 else:
@@ -146,7 +151,8 @@ def main() -> None:
     print(f"virtual clock batches: {metrics.get('batches')}")
     print(
         f"peak RSS: oracle {peaks.get('oracle', 0):.0f} MiB "
-        f"(+ its coverage worker {peaks.get('oracle-coverage', 0):.0f} MiB); agent processes "
+        f"(+ coverage worker {peaks.get('oracle-coverage', 0):.0f} MiB, recorder "
+        f"{peaks.get('oracle-recorder', 0):.0f} MiB); agent processes "
         f"max {max(agent_peaks, default=0):.0f} MiB; all at once {peaks.get('total', 0):.0f} MiB "
         f"over {len(agent_peaks)} agent processes"
     )

@@ -28,11 +28,14 @@ import time
 from multiprocessing.connection import Connection
 from typing import Any
 
+from circumnav.protocol.proc_name import set_process_name
 from circumnav.world.geometry.coverage import CoverageTracker
 from circumnav.world.geometry.layout import VertexLayout
 
 log = logging.getLogger(__name__)
 
+#: The worker's process name, as ``top`` and ``ps -o comm`` show it.
+PROCESS_NAME = "cn-coverage"
 #: Seconds of geometry the worker does between looks at its inbox (keeps it responsive).
 SLICE = 0.05
 #: How much lower the worker's scheduling priority is than the oracle's.
@@ -43,6 +46,7 @@ HANDOFF = 32
 
 def _serve(conn: Connection, layout: VertexLayout, sensor_range: float | None) -> None:
     """The worker's loop: take visits, shrink the unseen region, report the figure."""
+    set_process_name(PROCESS_NAME)
     _background()
     tracker = CoverageTracker(layout, sensor_range=sensor_range)
     last = -1.0

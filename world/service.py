@@ -13,6 +13,7 @@ import asyncio
 import dataclasses
 import json
 import logging
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -25,6 +26,7 @@ from circumnav.protocol.envelope import Batcher, decode_envelope
 from circumnav.protocol.errors import DecodeError
 from circumnav.protocol.faults import STREAM_LINK_ORACLE, FaultyTransport, fault_rng
 from circumnav.protocol.gc_tuning import freeze_long_lived
+from circumnav.protocol.recorder_process import RecorderProcess
 from circumnav.protocol.recording import DeferredRecorder
 from circumnav.protocol.transport import Transport, TransportConfig, open_transport
 from circumnav.world.clock import RealtimeClock
@@ -53,6 +55,17 @@ class ServiceOptions:
     #: (:mod:`circumnav.world.coverage_worker`); ``None``: on maps of at least
     #: :data:`~circumnav.world.session.COVERAGE_WORKER_VERTICES` vertices.
     coverage_worker: bool | None = None
+    #: Write the recording in a child process (:mod:`circumnav.protocol.recorder_process`);
+    #: ``None``: for teams of at least :data:`RECORDER_PROCESS_ROBOTS` robots on machines with
+    #: at least :data:`RECORDER_PROCESS_CORES` cores.
+    recorder_process: bool | None = None
+
+
+#: Teams at least this big get a recorder process when the caller leaves it open: below it the
+#: writer costs the oracle little and a process start (about half a second) would cost more.
+RECORDER_PROCESS_ROBOTS = 100
+#: ... and machines with at least this many cores.
+RECORDER_PROCESS_CORES = 4
 
 
 async def serve(
@@ -75,7 +88,17 @@ async def serve(
     loop = asyncio.get_running_loop()
     own_transport = transport is None
     tr = transport if transport is not None else open_transport(transport_cfg, loop)
-    recorder = DeferredRecorder(
+    use_process = options.recorder_process
+    if use_process is None:
+        # A child only helps when it has a core of its own: on 2 cores it was measured to cost
+        # the agents as much as it saved the oracle (docs/runtime.md).
+        use_process = (
+            settings.robots >= RECORDER_PROCESS_ROBOTS
+            and (os.cpu_count() or 1) >= RECORDER_PROCESS_CORES
+        )
+    recorder: DeferredRecorder | RecorderProcess = (
+        RecorderProcess if use_process else DeferredRecorder
+    )(
         out_dir / "recording.mcap",
         metadata={
             "settings": json.dumps(settings.as_dict(), sort_keys=True),
