@@ -120,9 +120,7 @@ def test_a_killed_owner_leaves_a_complete_file(tmp_path: Path) -> None:
         asyncio.run(main())
         """
     )
-    out = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, timeout=60
-    )
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
     assert out.returncode == -signal.SIGKILL, out.stderr
     child = int(out.stdout.split()[0])
     deadline = time.monotonic() + 20
