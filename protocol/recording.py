@@ -29,9 +29,9 @@ import msgpack
 from mcap.exceptions import InvalidMagic
 from mcap.records import Channel, Chunk, Footer, Message, Metadata
 from mcap.stream_reader import StreamReader
-from mcap.writer import CompressionType, Writer
 
 from circumnav.protocol.errors import UserError
+from circumnav.protocol.mcap_writer import FastWriter
 
 log = logging.getLogger(__name__)
 
@@ -86,7 +86,9 @@ class Recorder:
                 raise TypeError(f"recording metadata must map str to str, got {k!r}: {v!r}")
         self.path = os.fspath(path)
         self._file: IO[bytes] = open(self.path, "wb")  # noqa: SIM115 -- closed by close()
-        self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+        # Same file as mcap.writer.Writer(chunk_size, ZSTD) would write, several times faster
+        # per message (see circumnav.protocol.mcap_writer).
+        self._writer = FastWriter(self._file, chunk_size=chunk_size)
         self._writer.start(profile=PROFILE, library="circumnav")
         self._writer.add_metadata(METADATA_NAME, dict(metadata))
         self._channels: dict[tuple[str, str], int] = {}
@@ -104,21 +106,18 @@ class Recorder:
         to now (``time.time()``)."""
         if self._closed:
             raise RuntimeError(f"recorder {self.path} is closed")
-        if kind not in KINDS:
-            raise ValueError(f"unknown record kind {kind!r}; one of {', '.join(KINDS)}")
         channel = self._channels.get((key, kind))
         if channel is None:
+            # A known (key, kind) pair was checked when its channel was made.
+            if kind not in KINDS:
+                raise ValueError(f"unknown record kind {kind!r}; one of {', '.join(KINDS)}")
             channel = self._writer.register_channel(
                 topic=key, message_encoding=ENCODING, schema_id=0, metadata={"kind": kind}
             )
             self._channels[(key, kind)] = channel
         log_time = _ns(time.time() if wall is None else wall, "wall time")
         self._writer.add_message(
-            channel_id=channel,
-            log_time=log_time,
-            data=bytes(payload),
-            publish_time=_ns(vtime, "virtual time"),
-            sequence=self.count & 0xFFFFFFFF,
+            channel, log_time, bytes(payload), _ns(vtime, "virtual time"), self.count & 0xFFFFFFFF
         )
         self.count += 1
         now = time.monotonic()
