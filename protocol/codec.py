@@ -35,6 +35,10 @@ _Encoder = Callable[[Any], Any]
 _BY_TAG: dict[int, type] = {}
 _DECODERS: dict[type, _Decoder] = {}
 _ENCODERS: dict[type, _Encoder] = {}
+# The closures built from the annotations: the reference the compiled ones are tested against,
+# and what compiled code calls for the fields it does not inline.
+_GENERIC_DECODERS: dict[type, _Decoder] = {}
+_GENERIC_ENCODERS: dict[type, _Encoder] = {}
 
 
 _INT_ONLY = frozenset({int})
@@ -222,8 +226,10 @@ def _build(cls: type) -> None:
             out.append(enc(value) if enc is not None and value is not None else value)
         return out
 
-    _DECODERS[cls] = decode_fields
-    _ENCODERS[cls] = encode_fields
+    _GENERIC_DECODERS[cls] = decode_fields
+    _GENERIC_ENCODERS[cls] = encode_fields
+    _DECODERS[cls] = _compiled_decoder(cls, hints, fields, decoders) or decode_fields
+    _ENCODERS[cls] = _compiled_encoder(cls, hints, fields, field_encoders) or encode_fields
     if tag in _BY_TAG and _BY_TAG[tag] is not cls:
         raise TypeError(f"duplicate message tag {tag} ({_BY_TAG[tag].__name__}, {name})")
     _BY_TAG[tag] = cls
@@ -248,6 +254,132 @@ def _encoder_for(tp: Any) -> _Encoder | None:
     if dataclasses.is_dataclass(tp):
         return _encode_any
     return None
+
+
+# ---------------------------------------------------------------------- compiled fast paths
+#
+# The closures above interpret the annotations on every message: one call per field, an error
+# path string per field, keyword construction. The oracle and every agent decode and encode one
+# message per robot action, so each class also gets a function generated from the same
+# annotations (as dataclasses generates __init__): scalar fields are checked inline, error paths
+# are built only on failure, everything else calls the closure of that field. The behaviour --
+# the values accepted, the result, the DecodeError message -- is the closures'; a hypothesis test
+# (tests/unit/protocol/test_codec.py) compares the two on valid and corrupted messages.
+
+
+def _scalar_check(tp: Any, meta: typing.Mapping[str, Any], x: str, where: str) -> list[str] | None:
+    """Source lines checking (and normalising) variable ``x`` of scalar type ``tp``; ``None`` if
+    ``tp`` is not a scalar this generator inlines. ``where`` is the error path expression."""
+    lo, hi = meta.get("min"), meta.get("max")
+    rng = []
+    if lo is not None:
+        rng += [f"if {x} < {lo!r}:", f"    _fail({where}, f'{{{x}!r}} is below {lo}')"]
+    if hi is not None:
+        rng += [f"if {x} > {hi!r}:", f"    _fail({where}, f'{{{x}!r}} is above {hi}')"]
+    if tp is int:
+        return [
+            f"if type({x}) is not int and (isinstance({x}, bool) or not isinstance({x}, int)):",
+            f"    _fail({where}, f'expected an int, got {{type({x}).__name__}}')",
+            *rng,
+        ]
+    if tp is float:
+        return [
+            f"if type({x}) is not float:",
+            f"    if isinstance({x}, bool) or not isinstance({x}, (int, float)):",
+            f"        _fail({where}, f'expected a number, got {{type({x}).__name__}}')",
+            f"    {x} = float({x})",
+            f"if not _isfinite({x}):",
+            f"    _fail({where}, f'{{{x}!r}} is not finite')",
+            *rng,
+        ]
+    if tp is bool:
+        return [
+            f"if {x} is not True and {x} is not False:",
+            f"    _fail({where}, f'expected a bool, got {{type({x}).__name__}}')",
+        ]
+    if tp is str:
+        return [
+            f"if not isinstance({x}, str):",
+            f"    _fail({where}, f'expected a string, got {{type({x}).__name__}}')",
+        ]
+    return None
+
+
+def _compiled_decoder(
+    cls: type, hints: dict[str, Any], fields: list[Any], decoders: list[_Decoder]
+) -> _Decoder | None:
+    if any(f.default_factory is not dataclasses.MISSING or f.kw_only is True for f in fields):
+        return None
+    name = cls.__name__
+    n = len(fields)
+    required = sum(1 for f in fields if f.default is dataclasses.MISSING)
+    env: dict[str, Any] = {
+        "_fail": _fail,
+        "_isfinite": math.isfinite,
+        "_cls": cls,
+        "_INT_ONLY": _INT_ONLY,
+    }
+    lines = [
+        "def decode(v, path):",
+        "    count = len(v) - 1",
+        f"    if count < {required} or count > {n}:",
+        f"        _fail(path or {name!r}, f'{name} takes {required}..{n} fields, got {{count}}')",
+    ]
+    for i, f in enumerate(fields):
+        x = f"x{i}"
+        where = f"(path or {name!r}) + {'.' + f.name!r}"
+        tp = hints[f.name]
+        env[f"_dec{i}"] = decoders[i]
+        body: list[str] | None
+        origin = get_origin(tp)
+        nullable = False
+        inner = tp
+        if origin in (Union, types.UnionType):
+            args = get_args(tp)
+            rest = tuple(a for a in args if a is not type(None))
+            if len(rest) == 1 and not dataclasses.is_dataclass(rest[0]):
+                nullable, inner = type(None) in args, rest[0]
+        body = _scalar_check(inner, f.metadata, x, where)
+        if body is not None and nullable:
+            body = [f"if {x} is not None:", *("    " + b for b in body)]
+        if body is None and tp == tuple[int, ...]:
+            body = [
+                f"if type({x}) is list and len({x}) <= {MAX_ITEMS} and "
+                f"set(map(type, {x})) <= _INT_ONLY:",
+                f"    {x} = tuple({x})",
+                "else:",
+                f"    {x} = _dec{i}({x}, {where})",
+            ]
+        if body is None:  # anything else: the field's own closure
+            body = [f"{x} = _dec{i}({x}, {where})"]
+        get = [f"{x} = v[{i + 1}]"]
+        if i >= required:
+            env[f"_default{i}"] = f.default
+            get = [f"if count > {i}:", f"    {x} = v[{i + 1}]"]
+            get += ["    " + b for b in body]
+            get += ["else:", f"    {x} = _default{i}"]
+            body = []
+        lines += ["    " + b for b in (*get, *body)]
+    lines.append(f"    return _cls({', '.join(f'x{i}' for i in range(n))})")
+    exec("\n".join(lines), env)  # the source is built above from the annotations only
+    return env["decode"]  # type: ignore[no-any-return]
+
+
+def _compiled_encoder(
+    cls: type, hints: dict[str, Any], fields: list[Any], encoders: list[_Encoder | None]
+) -> _Encoder | None:
+    env: dict[str, Any] = {}
+    items = [repr(cls.TAG)]  # type: ignore[attr-defined]
+    for i, (f, enc) in enumerate(zip(fields, encoders, strict=True)):
+        value = f"obj.{f.name}"
+        if enc is None:
+            items.append(value)
+        else:
+            env[f"_enc{i}"] = enc
+            items.append(f"(None if {value} is None else _enc{i}({value}))")
+    src = f"def encode(obj):\n    return [{', '.join(items)}]"
+    exec(src, env)  # the source is built above from the annotations only
+    return env["encode"]  # type: ignore[no-any-return]
 
 
 # The bitangent list is most of every observation, so it travels in columns -- angles, then

@@ -219,3 +219,74 @@ def _replace_list(obj: Any, old: list[Any], new: list[Any]) -> Any:
     if isinstance(obj, list):
         return [_replace_list(x, old, new) for x in obj]
     return obj
+
+
+# ---------------------------------------------------------------------- compiled vs closures
+
+_ODD_VALUES = st.sampled_from(
+    [
+        None,
+        True,
+        False,
+        -1,
+        0,
+        7,
+        2**70,
+        1.5,
+        -0.5,
+        float("nan"),
+        float("inf"),
+        6.4,
+        "x",
+        "",
+        b"b",
+        [],
+        [1, 2],
+        [1, "x"],
+        [True],
+        [[1, 2], None],
+        [[0.5], [1]],
+        {"a": 1},
+    ]
+)
+
+
+def _generic_decode(obj: Any) -> Any:
+    cls = codec._BY_TAG[obj[0]]
+    return codec._GENERIC_DECODERS[cls](obj, "")
+
+
+def _compiled_decode(obj: Any) -> Any:
+    cls = codec._BY_TAG[obj[0]]
+    return codec._DECODERS[cls](obj, "")
+
+
+def _outcome(fn: Any, obj: Any) -> tuple[str, Any]:
+    try:
+        return "ok", fn(obj)
+    except DecodeError as exc:
+        return "error", str(exc)
+    except (TypeError, ValueError) as exc:  # decode() turns these into DecodeError too
+        return "error", type(exc).__name__
+
+
+@pytest.mark.parametrize("cls", ALL, ids=lambda c: c.__name__)
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_compiled_codec_behaves_like_the_annotation_closures(
+    cls: type, data: st.DataObject
+) -> None:
+    assert codec._DECODERS[cls] is not codec._GENERIC_DECODERS[cls]  # really compiled
+    msg = data.draw(message(cls))
+    body = codec._GENERIC_ENCODERS[cls](msg)
+    assert codec._ENCODERS[cls](msg) == body
+    obj = msgpack.unpackb(msgpack.packb(body, use_bin_type=True), raw=False)
+    assert _outcome(_compiled_decode, obj) == _outcome(_generic_decode, obj) == ("ok", msg)
+    # Corrupt some fields (or drop trailing ones) and compare what each side says.
+    for _ in range(data.draw(st.integers(1, 3))):
+        if len(obj) > 1 and data.draw(st.booleans()):
+            i = data.draw(st.integers(1, len(obj) - 1))
+            obj[i] = data.draw(_ODD_VALUES)
+        else:
+            obj = obj[: data.draw(st.integers(1, len(obj)))]
+        assert _outcome(_compiled_decode, obj) == _outcome(_generic_decode, obj)
