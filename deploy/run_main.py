@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from circumnav.deploy.scenario import Scenario, resolve_map
+from circumnav.protocol import event_loop
 from circumnav.protocol import messages as m
 from circumnav.protocol.errors import UserError
 from circumnav.protocol.transport import TransportConfig
@@ -80,7 +81,7 @@ def serve_oracle(
         if plan.link_active:
             # Lost messages stall the virtual clock's barrier: re-send sooner.
             options = dataclasses.replace(options, nudge_after=0.1)
-    return asyncio.run(serve(map_, _settings(s, run_id), cfg, out, options, faults=plan))
+    return event_loop.run(serve(map_, _settings(s, run_id), cfg, out, options, faults=plan))
 
 
 def host_agents(
@@ -121,7 +122,7 @@ def host_agents(
         LinkFaults(link_loss, link_duplicate, fault_seed) if link_loss or link_duplicate else None
     )
     try:
-        asyncio.run(
+        event_loop.run(
             host_robots(
                 ids,
                 run=run_id,
