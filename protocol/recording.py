@@ -115,9 +115,12 @@ class Recorder:
                 topic=key, message_encoding=ENCODING, schema_id=0, metadata={"kind": kind}
             )
             self._channels[(key, kind)] = channel
-        log_time = _ns(time.time() if wall is None else wall, "wall time")
+        w = time.time() if wall is None else wall
+        if not (0.0 <= w < math.inf and 0.0 <= vtime < math.inf):  # NaN fails too
+            _ns(w, "wall time")
+            _ns(vtime, "virtual time")
         self._writer.add_message(
-            channel, log_time, bytes(payload), _ns(vtime, "virtual time"), self.count & 0xFFFFFFFF
+            channel, round(w * 1e9), bytes(payload), round(vtime * 1e9), self.count & 0xFFFFFFFF
         )
         self.count += 1
         now = time.monotonic()

@@ -59,8 +59,13 @@ def test_events_and_other_kinds(tmp_path: Path) -> None:
         rec.record("rx-bad", keys.robot_cmd(RUN, 3), b"\xc1garbage", vtime=2.5)
         with pytest.raises(ValueError, match="kind"):
             rec.record("nope", "k", b"", 0.0)  # type: ignore[arg-type]
-        with pytest.raises(ValueError, match="virtual time"):
-            rec.record("rx", "k", b"", float("nan"))
+        # Bad times are refused whether or not the channel exists already.
+        for key in ("k", keys.robot_cmd(RUN, 3)):
+            for bad in (float("nan"), float("inf"), -1.0):
+                with pytest.raises(ValueError, match="virtual time"):
+                    rec.record("rx-bad", key, b"", bad)
+                with pytest.raises(ValueError, match="wall time"):
+                    rec.record("rx-bad", key, b"", 1.0, wall=bad)
     kinds = [(r.kind, r.key) for r in read_recording(path)]
     assert kinds == [("event", keys.robot_alive(RUN, 3)), ("rx-bad", keys.robot_cmd(RUN, 3))]
     first = next(read_recording(path))
