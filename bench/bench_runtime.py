@@ -71,8 +71,10 @@ def watch_peaks(
                     comm = child.name()
                     if comm.startswith("cn-"):
                         name = "oracle-" + comm[3:]
+                    elif "spawn_main" in cmd:
+                        continue  # a helper that has not named itself yet (milliseconds)
                     else:
-                        name = "oracle-helper" if "spawn_main" in cmd else "oracle-tracker"
+                        name = "oracle-tracker"
                 elif " agents " in f" {cmd} ":
                     name = "agents:" + cmd.split("--ids", 1)[1].split()[0]
                 else:
@@ -151,8 +153,9 @@ def main() -> None:
     print(f"virtual clock batches: {metrics.get('batches')}")
     print(
         f"peak RSS: oracle {peaks.get('oracle', 0):.0f} MiB "
-        f"(+ coverage worker {peaks.get('oracle-coverage', 0):.0f} MiB, recorder "
-        f"{peaks.get('oracle-recorder', 0):.0f} MiB); agent processes "
+        f"(+ coverage worker {peaks.get('oracle-coverage', 0):.0f} MiB"
+        + (f", recorder {peaks['oracle-recorder']:.0f} MiB" if "oracle-recorder" in peaks else "")
+        + "); agent processes "
         f"max {max(agent_peaks, default=0):.0f} MiB; all at once {peaks.get('total', 0):.0f} MiB "
         f"over {len(agent_peaks)} agent processes"
     )
