@@ -29,7 +29,6 @@ import logging
 import multiprocessing as mp
 import os
 import signal
-import time
 from collections.abc import Mapping
 from multiprocessing.connection import Connection
 from pathlib import Path
@@ -38,7 +37,7 @@ from typing import Any
 import msgpack
 
 from circumnav.protocol.proc_name import set_process_name
-from circumnav.protocol.recording import KINDS, DeferredRecorder, Recorder, _ns
+from circumnav.protocol.recording import Recorder, TurnQueue
 
 log = logging.getLogger(__name__)
 
@@ -87,9 +86,9 @@ def _grow_pipe(conn: Connection) -> None:
         pass  # the default buffer only means the oracle may wait a little more often
 
 
-class RecorderProcess:
+class RecorderProcess(TurnQueue):
     """Drop-in for :class:`~circumnav.protocol.recording.DeferredRecorder` that writes the MCAP
-    file in a child process. Use it from the loop thread only.
+    file in a child process (see the module doc). Use it from the loop thread only.
 
     ``metadata`` and the arguments are checked here, at once, as :class:`Recorder` checks them;
     the file is created here too, so that an unwritable path fails in the caller.
@@ -102,19 +101,16 @@ class RecorderProcess:
         loop: asyncio.AbstractEventLoop,
         **kw: Any,
     ):
+        super().__init__(path, loop)
         for k, v in metadata.items():
             if not isinstance(k, str) or not isinstance(v, str):
                 raise TypeError(f"recording metadata must map str to str, got {k!r}: {v!r}")
-        self.path = os.fspath(path)
         self._metadata = dict(metadata)
         self._kw = kw
-        self._loop = loop
         open(self.path, "wb").close()  # fail here, not in the child, if the path is unwritable
-        self._queue: list[tuple[str, str, bytes, float, float]] = []
-        self._scheduled = False
-        self._closed = False
         self._sent = 0
-        self._local: DeferredRecorder | None = None
+        #: Where records go once the child is gone (or never started).
+        self._local: Recorder | None = None
         self._conn: Connection | None = None
         self._proc: Any = None
         try:
@@ -132,7 +128,7 @@ class RecorderProcess:
             self._conn, self._proc = writer, proc
         except Exception as exc:  # no child: write in this process, as before
             log.warning("recorder process did not start (%s); recording in-process", exc)
-            self._local = DeferredRecorder(self.path, self._metadata, loop, **kw)
+            self._local = Recorder(self.path, self._metadata, **kw)
 
     @property
     def in_process(self) -> bool:
@@ -145,56 +141,21 @@ class RecorderProcess:
         local = self._local.count if self._local is not None else 0
         return self._sent + len(self._queue) + local
 
-    def record(
-        self, kind: str, key: str, payload: bytes, vtime: float, wall: float | None = None
-    ) -> None:
-        """Queue one message (checked at once, as :meth:`Recorder.record` checks it)."""
-        if self._closed:
-            raise RuntimeError(f"recorder {self.path} is closed")
-        if self._local is not None:
-            self._local.record(kind, key, payload, vtime, wall)
-            return
-        if kind not in KINDS:
-            raise ValueError(f"unknown record kind {kind!r}; one of {', '.join(KINDS)}")
-        _ns(vtime, "virtual time")
-        self._queue.append(
-            (kind, key, bytes(payload), vtime, time.time() if wall is None else wall)
-        )
-        if not self._scheduled:
-            self._scheduled = True
-            # Two hops, as in DeferredRecorder: the replies' envelopes of this turn go first.
-            self._loop.call_soon(self._loop.call_soon, self.write_queued)
-
-    def record_event(
-        self, key: str, data: Mapping[str, Any], vtime: float, wall: float | None = None
-    ) -> None:
-        """Queue oracle bookkeeping (see :meth:`Recorder.record_event`)."""
-        self.record("event", key, msgpack.packb(dict(data), use_bin_type=True), vtime, wall)
-
-    def write_queued(self) -> None:
-        """Hand everything queued to the child now."""
-        self._scheduled = False
-        if not self._queue:
-            return
-        queue, self._queue = self._queue, []
-        if self._local is not None:  # the child died after this was queued
-            for item in queue:
-                self._local.record(*item)
-            return
-        if self._send([_RECORDS, queue]):
+    def _hand_on(self, queue: list[tuple[str, str, bytes, float, float]]) -> None:
+        if self._local is None and self._send([_RECORDS, queue]):
             self._sent += len(queue)
-        else:
-            assert self._local is not None
-            for item in queue:
-                self._local.record(*item)
+            return
+        assert self._local is not None  # the child is gone: write here
+        for item in queue:
+            self._local.record(*item)
 
     def flush(self, now: float | None = None) -> None:
         """Hand over the queue and have the child close its open chunk."""
         self.write_queued()
+        if self._local is None:
+            self._send([_FLUSH, None])
         if self._local is not None:
             self._local.flush(now)
-        else:
-            self._send([_FLUSH, None])
 
     def close(self) -> None:
         """Hand over everything, wait for the child to finish the file. Idempotent."""
@@ -216,12 +177,6 @@ class RecorderProcess:
             self._conn = None
         if self._local is not None:
             self._local.close()
-
-    def __enter__(self) -> RecorderProcess:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
     # ------------------------------------------------------------------ internals
 
@@ -252,4 +207,4 @@ class RecorderProcess:
         self._conn = None
         if self._proc is not None and self._proc.is_alive():
             self._proc.kill()
-        self._local = DeferredRecorder(cont, self._metadata, self._loop, **self._kw)
+        self._local = Recorder(cont, self._metadata, **self._kw)

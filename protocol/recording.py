@@ -157,36 +157,24 @@ class Recorder:
         self.close()
 
 
-class DeferredRecorder:
-    """A :class:`Recorder` that writes in the asyncio loop's idle moments.
+class TurnQueue:
+    """Records queued during a loop turn and handed on one loop iteration later.
 
     The oracle's loop thread is the critical path of every virtual-clock batch: the robots wait
-    for its replies. :meth:`record` only queues the message; the queue is written one loop
-    iteration later, so the replies queued in the same turn (:class:`~.envelope.Batcher`) go out
-    first and the writing overlaps the robots' computing. Records keep their order. (A writer
-    thread was measured too: GIL contention ate the gain.)
+    for its replies. :meth:`record` only checks and queues the message; :meth:`write_queued` runs
+    one loop iteration later, so the replies queued in the same turn
+    (:class:`~.envelope.Batcher`) go out first and the writing overlaps the robots' computing.
+    Records keep their order. Subclasses say where the queue goes (:meth:`_hand_on`).
 
-    Use it from the loop thread only. :meth:`close` writes everything still queued.
+    Use it from the loop thread only.
     """
 
-    def __init__(
-        self,
-        path: str | os.PathLike[str],
-        metadata: Mapping[str, str],
-        loop: asyncio.AbstractEventLoop,
-        **kw: Any,
-    ):
-        self._inner = Recorder(path, metadata, **kw)
-        self.path = self._inner.path
+    def __init__(self, path: str | os.PathLike[str], loop: asyncio.AbstractEventLoop):
+        self.path = os.fspath(path)
         self._loop = loop
         self._queue: list[tuple[str, str, bytes, float, float]] = []
         self._scheduled = False
         self._closed = False
-
-    @property
-    def count(self) -> int:
-        """Messages recorded so far (queued ones included)."""
-        return self._inner.count + len(self._queue)
 
     def record(
         self, kind: str, key: str, payload: bytes, vtime: float, wall: float | None = None
@@ -210,9 +198,46 @@ class DeferredRecorder:
         self.record("event", key, msgpack.packb(dict(data), use_bin_type=True), vtime, wall)
 
     def write_queued(self) -> None:
-        """Write everything queued now."""
+        """Hand everything queued on now."""
         self._scheduled = False
-        queue, self._queue = self._queue, []
+        if self._queue:
+            queue, self._queue = self._queue, []
+            self._hand_on(queue)
+
+    def _hand_on(self, queue: list[tuple[str, str, bytes, float, float]]) -> None:
+        raise NotImplementedError
+
+    def __enter__(self) -> TurnQueue:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+
+class DeferredRecorder(TurnQueue):
+    """A :class:`Recorder` that writes in the asyncio loop's idle moments (see
+    :class:`TurnQueue`; a writer thread was measured too: GIL contention ate the gain).
+    :meth:`close` writes everything still queued."""
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        metadata: Mapping[str, str],
+        loop: asyncio.AbstractEventLoop,
+        **kw: Any,
+    ):
+        self._inner = Recorder(path, metadata, **kw)
+        super().__init__(self._inner.path, loop)
+
+    @property
+    def count(self) -> int:
+        """Messages recorded so far (queued ones included)."""
+        return self._inner.count + len(self._queue)
+
+    def _hand_on(self, queue: list[tuple[str, str, bytes, float, float]]) -> None:
         record = self._inner.record
         for item in queue:
             record(*item)
@@ -229,12 +254,6 @@ class DeferredRecorder:
         self._closed = True
         self.write_queued()
         self._inner.close()
-
-    def __enter__(self) -> DeferredRecorder:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
 
 @dataclass(frozen=True, slots=True)
