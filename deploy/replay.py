@@ -97,11 +97,10 @@ def replay_world(
     run: RecordedRun, on_reply: Callable[[int, bytes], None] | None = None
 ) -> WorldSession:
     """A fresh session that has been fed the recorded commands and crashes, in file order."""
+    if run.settings.clock == "realtime":
+        return _replay_realtime(run, on_reply)
     if run.settings.clock != "virtual":
-        raise UserError(
-            f"{run.folder}: only virtual-clock runs replay exactly "
-            f"(this one ran {run.settings.clock})"
-        )
+        raise UserError(f"{run.folder}: cannot replay a run of clock {run.settings.clock!r}")
     session = WorldSession(
         run.map, run.settings, send=on_reply or (lambda _rid, _p: None), faults=run.faults
     )
@@ -113,6 +112,83 @@ def replay_world(
             data = _event(record)
             if data is not None and data.get("event") == "crashed":
                 oracle.robot_lost(int(data["robot"]))
+    return session
+
+
+def _replay_realtime(
+    run: RecordedRun, on_reply: Callable[[int, bytes], None] | None
+) -> WorldSession:
+    """Replay a realtime-clock run: the recording says when each command was applied and which
+    events were released together, so the world's rules are re-run in exactly that order.
+
+    Under the realtime clock the oracle applies a command when it arrives, at the wall-clock
+    "now" (on a nanosecond grid, so that the recorded time is exact) or the robot's own time if
+    that is later, and releases every event that has come due at each pump. Neither can be
+    recomputed, but both are in the file: ``rx`` records in application order with their time,
+    ``tx`` records of one release batch next to each other with the batch's time. Timed world
+    events (delayed messages, crashes at a virtual time) run at pumps the file does not mark, so
+    runs with them are refused.
+    """
+    plan = run.faults
+    if plan is not None and (plan.radio_delay > 0 or plan.crashes):
+        raise UserError(
+            f"{run.folder}: a realtime run with delayed messages or scheduled crashes does not "
+            "replay exactly (their moments are not in the recording)"
+        )
+    session = WorldSession(
+        run.map, run.settings, send=on_reply or (lambda _rid, _p: None), faults=run.faults
+    )
+    core = session.core
+    batch: list[int] = []
+    batch_time: float | None = None
+
+    def release() -> None:
+        nonlocal batch_time
+        if batch:
+            for reply in core.release(batch):
+                if on_reply is not None:
+                    on_reply(reply.robot, codec.encode(reply))
+            batch.clear()
+        batch_time = None
+
+    for record in run.records:
+        if record.kind == "tx":
+            try:
+                reply = codec.decode(record.payload, m.Reply)
+            except DecodeError:
+                continue
+            robot = core.robots.get(reply.robot)
+            pending = robot.pending if robot is not None else None
+            if pending is not None and pending.seq == reply.seq and pending.due is not None:
+                if batch and batch_time != reply.time:
+                    release()
+                batch.append(reply.robot)
+                batch_time = reply.time
+            else:  # answered without an event: refused at once (finished, stalled, ...)
+                release()
+                if isinstance(reply.result, m.Refused) and reply.result.code == "stalled":
+                    session.oracle.stalled = True
+        elif record.kind == "rx":
+            release()
+            try:
+                cmd = codec.decode(record.payload, m.Command)
+            except DecodeError:
+                continue
+            robot = core.robots[cmd.robot]
+            # The recorded time is whole nanoseconds: the wall-clock "now" exactly (it was taken
+            # on that grid), or the robot's own time rounded, which this replay has exactly.
+            if abs(record.vtime - robot.local_time) > 1e-9:
+                robot.local_time = record.vtime
+            robot.last_seq = cmd.seq
+            robot.joined = True
+            core.apply(cmd.robot, cmd.seq, cmd.action)
+        elif record.kind == "event":
+            release()
+            data = _event(record)
+            if data is not None and data.get("event") == "crashed":
+                at = data.get("at")
+                core.crash(int(data["robot"]), float(at) if at is not None else record.vtime)
+    release()
     return session
 
 
@@ -367,6 +443,11 @@ def verify_run(run: RecordedRun, out_dir: Path, timeout: float | None = 600) -> 
     from circumnav.deploy.launch import launch
     from circumnav.deploy.scenario import Scenario, check
 
+    if run.settings.clock != "virtual":
+        raise UserError(
+            f"{run.folder}: --verify reruns a run to compare it message for message, and a "
+            f"{run.settings.clock}-clock run is not reproducible by design; replay its metrics"
+        )
     spec_path = run.folder / "scenario.yaml"
     if not spec_path.exists():
         raise UserError(f"{run.folder}: no scenario.yaml to rerun")

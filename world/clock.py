@@ -183,8 +183,11 @@ class RealtimeClock(Clock):
         if self._t0 is None:
             self.start()
         state = self.core.robots[robot]
-        # The command happens now, never before the robot's previous reply.
-        state.local_time = max(state.local_time, self.now())
+        # The command happens now, never before the robot's previous reply. "Now" is taken on
+        # the nanosecond grid the recording stores times on, so that a replay can apply the
+        # command at exactly this time (circumnav.deploy.replay).
+        now = round(self.now() * 1e9) / 1e9
+        state.local_time = max(state.local_time, now)
         self.core.apply(robot, seq, action)
 
     def step(self) -> list[m.Reply]:

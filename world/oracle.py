@@ -207,7 +207,7 @@ class Oracle:
         self._rec(
             "event",
             keys.robot_alive(self.run_id, rid),
-            codec_event("crashed", rid),
+            codec_event("crashed", rid, at=robot.finish_time),
             robot.local_time,
         )
         self.pump()
@@ -329,8 +329,15 @@ class Oracle:
         return max((r.local_time for r in self.core.robots.values()), default=0.0)
 
 
-def codec_event(what: str, robot: int) -> bytes:
-    """A small msgpack record of an oracle event, for the recording."""
+def codec_event(what: str, robot: int, at: float | None = None) -> bytes:
+    """A small msgpack record of an oracle event, for the recording.
+
+    ``at`` is the exact virtual time the event took effect (the record's own time is the
+    robot's, in whole nanoseconds); a realtime replay needs it.
+    """
     import msgpack
 
-    return msgpack.packb({"event": what, "robot": robot}, use_bin_type=True)  # type: ignore[no-any-return]
+    data: dict[str, Any] = {"event": what, "robot": robot}
+    if at is not None:
+        data["at"] = at
+    return msgpack.packb(data, use_bin_type=True)  # type: ignore[no-any-return]

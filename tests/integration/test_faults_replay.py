@@ -186,3 +186,66 @@ def test_bad_fault_flags_get_one_line_and_status_2(flags: list[str], needle: str
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], res.stderr
+
+
+def test_a_realtime_run_replays_exactly(tmp_path: Path) -> None:
+    # Under the realtime clock commands are applied when they arrive; the recording says when
+    # and which events were released together, which is all a replay needs -- also with lost,
+    # duplicated and retransmitted messages on both the radio and the wire.
+    out = tmp_path / "rt"
+    res = run_cli(
+        "run",
+        *SMALL,
+        "--strategy",
+        "distinguishable",
+        "--clock",
+        "realtime",
+        "--realtime-scale",
+        "100",
+        "--seed",
+        "3",
+        "--radio-loss",
+        "0.2",
+        "--link-loss",
+        "0.05",
+        "--duplicate",
+        "0.2",
+        "--wait-timeout",
+        "50",
+        "--out",
+        str(out),
+        "--quiet",
+    )
+    assert res.returncode == 0, res.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["clock"] == "realtime" and metrics["complete"]
+    res = run_cli("replay", str(out))
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "measures match" in res.stdout and "MISMATCH" not in res.stdout
+    # A rerun cannot be compared message for message: refused in one line.
+    res = run_cli("replay", str(out), "--verify")
+    assert res.returncode == 2 and "not reproducible" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+
+
+def test_a_realtime_run_with_delayed_messages_is_refused(tmp_path: Path) -> None:
+    out = tmp_path / "rt"
+    res = run_cli(
+        "run",
+        *SMALL,
+        "--clock",
+        "realtime",
+        "--realtime-scale",
+        "200",
+        "--delay",
+        "0.5",
+        "--wait-timeout",
+        "50",
+        "--out",
+        str(out),
+        "--quiet",
+    )
+    assert res.returncode == 0, res.stderr
+    res = run_cli("replay", str(out))
+    assert res.returncode == 2 and "delayed messages" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
