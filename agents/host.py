@@ -126,9 +126,9 @@ async def host_robots(
     subs = []
     tokens = []
     links: dict[int, ReliableLink] = {}
+    batcher: Batcher | None = None
     try:
         await wait_for_oracle(tr, run, oracle_timeout)
-        batcher = None
         if batch:
             inbox = keys.host_inbox(run, host)
             batcher = Batcher(tr.put, inbox)
@@ -174,6 +174,11 @@ async def host_robots(
                 with contextlib.suppress(asyncio.CancelledError):
                     await team
                 results = [r.finished for r in robots]
+        except asyncio.CancelledError:  # Ctrl-C: stop the robots quietly, then say so
+            team.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await team
+            raise
         finally:
             resender.cancel()
             gone.cancel()
@@ -184,6 +189,8 @@ async def host_robots(
             bad_replies=sum(ln.bad_replies for ln in links.values()),
         )
     finally:
+        if batcher is not None:
+            batcher.flush()  # what the robots queued last, while the transport is still open
         for s in subs:
             s.undeclare()
         for t in tokens:

@@ -11,7 +11,7 @@ import sys
 
 import typer
 
-from circumnav.protocol.errors import UserError
+from circumnav.protocol.errors import Interrupted, UserError
 
 app = typer.Typer(
     name="circumnav",
@@ -53,6 +53,9 @@ def main(argv: list[str] | None = None) -> None:
     except UserError as exc:
         print(f"circumnav: error: {exc}", file=sys.stderr)
         sys.exit(2)
+    except Interrupted as exc:
+        print(f"circumnav: interrupted; {exc}", file=sys.stderr)
+        sys.exit(130)
     except KeyboardInterrupt:
         print("circumnav: interrupted", file=sys.stderr)
         sys.exit(130)
@@ -67,6 +70,9 @@ def main(argv: list[str] | None = None) -> None:
                 print(f"circumnav: error: {message}", file=sys.stderr)
             sys.exit(2)
         if type(exc).__name__ in ("Abort",):
+            if isinstance(exc.__context__, KeyboardInterrupt):  # click's wrapping of Ctrl-C
+                print("circumnav: interrupted", file=sys.stderr)
+                sys.exit(130)
             sys.exit(1)
         if isinstance(code, int):  # click's Exit
             sys.exit(code)

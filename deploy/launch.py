@@ -29,7 +29,7 @@ from circumnav.deploy.faults import parse_fault_plan
 from circumnav.deploy.scenario import Scenario
 from circumnav.protocol import codec, keys
 from circumnav.protocol import messages as m
-from circumnav.protocol.errors import UserError
+from circumnav.protocol.errors import Interrupted, UserError
 from circumnav.protocol.transport import TransportConfig, open_transport
 
 
@@ -42,6 +42,8 @@ def free_port() -> int:
 
 #: Robots per agent process when the scenario does not say.
 ROBOTS_PER_PROCESS = 50
+#: Wall seconds an interrupted oracle gets to write its metrics and close its recording.
+STOP_GRACE = 30.0
 
 
 def auto_robots_per_process(robots: int, cores: int | None = None) -> int:
@@ -169,6 +171,21 @@ def _cli() -> list[str]:
     return [sys.executable, "-m", "circumnav.deploy.cli"]
 
 
+async def _stop_gracefully(
+    oracle: asyncio.subprocess.Process, agents: list[asyncio.subprocess.Process]
+) -> None:
+    """SIGTERM the oracle and wait for it (and then the agents) to end by themselves."""
+    if oracle.returncode is None:
+        with contextlib.suppress(ProcessLookupError):
+            oracle.send_signal(signal.SIGTERM)
+        with contextlib.suppress(TimeoutError):
+            await asyncio.wait_for(oracle.wait(), STOP_GRACE)
+    for p in agents:
+        if p.returncode is None:
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(p.wait(), 5.0)
+
+
 async def launch(
     scenario: Scenario,
     map_path: Path,
@@ -286,6 +303,16 @@ async def launch(
             oracle.kill()
             await oracle.wait()
             raise UserError(f"the run did not finish within {timeout:.0f} s; see {logs}") from None
+        except asyncio.CancelledError:
+            # Ctrl-C: let the oracle write what was measured so far and close the recording
+            # (SIGTERM is its "stop now"; a Ctrl-C on the terminal reached it already), then
+            # let the agents notice it is gone. A second Ctrl-C kills everything at once.
+            await _stop_gracefully(oracle, agents)
+            raise Interrupted(
+                f"what was measured so far is in {out_dir / 'metrics.json'}"
+                if (out_dir / "metrics.json").exists()
+                else f"the oracle wrote no metrics; see {logs}"
+            ) from None
         # Agents end by themselves once their robots have finished; give stragglers a moment.
         rcs = []
         for p in agents:

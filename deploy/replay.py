@@ -33,7 +33,7 @@ from circumnav.world.faults import FaultPlan
 from circumnav.world.session import RunSettings, WorldSession
 
 #: Measures that depend on the wall clock or the wire, not on what happened in the world.
-NOT_REPLAYED = ("wall_seconds", "wire", "run_id")
+NOT_REPLAYED = ("wall_seconds", "wire", "run_id", "interrupted")
 
 
 @dataclass

@@ -27,7 +27,7 @@ import yaml
 
 from circumnav.deploy.scenario import Scenario, resolve_map
 from circumnav.deploy.table import ResultsTable
-from circumnav.protocol.errors import ScenarioError, UserError
+from circumnav.protocol.errors import Interrupted, ScenarioError, UserError
 
 #: Strategies that never read ``backtrack`` (Sec 4's depth-first search has no height).
 IGNORES_BACKTRACK = frozenset({"indistinguishable", "circumnavigate"})
@@ -332,6 +332,8 @@ async def run_point(
         map_path = out / "map.json"
         save_map(map_, map_path)
         result = await launch(scenario, map_path, out, env=env, timeout=timeout, picture=picture)
+    except Interrupted:
+        raise  # Ctrl-C stops the sweep; the point gets no row, so a resume runs it again
     except Exception as exc:  # a sweep records every failure as a row and goes on
         return failed_row(point, f"{type(exc).__name__}: {exc}", wall=time.perf_counter() - t0)
     return metrics_row(point, result.metrics, wall=time.perf_counter() - t0)
@@ -424,7 +426,14 @@ async def run_sweep(
         if on_done is not None:
             on_done(r)
 
-    await asyncio.gather(*(one(p) for p in todo))
+    try:
+        await asyncio.gather(*(one(p) for p in todo))
+    except (Interrupted, asyncio.CancelledError):
+        # Ctrl-C: the runs in progress stop cleanly (each launch does that) and get no row.
+        raise Interrupted(
+            f"{len(results)} of {len(todo)} runs finished, their rows are in "
+            f"{out_dir / 'results.csv'}; the same command resumes the sweep"
+        ) from None
     return results
 
 

@@ -19,6 +19,13 @@ class UserError(CircumnavError):
     """Bad input from a person: the message names what is wrong, in one line."""
 
 
+class Interrupted(CircumnavError):
+    """The person stopped the run (Ctrl-C); the message says where its partial results are.
+
+    The command line prints it as one line and exits with status 130, as for SIGINT.
+    """
+
+
 class MapError(UserError):
     """A map file or map description is invalid.
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 import logging
 import multiprocessing as mp
 import os
+import signal
 import time
 from multiprocessing.connection import Connection
 from typing import Any
@@ -46,6 +47,9 @@ HANDOFF = 32
 
 def _serve(conn: Connection, layout: VertexLayout, sensor_range: float | None) -> None:
     """The worker's loop: take visits, shrink the unseen region, report the figure."""
+    # Ctrl-C reaches the whole process group; the oracle decides when the worker stops (it
+    # still needs the final figure).
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     set_process_name(PROCESS_NAME)
     _background()
     tracker = CoverageTracker(layout, sensor_range=sensor_range)

@@ -10,10 +10,12 @@ folder.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import dataclasses
 import json
 import logging
 import os
+import signal
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -190,8 +192,24 @@ async def serve(
     status_key = keys.oracle_status(run)
     progress_mark = (-1, 0.0)
     nudge_after = options.nudge_after
+    # SIGTERM (the launcher's "stop now") and Ctrl-C (asyncio cancels this task) both end the
+    # run early but cleanly: the metrics so far are written, marked interrupted, and the
+    # recording is closed properly.
+    stop = asyncio.Event()
+
+    def on_sigterm() -> None:
+        stop.set()
+        wake.set()
+
+    with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
+        loop.add_signal_handler(signal.SIGTERM, on_sigterm)
+    interrupted = False
     try:
         while not oracle.done:
+            if stop.is_set():
+                interrupted = True
+                log.warning("oracle: stopped (SIGTERM); writing what was measured so far")
+                break
             delay = options.status_period
             if isinstance(session.clock, RealtimeClock):
                 due = session.clock.wall_delay()
@@ -201,6 +219,10 @@ async def serve(
                 await asyncio.wait_for(wake.wait(), timeout=max(delay, 0.0005))
             except TimeoutError:
                 pass
+            except asyncio.CancelledError:
+                interrupted = True
+                log.warning("oracle: interrupted; writing what was measured so far")
+                break
             wake.clear()
             if isinstance(session.clock, RealtimeClock):
                 oracle.pump()
@@ -245,6 +267,9 @@ async def serve(
             on_status(final)
         metrics = session.metrics(wall_seconds=time.monotonic() - started)
         metrics["run_id"] = run
+        if interrupted:
+            metrics["interrupted"] = True
+            metrics["complete"] = False
         write_metrics(metrics, out_dir / "metrics.json")
         if options.picture:
             try:
@@ -255,6 +280,8 @@ async def serve(
                 log.exception("oracle: could not draw final.png")
         return metrics
     finally:
+        with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
+            loop.remove_signal_handler(signal.SIGTERM)
         for s in subs:
             s.undeclare()
         token.undeclare()
