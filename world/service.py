@@ -83,6 +83,9 @@ async def serve(
 ) -> dict[str, Any]:
     """Run the oracle until every robot has finished or crashed; return the metrics.
 
+    Cancelling it (Ctrl-C under :func:`asyncio.run`) or SIGTERM ends the run early: the metrics
+    so far are written (``"interrupted": true``) and returned, the recording is closed.
+
     ``faults``: the radio faults and crashes are the world's (:mod:`circumnav.world.faults`);
     link faults are injected here on the replies, by wrapping the transport they leave on.
     """
