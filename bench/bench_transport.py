@@ -18,6 +18,7 @@ import subprocess
 import sys
 import time
 
+from circumnav.protocol import event_loop
 from circumnav.protocol.transport import TransportConfig, open_transport
 
 PREFIX = "bench/transport"
@@ -68,7 +69,7 @@ async def parent(n: int, size: int, rounds: int) -> None:
     proc = subprocess.Popen([sys.executable, __file__, "--child", endpoint, "--messages", str(n)])
     try:
         await asyncio.wait_for(alive.wait(), 20)
-        print(f"machine: {machine()}")
+        print(f"machine: {machine()}; event loop: {event_loop.loop_name()}")
         payload = bytes(size)
         key = f"{PREFIX}/data"
         start = loop.time()
@@ -110,9 +111,9 @@ def main() -> None:
     ap.add_argument("--child", metavar="ENDPOINT", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
-        asyncio.run(child(args.child, args.messages))
+        event_loop.run(child(args.child, args.messages))
     else:
-        asyncio.run(parent(args.messages, args.size, args.rounds))
+        event_loop.run(parent(args.messages, args.size, args.rounds))
 
 
 if __name__ == "__main__":
