@@ -23,6 +23,10 @@ from circumnav.protocol.errors import DecodeError
 log = logging.getLogger(__name__)
 
 
+#: Wall seconds within which copies of the previous reply trigger at most one resend.
+NUDGE_GAP = 0.05
+
+
 class ReliableLink:
     """One robot's :class:`~circumnav.agents.robot.Link`, over any ``put`` function.
 
@@ -51,6 +55,7 @@ class ReliableLink:
         self.max_retransmit = max_retransmit
         self.retransmissions = 0
         self.bad_replies = 0
+        self._sent_at = -math.inf  # wall time the current command was last sent
 
     def on_reply(self, payload: bytes) -> None:
         """A payload arrived on this robot's reply key. Never raises."""
@@ -70,8 +75,16 @@ class ReliableLink:
         elif reply.seq == self._seq - 1 and fut is not None and not fut.done():
             # The oracle re-sent our previous reply: it is still waiting for our current
             # command, which must have been lost. Resend it now rather than at the next timeout.
-            self.retransmissions += 1
-            self._put(self._payload)
+            # But only once per burst: a link that duplicates messages also delivers copies of
+            # the previous reply, and answering each copy with a command that the link copies
+            # again, which the oracle answers with copies of its cached reply, is a chain
+            # reaction (measured: 20 million duplicates for 431 actions at 50% duplication).
+            # The oracle's own re-sends are at least 0.1 s apart, so they still get through.
+            now = time.monotonic()
+            if now - self._sent_at >= NUDGE_GAP:
+                self.retransmissions += 1
+                self._sent_at = now
+                self._put(self._payload)
         # else: a duplicate of an old reply (we retransmitted): drop it.
 
     async def request(self, action: m.Action) -> m.Reply:
@@ -81,7 +94,8 @@ class ReliableLink:
         fut: asyncio.Future[m.Reply] = asyncio.get_running_loop().create_future()
         self._waiting = fut
         self._delay = self.retransmit
-        self._due = time.monotonic() + self._delay
+        self._sent_at = time.monotonic()
+        self._due = self._sent_at + self._delay
         self._put(self._payload)
         return await fut
 
@@ -94,6 +108,7 @@ class ReliableLink:
         """
         if now >= self._due:
             self.retransmissions += 1
+            self._sent_at = now
             self._put(self._payload)
             self._delay = min(self._delay * 2, self.max_retransmit)
             self._due = now + self._delay

@@ -32,6 +32,7 @@ import numpy as np
 
 from circumnav.deploy.launch import launch
 from circumnav.deploy.scenario import Scenario
+from circumnav.protocol.recording import read_recording
 from circumnav.world.maps.generators import generate
 from circumnav.world.maps.io import save_map
 
@@ -47,6 +48,24 @@ KINDS: dict[str, dict[str, Any]] = {
 
 def _run(scenario: Scenario, map_path: Path, out: Path) -> dict[str, Any]:
     return asyncio.run(launch(scenario, map_path, out, timeout=600)).metrics
+
+
+def _active_window(recording: Path, robots: range) -> tuple[float, float]:
+    """Wall seconds, from the oracle's first status report, of the first command and the last
+    reply of ``robots`` in a recorded run: when those robots were acting."""
+    start = first = last = None
+    keys_of = {f"/robot/{r}/" for r in robots}
+    for r in read_recording(recording):
+        if r.kind == "status" and start is None:
+            start = r.wall
+        elif r.kind in ("rx", "tx") and any(k in r.key for k in keys_of):
+            if r.kind == "rx" and first is None:
+                first = r.wall
+            elif r.kind == "tx":
+                last = r.wall
+    if start is None or first is None or last is None:
+        raise RuntimeError(f"{recording}: no status, command or reply recorded")
+    return first - start, last - start
 
 
 def _succeeded(m: dict[str, Any]) -> bool:
@@ -83,7 +102,12 @@ def run_bench(args: argparse.Namespace) -> list[dict[str, Any]]:
                 at = rng.uniform(0.0, ref["execution_time"], size=n)
                 plan["crash"] = [f"{int(r)}@{t:.3f}" for r, t in zip(victims, at, strict=True)]
             elif kind == "killed process":
-                plan["kill_process"] = [f"1@{rng.uniform(0.5, 2.0):.2f}"]
+                # Wall seconds from the start, at a random moment while the killed process's
+                # robots were acting in the fault-free run (a fixed delay of 0.5-2 s missed the
+                # run altogether once runs got fast: its robots had finished).
+                killed = range(base.robots_per_process or 1, 2 * (base.robots_per_process or 1))
+                begin, end = _active_window(root / f"s{seed}-none" / "recording.mcap", killed)
+                plan["kill_process"] = [f"1@{begin + rng.uniform(0.2, 0.8) * (end - begin):.2f}"]
             s = Scenario(**{**base.__dict__, "faults": plan})
             t0 = time.perf_counter()
             metrics = _run(s, map_path, root / f"s{seed}-{kind.replace(' ', '_')}")
@@ -197,12 +221,21 @@ USAGE = [
     "x3.47 / x3.54 for 1 in 10 crashes (a lost share was waited out for 60 s, then each robot "
     "went on alone), and a 4-robot run with a crash at t=5 left 1 of 9 obstacles unexplored.",
     "",
+    "The kill of the last row is timed from the fault-free run's recording, inside the window "
+    "in which the killed process's robots were acting. At this machine's speed that window is "
+    "about a tenth of a second of wall time and start-up jitters by as much, so the kill takes "
+    "the process out around its robots' first actions: the row shows the survivors completing "
+    "the exploration without them (their share of the distance is simply not walked, and on "
+    "this map the survivors' schedule does not change), not a takeover in the middle of the "
+    "run. A kill at a virtual time would make that case reproducible; it is not built.",
+    "",
     "## Injecting faults",
     "",
     "`circumnav run` takes `--radio-loss P`, `--link-loss P`, "
     "`--duplicate P` (radio and link), `--delay MEAN` with `--delay-distribution "
     "exponential|uniform|fixed`, `--reorder P`, `--crash ID@T` (repeatable, virtual time), "
-    "`--kill-process K@SECONDS` (repeatable: SIGKILL agent process K, wall time), "
+    "`--kill-process K@SECONDS` (repeatable: SIGKILL agent process K, wall seconds after the "
+    "agent processes started), "
     "`--fault-seed N` and `--fault-plan FILE` (YAML, the same keys as a scenario's `faults:` "
     "mapping; see `circumnav.deploy.faults`); `circumnav oracle` takes the same but "
     "`--kill-process`, and `circumnav agents` takes `--link-loss`, `--link-duplicate`, "
@@ -222,7 +255,14 @@ USAGE = [
     "",
     "* `circumnav replay RUN_DIR` recomputes the metrics from the recording (re-applying the "
     "recorded commands and crashes, in order, to a fresh oracle) and checks them against "
-    "`metrics.json`; exit status 1 on a mismatch. Virtual-clock runs only.",
+    "`metrics.json`; exit status 1 on a mismatch. Realtime-clock runs replay too: their "
+    'commands are applied when they arrive, at a wall-clock "now" the oracle takes on the '
+    "nanosecond grid the recording stores times on, and the replies of one release sit next to "
+    "each other in the file, so the replay re-applies each command at its recorded time and "
+    "releases the same events together (`deploy/replay.py: _replay_realtime`). What a realtime "
+    "recording does not hold is when timed world events ran (delayed messages, crashes at a "
+    "virtual time): such realtime runs are refused with one line. `--verify` is refused for "
+    "realtime runs (a rerun is not reproducible by design).",
     "* `--agent ID` feeds robot ID's recorded replies to a fresh agent running the recorded "
     "strategy and reports the first command that differs (seq, expected, got).",
     "* `--verify` reruns the whole run through real processes from the recorded seed and "

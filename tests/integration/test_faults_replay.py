@@ -249,3 +249,35 @@ def test_a_realtime_run_with_delayed_messages_is_refused(tmp_path: Path) -> None
     res = run_cli("replay", str(out))
     assert res.returncode == 2 and "delayed messages" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
+
+
+def test_heavy_duplication_causes_no_chain_reaction(tmp_path: Path) -> None:
+    # Regression: with half of all messages duplicated, copies of an old reply made robots
+    # resend their command, whose copies the oracle answered with copies of its cached reply...
+    # This run (seed 0, 10 robots, grid 9) once received 20 million duplicates for 431 actions.
+    out = tmp_path / "dup"
+    res = run_cli(
+        "run",
+        "--generate",
+        "grid",
+        "--obstacles",
+        "9",
+        "--robots",
+        "10",
+        "--robots-per-process",
+        "5",
+        "--seed",
+        "0",
+        "--duplicate",
+        "0.5",
+        "--wait-timeout",
+        "60",
+        "--out",
+        str(out),
+        "--quiet",
+        timeout=120,
+    )
+    assert res.returncode == 0, res.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["complete"]
+    assert metrics["wire"]["duplicates"] < 20 * metrics["actions"], metrics["wire"]
