@@ -309,7 +309,7 @@ async def run_point(
     picture: bool = False,
 ) -> dict[str, Any]:
     """Run one point through the distributed path; return its table row (never raises for a
-    failed run: the failure is the row)."""
+    failed run: the failure is the row; Ctrl-C, :class:`Interrupted`, does propagate)."""
     from circumnav.deploy.launch import launch
     from circumnav.world.maps.io import save_map
 

@@ -37,7 +37,7 @@ from typing import Any
 import msgpack
 
 from circumnav.protocol.proc_name import set_process_name
-from circumnav.protocol.recording import Recorder, TurnQueue
+from circumnav.protocol.recording import Recorder, TurnQueue, check_metadata
 
 log = logging.getLogger(__name__)
 
@@ -102,9 +102,7 @@ class RecorderProcess(TurnQueue):
         **kw: Any,
     ):
         super().__init__(path, loop)
-        for k, v in metadata.items():
-            if not isinstance(k, str) or not isinstance(v, str):
-                raise TypeError(f"recording metadata must map str to str, got {k!r}: {v!r}")
+        check_metadata(metadata)
         self._metadata = dict(metadata)
         self._kw = kw
         open(self.path, "wb").close()  # fail here, not in the child, if the path is unwritable

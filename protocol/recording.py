@@ -66,6 +66,13 @@ def _ns(seconds: float, what: str) -> int:
     return round(seconds * 1e9)
 
 
+def check_metadata(metadata: Mapping[str, str]) -> None:
+    """Refuse recording metadata that is not a mapping of strings to strings (TypeError)."""
+    for k, v in metadata.items():
+        if not isinstance(k, str) or not isinstance(v, str):
+            raise TypeError(f"recording metadata must map str to str, got {k!r}: {v!r}")
+
+
 class Recorder:
     """Append-only MCAP recorder for one run. Not thread-safe: use it from the loop thread.
 
@@ -81,9 +88,7 @@ class Recorder:
         chunk_size: int = CHUNK_SIZE,
         flush_interval: float = FLUSH_INTERVAL,
     ) -> None:
-        for k, v in metadata.items():
-            if not isinstance(k, str) or not isinstance(v, str):
-                raise TypeError(f"recording metadata must map str to str, got {k!r}: {v!r}")
+        check_metadata(metadata)
         self.path = os.fspath(path)
         self._file: IO[bytes] = open(self.path, "wb")  # noqa: SIM115 -- closed by close()
         # Same file as mcap.writer.Writer(chunk_size, ZSTD) would write, several times faster

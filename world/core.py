@@ -362,7 +362,7 @@ class WorldCore:
                 break
             entry = heapq.heappop(events)
             p = self.robots[rid].pending
-            if p is None or not _is_current(p, entry):
+            if p is None or not _is_current(p, entry):  # (p is None also narrows the type)
                 continue
             first = first_at.setdefault(p.vertex, due)
             if due == first:

@@ -30,7 +30,7 @@ from multiprocessing.connection import Connection
 from typing import Any
 
 from circumnav.protocol.proc_name import set_process_name
-from circumnav.world.geometry.coverage import CoverageTracker
+from circumnav.world.geometry.coverage import CoverageTracker, everything_seen
 from circumnav.world.geometry.layout import VertexLayout
 
 log = logging.getLogger(__name__)
@@ -146,9 +146,8 @@ class CoverageWorker:
         waits); without one the exact figure (waits for the worker to finish)."""
         if self._local is not None:
             return self._local.coverage(budget)
-        if self.sensor_range is None and len(self._visited) == self.layout.n_vertices:
-            # Theorem 2: every vertex visited, so everything is seen (see
-            # CoverageTracker.everything_seen); no need to wait for the worker's geometry.
+        if everything_seen(len(self._visited), self.layout.n_vertices, self.sensor_range):
+            # Theorem 2: no need to wait for the worker's geometry.
             self._value = 1.0
             return 1.0
         self._hand_over()

@@ -13,6 +13,7 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import msgpack
 import pytest
@@ -188,36 +189,25 @@ def test_bad_fault_flags_get_one_line_and_status_2(flags: list[str], needle: str
     assert len(lines) == 1 and needle in lines[0], res.stderr
 
 
+def run_and_load(out: Path, *flags: str, timeout: float = 240) -> dict[str, Any]:
+    """``circumnav run FLAGS --out OUT --quiet``, which must succeed; its metrics."""
+    res = run_cli("run", *flags, "--out", str(out), "--quiet", timeout=timeout)
+    assert res.returncode == 0, res.stderr
+    return json.loads((out / "metrics.json").read_text())  # type: ignore[no-any-return]
+
+
 def test_a_realtime_run_replays_exactly(tmp_path: Path) -> None:
     # Under the realtime clock commands are applied when they arrive; the recording says when
     # and which events were released together, which is all a replay needs -- also with lost,
     # duplicated and retransmitted messages on both the radio and the wire.
     out = tmp_path / "rt"
-    res = run_cli(
-        "run",
+    metrics = run_and_load(
+        out,
         *SMALL,
-        "--strategy",
-        "distinguishable",
-        "--clock",
-        "realtime",
-        "--realtime-scale",
-        "100",
-        "--seed",
-        "3",
-        "--radio-loss",
-        "0.2",
-        "--link-loss",
-        "0.05",
-        "--duplicate",
-        "0.2",
-        "--wait-timeout",
-        "50",
-        "--out",
-        str(out),
-        "--quiet",
+        *("--strategy", "distinguishable", "--clock", "realtime", "--realtime-scale", "100"),
+        *("--seed", "3", "--radio-loss", "0.2", "--link-loss", "0.05", "--duplicate", "0.2"),
+        *("--wait-timeout", "50"),
     )
-    assert res.returncode == 0, res.stderr
-    metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["clock"] == "realtime" and metrics["complete"]
     res = run_cli("replay", str(out))
     assert res.returncode == 0, res.stdout + res.stderr
@@ -230,8 +220,8 @@ def test_a_realtime_run_replays_exactly(tmp_path: Path) -> None:
 
 def test_a_realtime_run_with_delayed_messages_is_refused(tmp_path: Path) -> None:
     out = tmp_path / "rt"
-    res = run_cli(
-        "run",
+    run_and_load(
+        out,
         *SMALL,
         "--clock",
         "realtime",
@@ -239,13 +229,8 @@ def test_a_realtime_run_with_delayed_messages_is_refused(tmp_path: Path) -> None
         "200",
         "--delay",
         "0.5",
-        "--wait-timeout",
-        "50",
-        "--out",
-        str(out),
-        "--quiet",
+        *("--wait-timeout", "50"),
     )
-    assert res.returncode == 0, res.stderr
     res = run_cli("replay", str(out))
     assert res.returncode == 2 and "delayed messages" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
@@ -255,29 +240,11 @@ def test_heavy_duplication_causes_no_chain_reaction(tmp_path: Path) -> None:
     # Regression: with half of all messages duplicated, copies of an old reply made robots
     # resend their command, whose copies the oracle answered with copies of its cached reply...
     # This run (seed 0, 10 robots, grid 9) once received 20 million duplicates for 431 actions.
-    out = tmp_path / "dup"
-    res = run_cli(
-        "run",
-        "--generate",
-        "grid",
-        "--obstacles",
-        "9",
-        "--robots",
-        "10",
-        "--robots-per-process",
-        "5",
-        "--seed",
-        "0",
-        "--duplicate",
-        "0.5",
-        "--wait-timeout",
-        "60",
-        "--out",
-        str(out),
-        "--quiet",
+    metrics = run_and_load(
+        tmp_path / "dup",
+        *("--generate", "grid", "--obstacles", "9", "--robots", "10", "--robots-per-process", "5"),
+        *("--seed", "0", "--duplicate", "0.5", "--wait-timeout", "60"),
         timeout=120,
     )
-    assert res.returncode == 0, res.stderr
-    metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["complete"]
     assert metrics["wire"]["duplicates"] < 20 * metrics["actions"], metrics["wire"]

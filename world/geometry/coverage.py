@@ -19,6 +19,12 @@ from circumnav.world.geometry.layout import VertexLayout
 from circumnav.world.geometry.visibility import VisibilityIndex, free_region
 
 
+def everything_seen(visited: int, vertices: int, sensor_range: float | None) -> bool:
+    """Theorem 2's condition: every vertex visited, with an unbounded sensor (so coverage is 1;
+    see :attr:`CoverageTracker.everything_seen`)."""
+    return sensor_range is None and visited == vertices
+
+
 class CoverageTracker:
     """What is still unseen, shrunk lazily as robots visit vertices.
 
@@ -29,8 +35,8 @@ class CoverageTracker:
 
     Keeping the *unseen* region rather than the union of what was seen is what makes this
     cheap: with an unbounded sensor the first few vertices already see most of the free space,
-    the unseen region becomes small, and each later visibility polygon is clipped to its
-    bounding box before the difference.
+    the unseen region becomes small pieces, and each later visibility polygon is cut only out
+    of the pieces it meets (an R-tree query).
     """
 
     def __init__(
@@ -94,10 +100,8 @@ class CoverageTracker:
         obstacles' convex hull; outside it, from a vertex of the hull), so coverage is exactly 1
         and no visibility polygon needs computing.
         """
-        return (
-            self.theorem2
-            and self.sensor_range is None
-            and len(self._visited) == self.layout.n_vertices
+        return self.theorem2 and everything_seen(
+            len(self._visited), self.layout.n_vertices, self.sensor_range
         )
 
     def update(self, budget: float | None = None) -> None:

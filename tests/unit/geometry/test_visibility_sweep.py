@@ -42,8 +42,15 @@ def _both(
 
 
 MAPS = st.sampled_from(
-    [("grid", 36, 0), ("grid", 49, 2), ("random", 40, 1), ("random", 60, 7), ("world", 30, 0),
-     ("chain", 12, 3), ("room", 20, 4)]
+    [
+        ("grid", 36, 0),
+        ("grid", 49, 2),
+        ("random", 40, 1),
+        ("random", 60, 7),
+        ("world", 30, 0),
+        ("chain", 12, 3),
+        ("room", 20, 4),
+    ]
 )
 
 

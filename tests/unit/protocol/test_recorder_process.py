@@ -17,8 +17,17 @@ from pathlib import Path
 import pytest
 from test_recording import same, sample_records
 
+from circumnav.protocol.errors import UserError
 from circumnav.protocol.recorder_process import RecorderProcess
 from circumnav.protocol.recording import DeferredRecorder, read_metadata, read_recording
+
+
+def _readable(path: Path) -> int:
+    """Records readable in ``path`` so far (0 while the child has not written its header)."""
+    try:
+        return len(list(read_recording(path, on_damage=lambda _why: None)))
+    except UserError:
+        return 0
 
 
 def _write_all(cls: type, path: Path, n: int) -> None:
@@ -76,7 +85,11 @@ def test_a_dead_child_is_replaced_by_a_continuation_file(tmp_path: Path) -> None
             rec.record(r.kind, r.key, r.payload, r.vtime, r.wall)
         rec.flush()
         await asyncio.sleep(0)
-        time.sleep(1.0)  # let the child write and flush the first 200 (spawn takes a while)
+        # Wait until the child (spawn takes a while) has written and flushed the first 200.
+        deadline = time.monotonic() + 30
+        while _readable(path) < 200:
+            assert time.monotonic() < deadline, "the child never wrote the first records"
+            time.sleep(0.05)
         os.kill(rec._proc.pid, signal.SIGKILL)
         rec._proc.join(5.0)
         for r in records[200:]:
