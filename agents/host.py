@@ -47,12 +47,10 @@ def faulty_commands(
 
     Each fault is reported to the oracle, on a key the wrapper leaves alone, for the record.
     """
-    prefix = f"{keys.ROOT}/{run}/"
-    inbox = keys.oracle_inbox(run)
     report_key = keys.fault_report(run, host)
 
     def is_command(key: str) -> bool:
-        return key == inbox or (key.startswith(prefix) and key.endswith("/cmd"))
+        return keys.is_command_key(run, key)
 
     def report(fault: Fault) -> None:
         data = msgpack.unpackb(fault.to_payload(), raw=False)
@@ -132,7 +130,7 @@ async def host_robots(
         if batch:
             inbox = keys.host_inbox(run, host)
             batcher = Batcher(tr.put, inbox)
-            subs.append(tr.subscribe(inbox, lambda _k, p: _on_envelope(p, links)))
+            subs.append(tr.subscribe(inbox, lambda _k, p: _on_envelope(p, links, run)))
         oracle_inbox = keys.oracle_inbox(run)
         for rid in ids:
             cmd_key = keys.robot_cmd(run, rid)
@@ -199,7 +197,7 @@ async def host_robots(
             await transport.close()
 
 
-def _on_envelope(payload: bytes, links: dict[int, ReliableLink]) -> None:
+def _on_envelope(payload: bytes, links: dict[int, ReliableLink], run: str) -> None:
     """Hand each reply in an envelope from the oracle to its robot's link."""
     try:
         _, pairs = decode_envelope(payload)
@@ -207,7 +205,7 @@ def _on_envelope(payload: bytes, links: dict[int, ReliableLink]) -> None:
         log.warning("agents: dropped a bad envelope: %s", exc)
         return
     for key, reply in pairs:
-        rid = keys.robot_of_key(key)
+        rid = keys.robot_of_reply_key(run, key)
         link = links.get(rid) if rid is not None else None
-        if link is not None and key.endswith("/obs"):
+        if link is not None:
             link.on_reply(reply)

@@ -145,7 +145,7 @@ def _replay_realtime(
     def release() -> None:
         nonlocal batch_time
         if batch:
-            for reply in core.release(batch):
+            for reply in core.complete(batch):
                 if on_reply is not None:
                     on_reply(reply.robot, codec.encode(reply))
             batch.clear()
@@ -207,11 +207,7 @@ def _link_faults(records: Iterable[Record], run_id: str) -> dict[str, Any]:
             if not any(k["process"] == data["process"] for k in killed):
                 killed.append({"process": data["process"], "robots": list(data["robots"])})
         elif kind in ("drop", "duplicate"):
-            side = (
-                "replies"
-                if r.key.endswith("/obs") or keys.is_host_inbox(run_id, r.key)
-                else "commands"
-            )
+            side = "replies" if keys.is_reply_key(run_id, r.key) else "commands"
             link[side][kind] += 1
     return {"link": link, "killed_processes": killed}
 
@@ -417,7 +413,7 @@ def wire_trace(records: Iterable[Record]) -> list[tuple[str, float, str, bytes]]
                 reply = codec.decode(r.payload, m.Reply)
                 if (reply.robot, reply.seq) not in applied:
                     continue
-        out.append((r.kind, r.vtime, "/".join(r.key.split("/")[2:]), r.payload))
+        out.append((r.kind, r.vtime, keys.run_relative(r.key), r.payload))
     return out
 
 

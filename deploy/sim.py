@@ -16,7 +16,7 @@ from circumnav.agents.robot import Robot
 from circumnav.agents.runtime import run_robot
 from circumnav.agents.strategies import Strategy, StrategyConfig, get_strategy
 from circumnav.protocol import keys
-from circumnav.world.clock import VirtualClock
+from circumnav.world.clock.lookahead import UniformBound
 from circumnav.world.faults import FaultPlan
 from circumnav.world.session import RunSettings, WorldSession
 
@@ -80,9 +80,7 @@ async def _simulate(
     )
     oracle = session.oracle
     if lookahead is not None:
-        assert isinstance(session.clock, VirtualClock)
-        session.clock.lookahead = lookahead
-        session.clock.distances = None
+        session.clock.bound = UniformBound(max(0.0, lookahead))
     run = oracle.run_id
     # No loss in memory: the links need no retransmitter.
     for rid in range(settings.robots):

@@ -112,3 +112,42 @@ def fault_report(run: str, source: str) -> str:
 def all_fault_reports(run: str) -> str:
     """Key expression matching every fault report of a run."""
     return f"{ROOT}/{run}/faults/*"
+
+
+def in_run(run: str, key: str) -> bool:
+    """True if ``key`` lies under run ``run``'s keys."""
+    return key.startswith(f"{ROOT}/{run}/")
+
+
+def _robot_key(run: str, key: str, leaf: str) -> int | None:
+    prefix = f"{ROOT}/{run}/robot/"
+    if not key.startswith(prefix) or not key.endswith(leaf):
+        return None
+    token = key[len(prefix) : -len(leaf)]
+    return int(token) if token.isdigit() and len(token) < 10 else None
+
+
+def robot_of_command_key(run: str, key: str) -> int | None:
+    """The robot whose :func:`robot_cmd` key ``key`` is, in run ``run``; else ``None``."""
+    return _robot_key(run, key, "/cmd")
+
+
+def robot_of_reply_key(run: str, key: str) -> int | None:
+    """The robot whose :func:`robot_obs` key ``key`` is, in run ``run``; else ``None``."""
+    return _robot_key(run, key, "/obs")
+
+
+def is_command_key(run: str, key: str) -> bool:
+    """True for the keys commands travel on: a robot's command key, or the oracle's inbox."""
+    return key == oracle_inbox(run) or robot_of_command_key(run, key) is not None
+
+
+def is_reply_key(run: str, key: str) -> bool:
+    """True for the keys replies travel on: a robot's reply key, or a host's inbox."""
+    return robot_of_reply_key(run, key) is not None or is_host_inbox(run, key)
+
+
+def run_relative(key: str) -> str:
+    """``key`` without its ``circumnav/<run>/`` prefix (for comparing runs with other ids)."""
+    parts = key.split("/", 2)
+    return parts[2] if len(parts) == 3 and parts[0] == ROOT else key

@@ -1,19 +1,20 @@
 """The rules of the world: what each action does, when it completes, what a robot then senses.
 
-:class:`WorldCore` holds the truth -- robots' real vertices, markers, the pending events -- and
-knows nothing of transports or wall clocks. A clock (:mod:`circumnav.world.clock`) decides *when*
-commands are applied and events released; this module decides *what* they mean (Sec 2, 3.2, 4.1).
+:class:`WorldCore` holds the truth -- robots' real vertices, markers, inboxes -- and knows
+nothing of transports, wall clocks or event heaps. A clock (:mod:`circumnav.world.clock`) decides
+*when* commands are applied and events completed; this module decides *what* they mean (Sec 2,
+3.2, 4.1). How robots move is the motion model's (:mod:`circumnav.world.motion`), who hears a
+message the radio's (:mod:`circumnav.world.radio`).
 
-An action is *applied* at the robot's own virtual time and creates one pending event: its
-completion, due after the path length divided by the speed (moves), at once (markers, messages,
-observing, finishing, refusals), or when a message or a timeout arrives (waits). *Releasing* an
-event produces the robot's reply. Observations are built when released, after every arrival of the
-same instant has been accounted for, so robots that meet at a vertex see each other symmetrically.
+An action is *applied* at the robot's own virtual time and becomes its pending action, due after
+the path length divided by the speed (moves), at once (markers, messages, observing, finishing,
+refusals), or when a message or a timeout arrives (waits). *Completing* it produces the robot's
+reply. Observations are built at completion, after every arrival of the same batch has been
+accounted for, so robots that meet at a vertex see each other symmetrically.
 """
 
 from __future__ import annotations
 
-import heapq
 import logging
 import math
 from collections.abc import Callable, Iterable
@@ -24,9 +25,10 @@ import numpy as np
 
 from circumnav.protocol import messages as m
 from circumnav.world.environment import BOUNDARY, Environment
-from circumnav.world.faults import FaultPlan, RadioFaults
-from circumnav.world.lookahead import releasable
-from circumnav.world.radio import Radio, RendezvousRadio
+from circumnav.world.motion.base import MotionModel, Refusal
+from circumnav.world.motion.point import PointMotion
+from circumnav.world.radio.base import Radio
+from circumnav.world.radio.rendezvous import RendezvousRadio
 from circumnav.world.robots import Pending, Phase, RobotState
 
 log = logging.getLogger(__name__)
@@ -44,11 +46,6 @@ class Counters:
     refusals: dict[str, int] = field(default_factory=dict)
 
 
-def _is_current(p: Pending | None, entry: tuple[float, int, int, int]) -> bool:
-    """An event heap entry still stands for its robot's pending action (not superseded)."""
-    return p is not None and p.token == entry[3]
-
-
 class WorldCore:
     """The oracle's model of the run: the environment plus every robot's true state."""
 
@@ -60,9 +57,9 @@ class WorldCore:
         distinguishable: bool,
         speed: float = 1.0,
         seed: int = 0,
+        motion: MotionModel | None = None,
         radio: Radio | None = None,
         on_visit: Callable[[int], None] | None = None,
-        faults: FaultPlan | None = None,
     ):
         if n_robots < 1:
             raise ValueError("a run needs at least one robot")
@@ -71,6 +68,8 @@ class WorldCore:
         self.env = env
         self.speed = speed
         self.distinguishable = distinguishable
+        self.motion: MotionModel = motion if motion is not None else PointMotion(env, speed)
+        self.radio: Radio = radio if radio is not None else RendezvousRadio()
         start = env.start_vertex
         self.robots: dict[int, RobotState] = {
             i: RobotState(id=i, vertex=start, path=[(0.0, start)]) for i in range(n_robots)
@@ -80,23 +79,12 @@ class WorldCore:
         self.n_live = n_robots
         self.n_finished = 0
         self.markers: dict[int, list[m.MarkerView]] = {}
-        self.radio: Radio = radio if radio is not None else RendezvousRadio(self.at_vertex)
         self.counters = Counters()
-        self._events: list[tuple[float, int, int, int]] = []
         self._token = 0
-        #: Faults: the radio's, and timed world events (delayed deliveries, crashes at time T),
-        #: kept apart from the robots' own events: (time, order, kind, data).
-        self.radio_faults = (
-            RadioFaults(faults, seed) if faults is not None and faults.radio_active else None
-        )
-        self._timed: list[tuple[float, int, str, Any]] = []
-        self._timed_order = 0
-        for rid, at in faults.crashes if faults is not None else ():
-            if rid in self.robots:
-                self._schedule(at, "crash", rid)
-        #: (robot, virtual time) of every crash carried out from the fault plan.
-        self.crashed_on_schedule: list[tuple[int, float]] = []
-        #: Called as ``on_fault(robot, record, vtime)`` for every fault the world injects.
+        #: Called as ``on_wake(robot, pending)`` when a pending action's due time changes (a
+        #: waiting robot got a message): the clock schedules it.
+        self.on_wake: Callable[[int, Pending], None] | None = None
+        #: Called as ``on_fault(robot, record, vtime)`` for every fault injected on purpose.
         self.on_fault: Callable[[int, dict[str, Any], float], None] | None = None
         self._on_visit = on_visit
         # Obstacle identities ("colours", Sec 3) are a seeded permutation, so a strategy cannot
@@ -156,8 +144,13 @@ class WorldCore:
 
     # ------------------------------------------------------------------ applying actions
 
-    def apply(self, robot_id: int, seq: int, action: m.Action) -> None:
-        """Apply ``action`` of ``robot_id`` at the robot's own virtual time; schedule its reply."""
+    def apply(self, robot_id: int, seq: int, action: m.Action) -> Pending:
+        """Apply ``action`` of ``robot_id`` at the robot's own virtual time.
+
+        Returns the robot's new pending action; its ``due`` is when it completes (``None``: a
+        wait that only a message can end). An illegal action is answered with a refusal, due at
+        once, and changes nothing.
+        """
         robot = self.robots[robot_id]
         t = robot.local_time
         self.counters.actions += 1
@@ -168,62 +161,42 @@ class WorldCore:
         robot.phase = Phase.BLOCKED
         try:
             self._apply(robot, pending, action, t)
-        except _Refusal as refusal:
+        except Refusal as refusal:
             self.counters.refused += 1
             self.counters.refusals[refusal.code] = self.counters.refusals.get(refusal.code, 0) + 1
             log.info("robot %d seq %d refused: %s", robot_id, seq, refusal)
             pending.result = m.Refused(refusal.code, refusal.reason)
             pending.due = t
             pending.length = 0.0
-        if pending.due is not None:
-            heapq.heappush(self._events, (pending.due, robot_id, seq, pending.token))
+        return pending
 
     def _apply(self, robot: RobotState, p: Pending, action: m.Action, t: float) -> None:
         v = robot.vertex
-        if isinstance(action, (m.Observe,)):
+        if isinstance(action, m.Observe):
             return
-        if isinstance(action, m.FollowBoundary):
-            self._depart(robot, p, self.env.next_vertex(v), self.env.edge_length(v), t)
-            return
-        if isinstance(action, m.TravelBitangent):
-            bts = self.env.bitangents_at(v)
-            if action.rank >= len(bts):
-                raise _Refusal("no_bitangent", f"rank {action.rank} of {len(bts)} at this vertex")
-            b = bts[action.rank]
-            self._depart(robot, p, b.target, b.length, t)
-            p.bitangent_target = True
+        if self.motion.handles(action):
+            self.motion.depart(robot, p, action, t)
+            self._leave(robot)
+            robot.moving = True
             return
         if isinstance(action, m.PlaceMarker):
             self._place(robot, action.kind, v)
             p.result = m.Done()
-            return
-        if isinstance(action, m.PickMarker):
+        elif isinstance(action, m.PickMarker):
             self._pick(robot, action.kind, action.owner, v)
             p.result = m.Done()
-            return
-        if isinstance(action, m.Send):
+        elif isinstance(action, m.Send):
             self._send(robot, action, t)
             p.result = m.Done()
-            return
-        if isinstance(action, m.Wait):
-            if robot.inbox:
-                return  # completes now with what is already waiting
-            p.due = None if action.timeout is None else t + action.timeout
-            return
-        if isinstance(action, m.Finish):
+        elif isinstance(action, m.Wait):
+            if not robot.inbox:  # with messages waiting it completes now, with them
+                p.due = None if action.timeout is None else t + action.timeout
+        elif isinstance(action, m.Finish):
             robot.finish_time = t
             self._leave(robot)
             p.result = m.Finished()
-            return
-        raise _Refusal("unknown_action", type(action).__name__)
-
-    def _depart(self, robot: RobotState, p: Pending, target: int, length: float, t: float) -> None:
-        p.origin = robot.vertex
-        p.vertex = target
-        p.length = length
-        p.due = t + length / self.speed
-        self._leave(robot)
-        robot.moving = True
+        else:
+            raise Refusal("unknown_action", type(action).__name__)
 
     def _leave(self, robot: RobotState) -> None:
         here = self.at_vertex.get(robot.vertex)
@@ -233,58 +206,37 @@ class WorldCore:
     def _place(self, robot: RobotState, kind: str, v: int) -> None:
         if kind == "start":
             if robot.start_marker_at is not None:
-                raise _Refusal("marker_in_use", "the starting marker is already placed")
+                raise Refusal("marker_in_use", "the starting marker is already placed")
             robot.start_marker_at = v
         self.markers.setdefault(v, []).append(m.MarkerView(kind, robot.id))  # type: ignore[arg-type]
 
     def _pick(self, robot: RobotState, kind: str, owner: int, v: int) -> None:
         if kind == "start" and owner != robot.id:
-            raise _Refusal(
-                "not_yours", f"robot {robot.id} cannot pick robot {owner}'s start marker"
-            )
+            raise Refusal("not_yours", f"robot {robot.id} cannot pick robot {owner}'s start marker")
         here = self.markers.get(v, [])
         view = m.MarkerView(kind, owner)  # type: ignore[arg-type]
         if view not in here:
-            raise _Refusal("no_marker", f"no {kind} marker of robot {owner} here")
+            raise Refusal("no_marker", f"no {kind} marker of robot {owner} here")
         here.remove(view)
         if not here:
             del self.markers[v]
         if kind == "start":
             robot.start_marker_at = None
 
+    # ------------------------------------------------------------------ messages
+
     def _send(self, robot: RobotState, action: m.Send, t: float) -> None:
         self.counters.sent += 1
-        audience = list(self.radio.audience(robot, self.robots))
+        radio = self.radio
+        audience = list(radio.audience(robot, self))
         if action.to is not None:
             wanted = set(action.to)
             hearing = [r for r in audience if r in wanted]
             self.counters.dropped += len(wanted - set(hearing) - {robot.id})
             audience = hearing
         delivered = m.Delivered(robot.id, action.data)
-        faults = self.radio_faults
         for rid in audience:
-            if faults is None:
-                self.deliver(rid, delivered, t)
-                continue
-            copies = faults.fates()
-            if not copies:
-                self.counters.dropped += 1
-                self._fault(robot.id, {"fault": "radio-loss", "sender": robot.id, "to": rid}, t)
-            for i, delay in enumerate(copies):
-                if i:
-                    self._fault(
-                        robot.id, {"fault": "radio-duplicate", "sender": robot.id, "to": rid}, t
-                    )
-                if delay > 0:
-                    self._fault(
-                        robot.id,
-                        {"fault": "radio-delay", "sender": robot.id, "to": rid, "delay": delay},
-                        t,
-                    )
-                    self._schedule(t + delay, "deliver", (rid, delivered, robot.vertex))
-                else:
-                    faults.counts.delivered += 1
-                    self.deliver(rid, delivered, t)
+            radio.transmit(self, robot, rid, delivered, t)
 
     def deliver(self, rid: int, message: m.Delivered, t: float) -> None:
         """Put ``message`` into robot ``rid``'s inbox at time ``t``; wake it if it is waiting."""
@@ -296,85 +248,22 @@ class WorldCore:
             self._token += 1
             p.token = self._token
             p.due = max(t, target.local_time)
-            heapq.heappush(self._events, (p.due, rid, p.seq, p.token))
+            if self.on_wake is not None:
+                self.on_wake(rid, p)
 
-    # ------------------------------------------------------------------ releasing events
+    def lose(self, rid: int, message: m.Delivered) -> None:
+        """A message to ``rid`` never arrived (a radio fault): count it as dropped."""
+        self.counters.dropped += 1
 
-    def next_due(self) -> float | None:
-        """Virtual time of the earliest live event, or ``None`` if nothing is scheduled."""
-        events = self._events
-        while events:
-            entry = events[0]
-            if _is_current(self.robots[entry[1]].pending, entry):
-                return entry[0]
-            heapq.heappop(events)
-        return None
+    def report_fault(self, robot: int, record: dict[str, Any], t: float) -> None:
+        """Pass a fault injected on purpose to whoever records them."""
+        if self.on_fault is not None:
+            self.on_fault(robot, record, t)
 
-    def pop_batch_by_distance(self, dist: Any, before: float | None = None) -> list[int]:
-        """Pop every event that no earlier event can influence in time (see :mod:`.lookahead`);
-        with ``before``, only events due strictly before that time (a timed world event)."""
-        robots = self.robots
-        # The whole heap is examined anyway, so it is filtered and sorted in one go (C speed)
-        # instead of popped and pushed back entry by entry; stale entries are dropped here.
-        live = [e for e in self._events if _is_current(robots[e[1]].pending, e)]
-        valid = sorted(e for e in live if before is None or e[0] < before)
-        kept = [e for e in live if before is not None and e[0] >= before]
-        chosen: list[int] = []
-        if valid:
-            times = np.array([e[0] for e in valid], dtype=np.float64)
-            verts = np.array([robots[e[1]].pending.vertex for e in valid], dtype=np.int64)  # type: ignore[union-attr]
-            ok = releasable(times, verts, dist)
-            for entry, free in zip(valid, ok.tolist(), strict=True):
-                if free:
-                    chosen.append(entry[1])
-                else:
-                    kept.append(entry)
-        heapq.heapify(kept)
-        self._events = kept
-        return chosen
+    # ------------------------------------------------------------------ completing actions
 
-    def pop_batch(
-        self, lookahead: float, until: float | None = None, before: float | None = None
-    ) -> list[int]:
-        """Pop the events that can be released together without changing the outcome.
-
-        The earliest event at time ``t0`` is always taken. Events up to ``t0 + lookahead``
-        (exclusive) are taken too, but at each vertex only those tied at the earliest time there.
-        With ``lookahead`` the shortest travel time, no robot released here can reach another
-        released event's vertex before that event happens, so their replies are independent --
-        conservative parallel discrete-event simulation. ``until`` (realtime mode) caps the time
-        (inclusive), ``before`` too (exclusive: a timed world event is due then).
-        """
-        if before is not None:
-            cap = math.nextafter(before, -math.inf)
-            until = cap if until is None else min(until, cap)
-        t0 = self.next_due()
-        if t0 is None or (until is not None and t0 > until):
-            return []
-        end = t0 + lookahead
-        chosen: list[int] = []
-        deferred: list[tuple[float, int, int, int]] = []
-        first_at: dict[int, float] = {}
-        events = self._events
-        while events:
-            due, rid, seq, token = events[0]
-            if not (due < end or due == t0) or (until is not None and due > until):
-                break
-            entry = heapq.heappop(events)
-            p = self.robots[rid].pending
-            if p is None or not _is_current(p, entry):  # (p is None also narrows the type)
-                continue
-            first = first_at.setdefault(p.vertex, due)
-            if due == first:
-                chosen.append(rid)
-            else:
-                deferred.append((due, rid, seq, token))
-        for entry in deferred:
-            heapq.heappush(events, entry)
-        return chosen
-
-    def release(self, robot_ids: Iterable[int]) -> list[m.Reply]:
-        """Complete the pending events of ``robot_ids``; return their replies in the same order."""
+    def complete(self, robot_ids: Iterable[int]) -> list[m.Reply]:
+        """Complete the pending actions of ``robot_ids``; return their replies in that order."""
         ids = list(robot_ids)
         # Arrivals first, all of them, so that robots meeting at a vertex see each other.
         for rid in ids:
@@ -383,52 +272,39 @@ class WorldCore:
             assert p is not None
             if robot.moving and p.result is None:
                 self._arrive(robot, p)
-        replies = []
-        for rid in ids:
-            robot = self.robots[rid]
-            p = robot.pending
-            assert p is not None and p.due is not None
-            result = p.result
-            if result is None:
-                if isinstance(p.action, m.Wait):
-                    inbox = robot.inbox
-                    if self.radio_faults is not None and len(inbox) > 1:
-                        shuffled = self.radio_faults.reorder(inbox)
-                        if shuffled is not inbox:
-                            self._fault(rid, {"fault": "radio-reorder", "robot": rid}, p.due)
-                            inbox = shuffled
-                    result = m.Messages(tuple(inbox), timed_out=not inbox)
-                    robot.inbox.clear()
-                else:
-                    result = self.observation(robot, traveled=p.length)
-            robot.local_time = p.due
-            robot.pending = None
-            if isinstance(result, m.Finished):
-                robot.phase = Phase.FINISHED
-                self.n_live -= 1
-                self.n_finished += 1
+        return [self._reply(self.robots[rid]) for rid in ids]
+
+    def _reply(self, robot: RobotState) -> m.Reply:
+        p = robot.pending
+        assert p is not None and p.due is not None
+        result = p.result
+        if result is None:
+            if isinstance(p.action, m.Wait):
+                inbox = self.radio.arrange(self, robot.id, robot.inbox, p.due)
+                result = m.Messages(tuple(inbox), timed_out=not inbox)
+                robot.inbox.clear()
             else:
-                robot.phase = Phase.COMPUTING
-            replies.append(m.Reply(rid, p.seq, p.due, result))
-        return replies
+                result = self.observation(robot, traveled=p.length)
+        robot.local_time = p.due
+        robot.pending = None
+        p.token = -1  # any entry left for it in a schedule is stale now
+        if isinstance(result, m.Finished):
+            robot.phase = Phase.FINISHED
+            self.n_live -= 1
+            self.n_finished += 1
+        else:
+            robot.phase = Phase.COMPUTING
+        return m.Reply(robot.id, p.seq, p.due, result)
 
     def _arrive(self, robot: RobotState, p: Pending) -> None:
-        env = self.env
         robot.moving = False
-        robot.vertex = p.vertex
-        robot.distance += p.length
-        due = p.due or 0.0
-        robot.path.append((due, p.vertex))
-        robot.moves.append((due - p.length / self.speed, due, p.length))
-        self.at_vertex.setdefault(p.vertex, set()).add(robot.id)
-        if p.bitangent_target:
-            robot.arrival_rank = env.rank_back(p.origin, p.vertex)
-            a, b = sorted((p.origin, p.vertex))
-            self.bitangents_traveled.add((a, b))
-        else:
-            robot.arrival_rank = None
-            self._walk(p.origin, p.due or 0.0)
-        self._visit(p.vertex)
+        arrival = self.motion.arrive(robot, p)
+        self.at_vertex.setdefault(arrival.vertex, set()).add(robot.id)
+        if arrival.bitangent is not None:
+            self.bitangents_traveled.add(arrival.bitangent)
+        if arrival.edge_from is not None:
+            self._walk(arrival.edge_from, p.due or 0.0)
+        self._visit(arrival.vertex)
 
     def _walk(self, origin: int, t: float) -> None:
         obstacle = self.env.obstacle_of(origin)
@@ -446,67 +322,7 @@ class WorldCore:
             if self._on_visit is not None:
                 self._on_visit(v)
 
-    # ------------------------------------------------------------------ faults
-
-    def _fault(self, robot: int, record: dict[str, Any], t: float) -> None:
-        if self.on_fault is not None:
-            self.on_fault(robot, record, t)
-
-    def _schedule(self, t: float, kind: str, data: Any) -> None:
-        self._timed_order += 1
-        heapq.heappush(self._timed, (t, self._timed_order, kind, data))
-
-    def next_timed(self) -> float | None:
-        """Virtual time of the earliest timed world event (a delayed message, a crash)."""
-        return self._timed[0][0] if self._timed else None
-
-    def run_timed(self, t: float) -> list[m.Reply]:
-        """Carry out every timed world event due at or before ``t``, in order.
-
-        A delayed message reaches its addressee only if it still stands at the rendezvous
-        vertex where the message was sent (point robots hear only there); otherwise it is lost.
-        A crash takes the robot out and answers its pending command with a refusal, so that its
-        process learns it is out of the run; those replies are returned.
-        """
-        replies: list[m.Reply] = []
-        while self._timed and self._timed[0][0] <= t:
-            due, _order, kind, data = heapq.heappop(self._timed)
-            if kind == "deliver":
-                rid, message, vertex = data
-                target = self.robots[rid]
-                if target.present and target.vertex == vertex:
-                    if self.radio_faults is not None:
-                        self.radio_faults.counts.delivered += 1
-                    self.deliver(rid, message, due)
-                else:
-                    self.counters.dropped += 1
-                    if self.radio_faults is not None:
-                        self.radio_faults.counts.late += 1
-                    self._fault(
-                        message.sender,
-                        {"fault": "radio-late", "sender": message.sender, "to": rid},
-                        due,
-                    )
-            elif kind == "crash":
-                robot = self.robots[data]
-                if not robot.live:
-                    continue
-                pending = robot.pending
-                when = max(due, robot.local_time)
-                self._fault(data, {"fault": "crash", "robot": data, "at": due}, when)
-                self.crashed_on_schedule.append((data, when))
-                self.crash(data, when)
-                robot.local_time = when
-                if pending is not None:
-                    replies.append(
-                        m.Reply(
-                            data,
-                            pending.seq,
-                            when,
-                            m.Refused("crashed", f"robot {data} crashed at {due:g}"),
-                        )
-                    )
-        return replies
+    # ------------------------------------------------------------------ leaving the run
 
     def crash(self, robot_id: int, t: float | None = None) -> None:
         """Take a robot out of the run: it no longer acts, is seen or hears (its markers stay)."""
@@ -514,6 +330,8 @@ class WorldCore:
         if not robot.live:
             return
         self._leave(robot)
+        if robot.pending is not None:
+            robot.pending.token = -1  # its scheduled completion is void
         robot.pending = None
         robot.moving = False
         robot.phase = Phase.CRASHED
@@ -530,10 +348,3 @@ class WorldCore:
     def obstacle_progress(self) -> tuple[int, int]:
         """(obstacles circumnavigated, obstacles)."""
         return len(self.circumnavigated_at), self.env.n_obstacles
-
-
-class _Refusal(Exception):
-    def __init__(self, code: str, reason: str):
-        self.code = code
-        self.reason = reason
-        super().__init__(f"{code}: {reason}")

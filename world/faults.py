@@ -1,6 +1,12 @@
 """Faults the oracle injects on purpose: a lossy, duplicating, delaying, reordering radio, and
 robots crashing at a given virtual time.
 
+The faults plug in where they act: :class:`RadioFaults` draws each transmission's fate for the
+radio decorator (:class:`~circumnav.world.radio.faulty.FaultyRadio`), :class:`CrashSchedule`
+puts the crashes on the scheduler as world events, and link faults are a transport decorator
+(:class:`~circumnav.protocol.faults.FaultyTransport`) on both sides of the wire. The rules of the
+world (:mod:`circumnav.world.core`) have no fault branches.
+
 :class:`FaultPlan` is the whole plan of a run (it also carries the parts other processes carry
 out: link faults in the agents' transports, killing an agent process). It is plain data; the
 command line and scenario files are parsed into it by :mod:`circumnav.deploy.faults`.
@@ -14,11 +20,16 @@ radio faults is as deterministic as one without.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from circumnav.protocol import messages as m
 from circumnav.protocol.faults import STREAM_RADIO, fault_rng
+
+if TYPE_CHECKING:
+    from circumnav.world.clock.scheduler import Scheduler
+    from circumnav.world.core import WorldCore
 
 DelayDistribution = Literal["exponential", "uniform", "fixed"]
 DISTRIBUTIONS: tuple[str, ...] = ("exponential", "uniform", "fixed")
@@ -155,3 +166,38 @@ class RadioFaults:
         d = asdict(self.counts)
         d["dropped"] = self.counts.dropped
         return d
+
+
+class CrashSchedule:
+    """The fault plan's crashes, as world events: at its time a robot drops out of the run.
+
+    A crash takes the robot out and answers its pending command with a refusal, so that its
+    process learns it is out of the run; the refusal is the event's reply.
+    """
+
+    def __init__(self, plan: FaultPlan, core: WorldCore, scheduler: Scheduler):
+        self._core = core
+        #: (robot, virtual time) of every crash carried out.
+        self.done: list[tuple[int, float]] = []
+        for rid, at in plan.crashes:
+            if rid in core.robots:
+                scheduler.at(at, self._crasher(rid))
+
+    def _crasher(self, rid: int) -> Callable[[float], list[m.Reply]]:
+        def crash(due: float) -> list[m.Reply]:
+            core = self._core
+            robot = core.robots[rid]
+            if not robot.live:
+                return []
+            pending = robot.pending
+            when = max(due, robot.local_time)
+            core.report_fault(rid, {"fault": "crash", "robot": rid, "at": due}, when)
+            self.done.append((rid, when))
+            core.crash(rid, when)
+            robot.local_time = when
+            if pending is None:
+                return []
+            refusal = m.Refused("crashed", f"robot {rid} crashed at {due:g}")
+            return [m.Reply(rid, pending.seq, when, refusal)]
+
+        return crash

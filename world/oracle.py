@@ -2,7 +2,7 @@
 
 :class:`Oracle` is transport-agnostic: it is handed raw payloads (``on_command``) and a ``send``
 function, so the same object serves the Zenoh service (:mod:`circumnav.world.service`) and the
-in-memory harness (:mod:`circumnav.world.sim`).
+in-memory harness (:mod:`circumnav.deploy.sim`).
 
 Reliable request/response over a lossy link (the runtime issue): every command carries
 ``(robot, seq)``. The oracle applies each seq exactly once; a duplicate of the latest command is
@@ -24,8 +24,7 @@ import msgpack
 from circumnav.protocol import codec, keys
 from circumnav.protocol import messages as m
 from circumnav.protocol.errors import DecodeError
-from circumnav.protocol.faults import Fault
-from circumnav.world.clock import Clock, VirtualClock
+from circumnav.world.clock.base import Clock
 from circumnav.world.core import WorldCore
 from circumnav.world.robots import Phase
 
@@ -75,16 +74,7 @@ class Oracle:
         self._raw: dict[int, bytes] = {}
         self.stalled = False
         self.wall_started = wall()
-        if hasattr(clock, "on_apply"):
-            clock.on_apply = self._record_applied  # type: ignore[attr-defined]
-        core.on_fault = self._record_fault
-        #: Link faults injected on replies (here) and on commands (reported by the agents), and
-        #: agent processes killed on purpose (reported by the launcher).
-        self.link_faults: dict[str, dict[str, int]] = {
-            "replies": {"drop": 0, "duplicate": 0},
-            "commands": {"drop": 0, "duplicate": 0},
-        }
-        self.killed: list[dict[str, Any]] = []
+        clock.on_apply = self._record_applied
 
     # ------------------------------------------------------------------ input
 
@@ -133,8 +123,6 @@ class Oracle:
         robot.joined = True
         self._raw[rid] = payload
         self.clock.submit(rid, cmd.seq, cmd.action)
-        if not isinstance(self.clock, VirtualClock):
-            self._record_applied(rid)
         self.pump()
 
     def bad_payload(self, key: str, payload: bytes, why: str) -> None:
@@ -144,16 +132,16 @@ class Oracle:
     def _bad(self, key: str, payload: bytes, why: str) -> None:
         self.stats.bad += 1
         log.warning("oracle: bad message on %s: %s", key, why)
-        self._rec("rx-bad", key, payload, self.clock.now())
+        self.record("rx-bad", key, payload, self.clock.now())
 
     def _duplicate(self, rid: int, seq: int, key: str, payload: bytes) -> None:
         robot = self.core.robots[rid]
-        self._rec("rx-dup", key, payload, robot.local_time)
+        self.record("rx-dup", key, payload, robot.local_time)
         if seq == robot.last_seq and robot.cached_reply is not None:
             self.stats.duplicates += 1
             self.stats.resent += 1
             self._send(rid, robot.cached_reply)
-            self._rec(
+            self.record(
                 "tx-dup", keys.robot_obs(self.run_id, rid), robot.cached_reply, robot.local_time
             )
         elif seq == robot.last_seq:
@@ -167,30 +155,27 @@ class Oracle:
         if seq == robot.last_seq:
             robot.cached_reply = payload  # a retransmission of it gets the same answer
         self._send(rid, payload)
-        self._rec("tx", keys.robot_obs(self.run_id, rid), payload, robot.local_time)
+        self.record("tx", keys.robot_obs(self.run_id, rid), payload, robot.local_time)
 
     def _record_applied(self, rid: int) -> None:
         raw = self._raw.pop(rid, None)
         if raw is not None:
             robot = self.core.robots[rid]
-            self._rec("rx", keys.robot_cmd(self.run_id, rid), raw, robot.local_time)
+            self.record("rx", keys.robot_cmd(self.run_id, rid), raw, robot.local_time)
 
     def resend_overdue(self) -> int:
         """Re-send the latest reply of every robot the barrier is waiting for.
 
-        Called when the virtual clock has made no progress for a while: a reply lost on the way
-        would otherwise hold the barrier until the robot's own retransmission back-off expires.
-        A robot that already has the reply ignores the copy.
+        Called when the clock has made no progress for a while: a reply lost on the way would
+        otherwise hold the virtual clock's barrier until the robot's own retransmission back-off
+        expires. A robot that already has the reply ignores the copy.
         """
-        clock = self.clock
-        if not isinstance(clock, VirtualClock):
-            return 0
         n = 0
-        for rid in sorted(clock.computing):
+        for rid in self.clock.awaited():
             robot = self.core.robots[rid]
             if robot.cached_reply is not None:
                 self._send(rid, robot.cached_reply)
-                self._rec(
+                self.record(
                     "tx-dup", keys.robot_obs(self.run_id, rid), robot.cached_reply, robot.local_time
                 )
                 self.stats.resent += 1
@@ -204,7 +189,7 @@ class Oracle:
             return
         log.warning("oracle: robot %d lost at virtual time %.3f", rid, self.clock.now())
         self.clock.crash(rid)
-        self._rec(
+        self.record(
             "event",
             keys.robot_alive(self.run_id, rid),
             codec_event("crashed", rid, at=robot.finish_time),
@@ -217,19 +202,14 @@ class Oracle:
     def pump(self) -> None:
         """Step the clock as far as it goes and send every reply it produces."""
         clock = self.clock
-        while True:
-            replies = clock.step()
-            if not replies:
-                break
+        robots = self.core.robots
+        while replies := clock.step():
             for reply in replies:
                 payload = codec.encode(reply)
-                robot = self.core.robots[reply.robot]
-                robot.cached_reply = payload
+                robots[reply.robot].cached_reply = payload
                 self.stats.replies += 1
-                self._rec("tx", keys.robot_obs(self.run_id, reply.robot), payload, reply.time)
+                self.record("tx", keys.robot_obs(self.run_id, reply.robot), payload, reply.time)
                 self._send(reply.robot, payload)
-            if not isinstance(clock, VirtualClock):
-                break
         if clock.stalled() and not self.stalled:
             log.warning("oracle: every live robot waits forever; the run is stalled")
             self.stalled = True
@@ -239,65 +219,8 @@ class Oracle:
                 if pending is not None:
                     self._answer_now(rid, pending.seq, m.Refused("stalled", "the run stalled"))
 
-    # ------------------------------------------------------------------ faults
-
-    def _record_fault(self, robot: int, record: dict[str, Any], vtime: float) -> None:
-        payload = msgpack.packb(record, use_bin_type=True)
-        self._rec("fault", keys.robot_faults(self.run_id, robot), payload, vtime)
-
-    def on_link_fault(self, fault: Fault) -> None:
-        """The oracle's own transport dropped or duplicated one of its replies on purpose."""
-        self.link_faults["replies"][fault.kind] += 1
-        rid = keys.robot_of_key(fault.key)
-        robot = self.core.robots.get(rid) if rid is not None else None
-        vtime = robot.local_time if robot is not None else self.clock.now()
-        self._rec("fault", fault.key, fault.to_payload(), vtime)
-
-    def on_fault_report(self, key: str, payload: bytes) -> None:
-        """Another process reports a fault it injected: a command (or envelope of commands) its
-        transport dropped or duplicated (``{"fault", "index", "payload", "key"}``), or an agent
-        process killed
-        (``{"fault": "kill", "robots": [...]}``), whose robots are then taken out at once.
-        Never raises."""
-        try:
-            report = msgpack.unpackb(payload, raw=False)
-            kind = report["fault"]
-            if kind == "kill":
-                robots = [int(r) for r in report["robots"]]
-                if any(k["process"] == int(report["process"]) for k in self.killed):
-                    return  # a repeat of a report already acted on
-                self.killed.append({"process": int(report["process"]), "robots": robots})
-                self._rec("fault", key, payload, self.clock.now())
-                for rid in robots:
-                    self.robot_lost(rid)
-                return
-            where = str(report["key"])
-            if kind not in ("drop", "duplicate"):
-                raise ValueError(f"unknown fault {kind!r}")
-            if not where.startswith(f"{keys.ROOT}/{self.run_id}/"):
-                raise ValueError(f"fault on {where!r}, outside this run")
-        except Exception as exc:
-            self._bad(key, payload, f"bad fault report: {exc}")
-            return
-        self.link_faults["commands"][kind] += 1
-        about = keys.robot_of_key(where)
-        robot = self.core.robots.get(about) if about is not None else None
-        vtime = robot.local_time if robot is not None else self.clock.now()
-        self._rec("fault", where, payload, vtime)
-
-    def fault_counts(self) -> dict[str, Any]:
-        """The ``faults`` section of ``metrics.json`` (without the plan)."""
-        core = self.core
-        out: dict[str, Any] = {
-            "link": {k: dict(v) for k, v in self.link_faults.items()},
-            "killed_processes": list(self.killed),
-            "crashed": [{"robot": r, "at": t} for r, t in core.crashed_on_schedule],
-        }
-        if core.radio_faults is not None:
-            out["radio"] = core.radio_faults.as_dict()
-        return out
-
-    def _rec(self, kind: str, key: str, payload: bytes, vtime: float) -> None:
+    def record(self, kind: str, key: str, payload: bytes, vtime: float) -> None:
+        """Write one record of ``kind`` into the run's recording (if it has one)."""
         if self._recorder is not None:
             self._recorder.record(kind, key, payload, vtime, self._wall())
 
@@ -335,8 +258,6 @@ def codec_event(what: str, robot: int, at: float | None = None) -> bytes:
     ``at`` is the exact virtual time the event took effect (the record's own time is the
     robot's, in whole nanoseconds); a realtime replay needs it.
     """
-    import msgpack
-
     data: dict[str, Any] = {"event": what, "robot": robot}
     if at is not None:
         data["at"] = at

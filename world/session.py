@@ -1,8 +1,10 @@
-"""One run of the world oracle, assembled: map -> environment -> core -> clock -> oracle.
+"""One run of the world oracle, assembled: map -> environment -> motion, radio, scheduler ->
+core -> clock -> oracle, with the faults plugged in where they act.
 
 :class:`RunSettings` is the oracle's share of a scenario. :class:`WorldSession` wires the parts
 together and computes the metrics at the end; the Zenoh service and the in-memory harness both
-use it, so the two paths cannot drift apart.
+use it, so the two paths cannot drift apart. It is also the one place that picks the motion
+model and the radio of a run.
 """
 
 from __future__ import annotations
@@ -14,12 +16,18 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from circumnav.world.clock import Clock, RealtimeClock, VirtualClock
+from circumnav.world.clock import make_clock
+from circumnav.world.clock.scheduler import Scheduler
 from circumnav.world.core import WorldCore
 from circumnav.world.environment import Environment
-from circumnav.world.faults import FaultPlan
+from circumnav.world.fault_log import FaultLog
+from circumnav.world.faults import CrashSchedule, FaultPlan, RadioFaults
 from circumnav.world.metrics import compute_metrics
+from circumnav.world.motion.point import PointMotion
 from circumnav.world.oracle import Oracle, RecordSink
+from circumnav.world.radio.base import Radio
+from circumnav.world.radio.faulty import FaultyRadio
+from circumnav.world.radio.rendezvous import RendezvousRadio
 
 log = logging.getLogger(__name__)
 
@@ -88,25 +96,44 @@ class WorldSession:
         if coverage_worker is None:
             coverage_worker = self.env.n_vertices >= COVERAGE_WORKER_VERTICES
         self.coverage = _coverage_tracker(self.env, settings.sensor_range, coverage_worker)
+        self.scheduler = Scheduler()
+        motion = PointMotion(self.env, settings.speed)
+        radio: Radio = RendezvousRadio()
+        radio_faults = None
+        if faults is not None and faults.radio_active:
+            radio_faults = RadioFaults(faults, settings.seed)
+            radio = FaultyRadio(radio, radio_faults, self.scheduler)
         self.core = WorldCore(
             self.env,
             settings.robots,
             distinguishable=settings.distinguishable,
             speed=settings.speed,
             seed=settings.seed,
+            motion=motion,
+            radio=radio,
             on_visit=self.coverage.visit if self.coverage is not None else None,
-            faults=faults,
         )
-        clock: Clock
-        if settings.clock == "virtual":
-            clock = VirtualClock(self.core)
-        elif settings.clock == "realtime":
-            clock = RealtimeClock(self.core, scale=settings.realtime_scale)
-        else:
-            raise ValueError(f"unknown clock {settings.clock!r}")
-        self.clock = clock
+        crashes = CrashSchedule(faults, self.core, self.scheduler) if faults is not None else None
+        self.clock = make_clock(
+            settings.clock,
+            self.core,
+            self.scheduler,
+            lambda: radio.influence_bound(motion.influence_bound()),
+            scale=settings.realtime_scale,
+        )
         run_id = settings.run_id or default_run_id(settings, getattr(map_, "name", "") or "")
-        self.oracle = Oracle(self.core, clock, run_id=run_id, send=send, recorder=recorder)
+        self.oracle = Oracle(self.core, self.clock, run_id=run_id, send=send, recorder=recorder)
+        self.fault_log: FaultLog | None = None
+        if faults is not None:
+            self.fault_log = FaultLog(
+                faults,
+                self.core,
+                run_id=run_id,
+                now=self.clock.now,
+                radio=radio_faults,
+                crashes=crashes,
+            )
+            self.fault_log.record = self.oracle.record
         self.started = time.perf_counter()
         self._bounds: dict[str, float] | None = None
 
@@ -151,10 +178,9 @@ class WorldSession:
                 "replies": stats.replies,
             },
         }
-        if isinstance(self.clock, VirtualClock):
-            more["batches"] = self.clock.batches
-        if self.faults is not None:
-            more["faults"] = {"plan": self.faults.as_dict(), **self.oracle.fault_counts()}
+        more.update(self.clock.metrics())
+        if self.fault_log is not None:
+            more["faults"] = self.fault_log.as_dict()
         if extra:
             more.update(extra)
         return compute_metrics(

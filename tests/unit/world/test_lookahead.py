@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from circumnav.world.lookahead import PREFILTER, releasable
+from circumnav.world.clock.lookahead import PREFILTER, releasable
 
 
 def pairwise(times: np.ndarray, vertices: np.ndarray, dist: np.ndarray) -> np.ndarray:

@@ -61,7 +61,7 @@ def test_radio_loss_drops_and_counts() -> None:
     d.cmd(1, m.Wait(5.0))
     d.cmd(0, m.Wait(10.0))
     assert d.last(1).result == m.Messages((), timed_out=True)
-    radio = d.session.core.radio_faults.counts  # type: ignore[union-attr]
+    radio = d.session.fault_log.radio.counts  # type: ignore[union-attr]
     assert (radio.transmissions, radio.lost, radio.delivered) == (1, 1, 0)
     assert d.session.core.counters.dropped == 1
     assert d.faults == [{"fault": "radio-loss", "sender": 0, "to": 1}]
@@ -97,7 +97,7 @@ def test_delayed_message_is_lost_if_the_addressee_left() -> None:
     d.cmd(0, m.Wait(1.0))
     d.cmd(1, m.Wait(10.0))
     d.cmd(0, m.Wait(5.0))
-    counts = d.session.core.radio_faults.counts  # type: ignore[union-attr]
+    counts = d.session.fault_log.radio.counts  # type: ignore[union-attr]
     assert counts.late == 1 and counts.delivered == 0
     assert any(f["fault"] == "radio-late" for f in d.faults)
 
@@ -112,7 +112,7 @@ def test_reorder_shuffles_waiting_messages() -> None:
     d.cmd(0, m.Wait(1.0))
     got = [x.data for x in d.last(1).result.messages]  # type: ignore[union-attr]
     assert sorted(got) == [bytes([i]) for i in range(6)] and got != sorted(got)
-    assert d.session.core.radio_faults.counts.reordered == 1  # type: ignore[union-attr]
+    assert d.session.fault_log.radio.counts.reordered == 1  # type: ignore[union-attr]
 
 
 def test_crash_at_virtual_time_refuses_the_pending_command() -> None:

@@ -1,4 +1,4 @@
-"""How far ahead the virtual clock may release events without changing the outcome.
+"""How far ahead a clock may release events without changing the outcome.
 
 A robot whose event happens at time ``t_x`` at vertex ``v_x`` can influence vertex ``v`` (place
 a marker there, speak there, stand there) no earlier than ``t_x + d(v_x, v)``, where ``d`` is the
@@ -8,9 +8,18 @@ ones when every other pending event ``(t_x, v_x)`` with ``t_x < t`` has ``t_x + 
 This is conservative parallel discrete-event simulation with a lookahead per pair of vertices;
 the uniform lookahead (the shortest edge) is its special case and the fallback for maps too big
 for a distance matrix.
+
+The bound is not assumed here: the motion model declares how soon moving can carry influence from
+one place to another (:meth:`~circumnav.world.motion.base.MotionModel.influence_bound`), and the
+radio may shorten it (:meth:`~circumnav.world.radio.base.Radio.influence_bound`: a radio that
+reaches across the map makes it zero). An :class:`InfluenceBound` answers the one question the
+scheduler asks: which of the pending events may be released now.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -83,3 +92,76 @@ def releasable(
         late = ((tb[:, None] < tc[None, :]) & (reach <= tc[None, :])).any(axis=0)
         blocked[cand[late]] = True
     return np.asarray(~blocked, dtype=np.bool_)
+
+
+class InfluenceBound(Protocol):
+    """How soon an event at (time, place) can influence an event elsewhere."""
+
+    def horizon(self, t0: float) -> float:
+        """Events at or after this time are never releasable together with one at ``t0``
+        (``inf``: look at every pending event)."""
+        ...
+
+    def releasable(
+        self, times: NDArray[np.float64], places: NDArray[np.int64]
+    ) -> NDArray[np.bool_]:
+        """Which of the pending events (sorted by time) may be released now; the earliest one
+        always may."""
+        ...
+
+
+@dataclass(frozen=True)
+class PairwiseBound:
+    """Influence travels from place ``u`` to place ``v`` in no less than ``dist[u, v]``."""
+
+    dist: NDArray[np.float32]
+
+    def horizon(self, t0: float) -> float:
+        return float("inf")
+
+    def releasable(
+        self, times: NDArray[np.float64], places: NDArray[np.int64]
+    ) -> NDArray[np.bool_]:
+        return releasable(times, places, self.dist)
+
+
+@dataclass(frozen=True)
+class UniformBound:
+    """Influence needs ``lookahead`` to reach another place, and none to reach the same one.
+
+    ``UniformBound(0.0)`` releases only the events tied at the earliest time: always safe, and
+    what a radio that reaches anywhere at once leaves of any other bound.
+    """
+
+    lookahead: float
+
+    def horizon(self, t0: float) -> float:
+        return t0 + self.lookahead
+
+    def releasable(
+        self, times: NDArray[np.float64], places: NDArray[np.int64]
+    ) -> NDArray[np.bool_]:
+        # Only events inside the window are handed here (see horizon), so the one rule left is
+        # the zero distance of a place to itself: at each place only the earliest events go.
+        t = times.tolist()
+        first: dict[int, float] = {}
+        out = np.zeros(len(t), dtype=np.bool_)
+        t0 = t[0] if t else 0.0
+        end = t0 + self.lookahead
+        for i, (ti, p) in enumerate(zip(t, places.tolist(), strict=True)):
+            at = first.setdefault(p, ti)
+            out[i] = ti == at and (ti < end or ti == t0)
+        return out
+
+
+#: Only events tied at the earliest time go together.
+TIES_ONLY = UniformBound(0.0)
+
+
+def point_bound(env: Environment, speed: float) -> PairwiseBound | UniformBound:
+    """The bound of robots that move only along boundary edges and bitangents at ``speed``: the
+    shortest travel times between vertices, or the shortest edge on maps too big for a matrix."""
+    dist = travel_times(env, speed)
+    if dist is not None:
+        return PairwiseBound(dist)
+    return UniformBound(max(0.0, env.min_edge_length() / speed))
