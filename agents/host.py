@@ -159,27 +159,10 @@ async def host_robots(
         )
         robots = [Robot(rid, links[rid]) for rid in ids]
         freeze_long_lived()
-        team = asyncio.ensure_future(asyncio.gather(*(run_robot(r, fn, config) for r in robots)))
-        gone = asyncio.create_task(oracle_gone.wait())
         try:
-            either: set[asyncio.Future[Any]] = {team, gone}
-            await asyncio.wait(either, return_when=asyncio.FIRST_COMPLETED)
-            if team.done():
-                results = team.result()
-            else:
-                log.warning("agents: the oracle is gone; stopping robots %s", list(ids))
-                team.cancel()
-                with contextlib.suppress(asyncio.CancelledError):
-                    await team
-                results = [r.finished for r in robots]
-        except asyncio.CancelledError:  # Ctrl-C: stop the robots quietly, then say so
-            team.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await team
-            raise
+            results = await _run_team(robots, fn, config, oracle_gone)
         finally:
             resender.cancel()
-            gone.cancel()
         return HostResult(
             robots=len(ids),
             failures=sum(1 for ok in results if not ok),
@@ -195,6 +178,32 @@ async def host_robots(
             t.undeclare()
         if own:
             await transport.close()
+
+
+async def _run_team(
+    robots: list[Robot], fn: Any, config: StrategyConfig, oracle_gone: asyncio.Event
+) -> list[bool]:
+    """Run every robot's strategy to the end, or until the oracle is gone; whether each ended
+    well (a robot stopped because the oracle went away counts as well if it had finished)."""
+    team = asyncio.ensure_future(asyncio.gather(*(run_robot(r, fn, config) for r in robots)))
+    gone = asyncio.create_task(oracle_gone.wait())
+    try:
+        either: set[asyncio.Future[Any]] = {team, gone}
+        await asyncio.wait(either, return_when=asyncio.FIRST_COMPLETED)
+        if team.done():
+            return list(team.result())
+        log.warning("agents: the oracle is gone; stopping robots %s", [r.id for r in robots])
+        team.cancel()
+        with contextlib.suppress(asyncio.CancelledError):
+            await team
+        return [r.finished for r in robots]
+    except asyncio.CancelledError:  # Ctrl-C: stop the robots quietly, then say so
+        team.cancel()
+        with contextlib.suppress(asyncio.CancelledError):
+            await team
+        raise
+    finally:
+        gone.cancel()
 
 
 def _on_envelope(payload: bytes, links: dict[int, ReliableLink], run: str) -> None:

@@ -1,9 +1,10 @@
 """``circumnav run``: start the oracle and the agent processes, show progress, summarise.
 
 The oracle and every agent process are separate OS processes talking over Zenoh on loopback (peer
-mode, the oracle listening, the agents connecting, multicast scouting off). This module only
-starts them, watches the oracle's status key for the progress bar and collects the results; the
-run itself is exactly what ``circumnav oracle`` and ``circumnav agents`` do across hosts.
+mode, the oracle listening, the agents connecting, multicast scouting off). This module resolves
+the run once into ``RUN/run.yaml`` (:mod:`.run_config`), starts ``circumnav oracle --config`` and
+``circumnav agents --config --process K`` on it, watches the oracle's status key for the progress
+bar and collects the results; the run itself is exactly what those commands do across hosts.
 """
 
 from __future__ import annotations
@@ -11,7 +12,6 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import json
-import math
 import os
 import signal
 import socket
@@ -23,9 +23,9 @@ from pathlib import Path
 from typing import Any
 
 import msgpack
-import yaml
 
 from circumnav.deploy.faults import parse_fault_plan
+from circumnav.deploy.run_config import RunConfig, resolve_run
 from circumnav.deploy.scenario import Scenario
 from circumnav.protocol import codec, keys
 from circumnav.protocol import messages as m
@@ -40,55 +40,8 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
-#: Robots per agent process when the scenario does not say.
-ROBOTS_PER_PROCESS = 50
 #: Wall seconds an interrupted oracle gets to write its metrics and close its recording.
 STOP_GRACE = 30.0
-
-
-def auto_robots_per_process(robots: int, cores: int | None = None) -> int:
-    """The default split: 50 robots per agent process, but no more processes than cores + 1.
-
-    Every agent process costs a Python start-up (1-2 s of CPU) and its share of the machine;
-    one more process than cores keeps the cores busy while one waits on the network. Measured
-    on 2 cores (``bench/bench_runtime.py``): 576 robots run fastest in 3 processes of 192.
-    """
-    cores = cores if cores is not None else (os.cpu_count() or 1)
-    processes = max(1, min(math.ceil(robots / ROBOTS_PER_PROCESS), cores + 1))
-    return math.ceil(robots / processes)
-
-
-def agent_ranges(robots: int, per_process: int | None) -> list[tuple[int, int]]:
-    """The robot ids of each agent process (``per_process=None``: the default split)."""
-    return id_ranges(robots, per_process or auto_robots_per_process(robots))
-
-
-def id_ranges(n: int, per_process: int) -> list[tuple[int, int]]:
-    """Split robot ids ``0..n-1`` into inclusive ranges of at most ``per_process`` ids."""
-    return [(a, min(n, a + per_process) - 1) for a in range(0, n, per_process)]
-
-
-def parse_ids(text: str) -> list[int]:
-    """Parse ``"0-9,12,20-21"`` into a sorted list of robot ids."""
-    ids: set[int] = set()
-    for part in text.split(","):
-        part = part.strip()
-        if not part:
-            continue
-        try:
-            if "-" in part:
-                a, b = part.split("-", 1)
-                lo, hi = int(a), int(b)
-                if lo > hi:
-                    raise ValueError
-                ids.update(range(lo, hi + 1))
-            else:
-                ids.add(int(part))
-        except ValueError:
-            raise UserError(f"--ids: {part!r} is not an id or a range like 0-9") from None
-    if not ids or min(ids) < 0:
-        raise UserError("--ids: give at least one non-negative robot id, e.g. 0-9")
-    return sorted(ids)
 
 
 async def _wait_port(port: int, proc: asyncio.subprocess.Process, timeout: float) -> None:
@@ -141,22 +94,6 @@ async def _kill_later(
         transport.put(key, payload)
 
 
-def check_faults(scenario: Scenario) -> Any:
-    """The scenario's fault plan, checked against the run (``None`` without faults).
-
-    Called before anything is written, so a bad plan costs the user no half-made run folder.
-    """
-    plan = parse_fault_plan(scenario.faults) if scenario.faults is not None else None
-    processes = len(agent_ranges(scenario.robots, scenario.robots_per_process))
-    for k, _after in plan.kill if plan is not None else ():
-        if k >= processes:
-            raise UserError(
-                f"kill_process: there is no agent process {k} (this run has {processes}, "
-                f"numbered from 0)"
-            )
-    return plan
-
-
 @dataclass
 class Launch:
     """What a launched run produced."""
@@ -196,148 +133,178 @@ async def launch(
     timeout: float | None = None,
     picture: bool = True,
 ) -> Launch:
-    """Start the oracle and the agent processes (:func:`agent_ranges`); await the end.
-
-    ``picture=False``: no final.png (sweeps: drawing hundreds of them costs minutes)."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    logs = out_dir / "logs"
-    logs.mkdir(exist_ok=True)
+    """Resolve ``scenario`` on ``map_path`` into ``out_dir/run.yaml`` and run it
+    (:func:`launch_config`); on a fresh loopback port, with a fresh run id."""
     port = free_port()
-    endpoint = f"tcp/127.0.0.1:{port}"
-    run_id = f"run{port}{os.getpid() % 1000}"
-    plan = check_faults(scenario)
-    ranges = agent_ranges(scenario.robots, scenario.robots_per_process)
-    resolved = out_dir / "scenario.yaml"
-    spec = scenario.as_dict()
-    spec["map"] = str(map_path.resolve())
-    resolved.write_text(yaml.safe_dump(spec, sort_keys=True))
-    penv = dict(os.environ if env is None else env)
-    penv.setdefault("PYTHONUNBUFFERED", "1")
-
-    oracle_log = open(logs / "oracle.log", "wb")  # noqa: SIM115 -- closed below
-    oracle = await asyncio.create_subprocess_exec(
-        *_cli(),
-        "oracle",
-        str(resolved),
-        "--listen",
-        endpoint,
-        "--run-id",
-        run_id,
-        "--out",
-        str(out_dir),
-        *(() if picture else ("--no-picture",)),
-        stdout=oracle_log,
-        stderr=asyncio.subprocess.STDOUT,
-        env=penv,
+    config = resolve_run(
+        scenario,
+        map_path,
+        run_id=f"run{port}{os.getpid() % 1000}",
+        endpoint=f"tcp/127.0.0.1:{port}",
+        out=out_dir,
     )
-    agents: list[asyncio.subprocess.Process] = []
-    agent_logs = []
-    status_sub = None
-    transport = None
-    killers: list[asyncio.Task[None]] = []
-    try:
-        await _wait_port(port, oracle, 30.0)
-        if oracle.returncode is not None:
-            raise UserError(
-                f"the oracle exited at start (status {oracle.returncode}); "
-                f"see {logs / 'oracle.log'}"
-            )
-        for k, (a, b) in enumerate(ranges):
-            f = open(logs / f"agents-{k}.log", "wb")  # noqa: SIM115 -- closed below
-            agent_logs.append(f)
-            args = [
-                *_cli(),
-                "agents",
-                "--ids",
-                f"{a}-{b}",
-                "--connect",
-                endpoint,
-                "--run-id",
-                run_id,
-                "--strategy",
-                scenario.strategy,
-                "--backtrack",
-                str(scenario.backtrack),
-            ]
-            if scenario.wait_timeout is not None:
-                args += ["--wait-timeout", str(scenario.wait_timeout)]
-            if plan is not None and plan.link_active:
-                args += [
-                    "--link-loss",
-                    repr(plan.link_loss),
-                    "--link-duplicate",
-                    repr(plan.link_duplicate),
-                    "--fault-seed",
-                    str(plan.seed_for(scenario.seed)),
-                    "--retransmit",
-                    repr(plan.retransmit if plan.retransmit is not None else 0.25),
-                ]
-            agents.append(
-                await asyncio.create_subprocess_exec(
-                    *args, stdout=f, stderr=asyncio.subprocess.STDOUT, env=penv
-                )
-            )
-        if on_status is not None or (plan is not None and plan.kill):
-            transport = open_transport(
-                TransportConfig(connect=(endpoint,)), asyncio.get_running_loop()
-            )
-        if plan is not None and transport is not None:
-            for k, after in plan.kill:
-                killers.append(
-                    asyncio.create_task(
-                        _kill_later(agents[k], k, ranges[k], after, transport, run_id)
-                    )
-                )
-        if on_status is not None and transport is not None:
+    return await launch_config(
+        config, out_dir, on_status=on_status, env=env, timeout=timeout, picture=picture
+    )
 
-            def on_status_payload(_key: str, payload: bytes) -> None:
-                try:
-                    on_status(codec.decode(payload, m.Status))
-                except Exception:
-                    pass  # a progress bar must never break a run
 
-            status_sub = transport.subscribe(keys.oracle_status(run_id), on_status_payload)
-        try:
-            await asyncio.wait_for(oracle.wait(), timeout)
-        except TimeoutError:
-            oracle.kill()
-            await oracle.wait()
-            raise UserError(f"the run did not finish within {timeout:.0f} s; see {logs}") from None
-        except asyncio.CancelledError:
-            # Ctrl-C: let the oracle write what was measured so far and close the recording
-            # (SIGTERM is its "stop now"; a Ctrl-C on the terminal reached it already), then
-            # let the agents notice it is gone. A second Ctrl-C kills everything at once.
-            await _stop_gracefully(oracle, agents)
-            raise Interrupted(
-                f"what was measured so far is in {out_dir / 'metrics.json'}"
-                if (out_dir / "metrics.json").exists()
-                else f"the oracle wrote no metrics; see {logs}"
-            ) from None
-        # Agents end by themselves once their robots have finished; give stragglers a moment.
-        rcs = []
-        for p in agents:
-            try:
-                rcs.append(await asyncio.wait_for(p.wait(), 15.0))
-            except TimeoutError:
-                p.kill()
-                rcs.append(await p.wait())
-    finally:
-        for task in killers:
-            task.cancel()
-        if status_sub is not None:
-            status_sub.undeclare()
-        if transport is not None:
-            await transport.close()
-        for p in [oracle, *agents]:
+class _Processes:
+    """The oracle and agent processes of one run, with their log files."""
+
+    def __init__(self, logs: Path, env: dict[str, str]):
+        self.logs = logs
+        self.env = env
+        self.oracle: asyncio.subprocess.Process | None = None
+        self.agents: list[asyncio.subprocess.Process] = []
+        self._files: list[Any] = []
+
+    async def start(self, name: str, *args: str) -> asyncio.subprocess.Process:
+        """Start ``circumnav ARGS``, its output going to ``logs/NAME.log``."""
+        f = open(self.logs / f"{name}.log", "wb")  # noqa: SIM115 -- closed by close()
+        self._files.append(f)
+        return await asyncio.create_subprocess_exec(
+            *_cli(), *args, stdout=f, stderr=asyncio.subprocess.STDOUT, env=self.env
+        )
+
+    async def close(self) -> None:
+        """Kill whatever still runs; close the logs."""
+        for p in [*([self.oracle] if self.oracle else []), *self.agents]:
             if p.returncode is None:
                 p.kill()
                 with contextlib.suppress(Exception):
                     await p.wait()
-        oracle_log.close()
-        for f in agent_logs:
+        for f in self._files:
             f.close()
-    if oracle.returncode != 0 or not (out_dir / "metrics.json").exists():
-        tail = (logs / "oracle.log").read_text(errors="replace").strip().splitlines()[-1:] or ["?"]
-        raise UserError(f"the oracle failed (status {oracle.returncode}): {tail[0]}")
+
+    def oracle_tail(self) -> str:
+        """The last line the oracle logged."""
+        text = (self.logs / "oracle.log").read_text(errors="replace").strip().splitlines()
+        return text[-1] if text else "?"
+
+
+async def launch_config(
+    config: RunConfig,
+    out_dir: Path,
+    *,
+    on_status: Callable[[m.Status], None] | None = None,
+    env: dict[str, str] | None = None,
+    timeout: float | None = None,
+    picture: bool = True,
+) -> Launch:
+    """Write ``out_dir/run.yaml``, start the oracle and one agent process per range of
+    ``config.agents.processes`` on it; await the end. ``picture=False``: no final.png (sweeps:
+    drawing hundreds of them costs minutes)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    logs = out_dir / "logs"
+    logs.mkdir(exist_ok=True)
+    path = str(config.write(out_dir))
+    penv = dict(os.environ if env is None else env)
+    penv.setdefault("PYTHONUNBUFFERED", "1")
+    procs = _Processes(logs, penv)
+    plan = parse_fault_plan(config.faults) if config.faults is not None else None
+    watchers: list[Any] = []
+    try:
+        picture_flag = () if picture else ("--no-picture",)
+        procs.oracle = await procs.start("oracle", "oracle", "--config", path, *picture_flag)
+        port = int(config.transport.endpoint.rsplit(":", 1)[1])
+        await _wait_port(port, procs.oracle, 30.0)
+        if procs.oracle.returncode is not None:
+            raise UserError(
+                f"the oracle exited at start (status {procs.oracle.returncode}); "
+                f"see {logs / 'oracle.log'}"
+            )
+        for k in range(len(config.agents.processes)):
+            procs.agents.append(
+                await procs.start(f"agents-{k}", "agents", "--config", path, "--process", str(k))
+            )
+        watchers = await _watch(config, procs, plan, on_status)
+        rcs = await _await_end(procs, out_dir, timeout)
+    finally:
+        for w in watchers:
+            await w.close()
+        await procs.close()
+    oracle_rc = procs.oracle.returncode if procs.oracle is not None else None
+    if oracle_rc != 0 or not (out_dir / "metrics.json").exists():
+        raise UserError(f"the oracle failed (status {oracle_rc}): {procs.oracle_tail()}")
     metrics = json.loads((out_dir / "metrics.json").read_text())
-    return Launch(metrics, out_dir, oracle.returncode or 0, rcs)
+    return Launch(metrics, out_dir, oracle_rc or 0, rcs)
+
+
+async def _await_end(procs: _Processes, out_dir: Path, timeout: float | None) -> list[int]:
+    """Wait for the oracle to end (Ctrl-C: stop it gracefully), then for the agents."""
+    oracle = procs.oracle
+    assert oracle is not None
+    try:
+        await asyncio.wait_for(oracle.wait(), timeout)
+    except TimeoutError:
+        oracle.kill()
+        await oracle.wait()
+        raise UserError(
+            f"the run did not finish within {timeout:.0f} s; see {procs.logs}"
+        ) from None
+    except asyncio.CancelledError:
+        # Ctrl-C: let the oracle write what was measured so far and close the recording
+        # (SIGTERM is its "stop now"; a Ctrl-C on the terminal reached it already), then
+        # let the agents notice it is gone. A second Ctrl-C kills everything at once.
+        await _stop_gracefully(oracle, procs.agents)
+        raise Interrupted(
+            f"what was measured so far is in {out_dir / 'metrics.json'}"
+            if (out_dir / "metrics.json").exists()
+            else f"the oracle wrote no metrics; see {procs.logs}"
+        ) from None
+    # Agents end by themselves once their robots have finished; give stragglers a moment.
+    rcs = []
+    for p in procs.agents:
+        try:
+            rcs.append(await asyncio.wait_for(p.wait(), 15.0))
+        except TimeoutError:
+            p.kill()
+            rcs.append(await p.wait())
+    return rcs
+
+
+class _Watcher:
+    """The launcher's own Zenoh session: the status key for the progress bar, and the kills
+    of the fault plan."""
+
+    def __init__(self, transport: Any):
+        self.transport = transport
+        self.tasks: list[asyncio.Task[None]] = []
+        self.subs: list[Any] = []
+
+    async def close(self) -> None:
+        for task in self.tasks:
+            task.cancel()
+        for s in self.subs:
+            s.undeclare()
+        await self.transport.close()
+
+
+async def _watch(
+    config: RunConfig,
+    procs: _Processes,
+    plan: Any,
+    on_status: Callable[[m.Status], None] | None,
+) -> list[_Watcher]:
+    kills = plan.kill if plan is not None else ()
+    if on_status is None and not kills:
+        return []
+    endpoint = config.transport.endpoint
+    w = _Watcher(open_transport(TransportConfig(connect=(endpoint,)), asyncio.get_running_loop()))
+    for k, after in kills:
+        ids = config.agents.processes[k]
+        w.tasks.append(
+            asyncio.create_task(
+                _kill_later(procs.agents[k], k, ids, after, w.transport, config.run_id)
+            )
+        )
+    if on_status is not None:
+
+        def on_status_payload(_key: str, payload: bytes) -> None:
+            try:
+                on_status(codec.decode(payload, m.Status))
+            except Exception:
+                pass  # a progress bar must never break a run
+
+        w.subs.append(w.transport.subscribe(keys.oracle_status(config.run_id), on_status_payload))
+    return [w]

@@ -227,126 +227,123 @@ def plot_all(rows: Iterable[Mapping[str, Any]], out: Path) -> list[Figure]:
     maps = sorted({str(r["map"]) for r in rows}, key=lambda m: (m.split(":")[0], m))
     kind = {str(r["map"]): str(r.get("map_kind")) for r in rows}
     figs: list[Figure] = []
-
-    def add(ok: bool, path: Path, paper: str, title: str, shows: str) -> None:
-        if ok:
-            figs.append(Figure(path, paper, title, shows))
-
     for mp in maps:
-        k, slug = kind[mp], _slug(mp)
-        for metric, tag, fid, what, shows in (
-            (
-                "cumulative_distance",
-                "distance",
-                _DIST_FIG.get(k, "9-like"),
-                "cumulative distance",
-                "cumulative distance of all robots at the end of the run",
-            ),
-            (
-                "execution_time",
-                "time",
-                _TIME_FIG.get(k, "12-like"),
-                "execution time",
-                "time until the last robot finished (virtual seconds)",
-            ),
-        ):
-            title = f"Fig {fid}: {what}, distinguishable, {mp}"
-            p = out / f"fig{fid}_{tag}_distinguishable_{slug}.png"
-            ok = bars_by_robots(
-                rows,
-                map_label=mp,
-                strategy="distinguishable",
-                metric=metric,
-                title=title,
-                path=p,
-            )
-            add(
-                ok,
-                p,
-                f"Fig {fid}",
-                title,
-                f"{shows}, grouped by robot count, one bar per backtracking height h",
-            )
-
-        def ind(r: Mapping[str, Any], mp: str = mp) -> bool:
-            return r.get("map") == mp and r.get("strategy") == "indistinguishable"
-
-        sub = _INDIST_FIG.get(k, "")
-        title = f"Fig 14{sub}: distance, indistinguishable, {mp}"
-        p = out / f"fig14{sub}_distance_indistinguishable_{slug}.png"
-        ok = lines_by_robots(
-            [
-                (
-                    "every obstacle circumnavigated (first visit)",
-                    _by_robots(rows, "distance_all_obstacles_circumnavigated", ind),
-                ),
-                ("every bitangent traveled (end)", _by_robots(rows, "cumulative_distance", ind)),
-            ],
-            ylabel="cumulative distance (all robots)",
-            title=title,
-            path=p,
-        )
-        add(
-            ok,
-            p,
-            f"Fig 14{sub}",
-            title,
-            "cumulative distance when every obstacle had been "
-            "circumnavigated against the distance when every bitangent had been traveled",
-        )
-        title = f"Fig 15{sub}: execution time, indistinguishable, {mp}"
-        p = out / f"fig15{sub}_time_indistinguishable_{slug}.png"
-        ok = lines_by_robots(
-            [
-                ("every bitangent traveled (end)", _by_robots(rows, "execution_time", ind)),
-                (
-                    "every obstacle circumnavigated",
-                    _by_robots(rows, "time_all_obstacles_circumnavigated", ind),
-                ),
-            ],
-            ylabel="time (virtual s)",
-            title=title,
-            path=p,
-        )
-        add(
-            ok,
-            p,
-            f"Fig 15{sub}",
-            title,
-            "execution time with indistinguishable obstacles, and "
-            "the time at which every obstacle had been circumnavigated",
-        )
-        hs = sorted(
-            {r["backtrack"] for r in rows if r["map"] == mp and r["strategy"] == "distinguishable"}
-        )
-        series = [
-            (
-                f"distinguishable, h = {h}",
-                _by_robots(
-                    rows,
-                    "execution_time",
-                    _distinguishable_at(mp, h),
-                ),
-            )
-            for h in hs
-        ]
-        series.append(("indistinguishable", _by_robots(rows, "execution_time", ind)))
-        fid = {"grid": "16", "few": "17"}.get(k, "16-like")
-        title = f"Fig {fid}: distinguishable vs indistinguishable, {mp}"
-        p = out / f"fig{fid}_compare_{slug}.png"
-        both = len([s for s in series if s[1]]) >= 2 and bool(series[-1][1])
-        ok = both and lines_by_robots(
-            series, ylabel="execution time (virtual s)", title=title, path=p
-        )
-        add(
-            ok,
-            p,
-            f"Fig {fid}",
-            title,
-            "execution time with distinguishable obstacles (one line "
-            "per h) against indistinguishable obstacles",
-        )
+        for draw in (_distinguishable_figs, _indistinguishable_figs, _comparison_fig):
+            figs.extend(draw(rows, mp, kind[mp], out))
     return sorted(figs, key=lambda f: (_fig_number(f.paper), f.paper, str(f.path)))
+
+
+def _distinguishable_figs(
+    rows: Sequence[Mapping[str, Any]], mp: str, k: str, out: Path
+) -> list[Figure]:
+    """Figs 9-12: distance and time by robot count, one bar per h."""
+    slug = _slug(mp)
+    figs = []
+    for metric, tag, fid, what, shows in (
+        (
+            "cumulative_distance",
+            "distance",
+            _DIST_FIG.get(k, "9-like"),
+            "cumulative distance",
+            "cumulative distance of all robots at the end of the run",
+        ),
+        (
+            "execution_time",
+            "time",
+            _TIME_FIG.get(k, "12-like"),
+            "execution time",
+            "time until the last robot finished (virtual seconds)",
+        ),
+    ):
+        title = f"Fig {fid}: {what}, distinguishable, {mp}"
+        p = out / f"fig{fid}_{tag}_distinguishable_{slug}.png"
+        if bars_by_robots(
+            rows, map_label=mp, strategy="distinguishable", metric=metric, title=title, path=p
+        ):
+            shown = f"{shows}, grouped by robot count, one bar per backtracking height h"
+            figs.append(Figure(p, f"Fig {fid}", title, shown))
+    return figs
+
+
+def _indistinguishable(mp: str) -> Callable[[Mapping[str, Any]], bool]:
+    def where(r: Mapping[str, Any]) -> bool:
+        return r.get("map") == mp and r.get("strategy") == "indistinguishable"
+
+    return where
+
+
+def _indistinguishable_figs(
+    rows: Sequence[Mapping[str, Any]], mp: str, k: str, out: Path
+) -> list[Figure]:
+    """Figs 14 and 15: first visit against the end, distance and time."""
+    ind = _indistinguishable(mp)
+    slug, sub = _slug(mp), _INDIST_FIG.get(k, "")
+    figs = []
+    title = f"Fig 14{sub}: distance, indistinguishable, {mp}"
+    p = out / f"fig14{sub}_distance_indistinguishable_{slug}.png"
+    if lines_by_robots(
+        [
+            (
+                "every obstacle circumnavigated (first visit)",
+                _by_robots(rows, "distance_all_obstacles_circumnavigated", ind),
+            ),
+            ("every bitangent traveled (end)", _by_robots(rows, "cumulative_distance", ind)),
+        ],
+        ylabel="cumulative distance (all robots)",
+        title=title,
+        path=p,
+    ):
+        shows = (
+            "cumulative distance when every obstacle had been "
+            "circumnavigated against the distance when every bitangent had been traveled"
+        )
+        figs.append(Figure(p, f"Fig 14{sub}", title, shows))
+    title = f"Fig 15{sub}: execution time, indistinguishable, {mp}"
+    p = out / f"fig15{sub}_time_indistinguishable_{slug}.png"
+    if lines_by_robots(
+        [
+            ("every bitangent traveled (end)", _by_robots(rows, "execution_time", ind)),
+            (
+                "every obstacle circumnavigated",
+                _by_robots(rows, "time_all_obstacles_circumnavigated", ind),
+            ),
+        ],
+        ylabel="time (virtual s)",
+        title=title,
+        path=p,
+    ):
+        shows = (
+            "execution time with indistinguishable obstacles, and "
+            "the time at which every obstacle had been circumnavigated"
+        )
+        figs.append(Figure(p, f"Fig 15{sub}", title, shows))
+    return figs
+
+
+def _comparison_fig(rows: Sequence[Mapping[str, Any]], mp: str, k: str, out: Path) -> list[Figure]:
+    """Figs 16 and 17: distinguishable (one line per h) against indistinguishable."""
+    hs = sorted(
+        {r["backtrack"] for r in rows if r["map"] == mp and r["strategy"] == "distinguishable"}
+    )
+    series = [
+        (
+            f"distinguishable, h = {h}",
+            _by_robots(rows, "execution_time", _distinguishable_at(mp, h)),
+        )
+        for h in hs
+    ]
+    series.append(("indistinguishable", _by_robots(rows, "execution_time", _indistinguishable(mp))))
+    fid = {"grid": "16", "few": "17"}.get(k, "16-like")
+    title = f"Fig {fid}: distinguishable vs indistinguishable, {mp}"
+    p = out / f"fig{fid}_compare_{_slug(mp)}.png"
+    both = len([s for s in series if s[1]]) >= 2 and bool(series[-1][1])
+    if both and lines_by_robots(series, ylabel="execution time (virtual s)", title=title, path=p):
+        shows = (
+            "execution time with distinguishable obstacles (one line "
+            "per h) against indistinguishable obstacles"
+        )
+        return [Figure(p, f"Fig {fid}", title, shows)]
+    return []
 
 
 def _fig_number(paper: str) -> int:

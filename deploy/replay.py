@@ -16,6 +16,7 @@ served the recorded replies and must send exactly the recorded commands.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import math
 from collections.abc import Callable, Iterable
@@ -25,6 +26,8 @@ from typing import Any
 
 import msgpack
 
+from circumnav.deploy.run_config import FILE_NAME as RUN_FILE
+from circumnav.deploy.run_config import read_run_config, strategy_config
 from circumnav.protocol import codec, keys
 from circumnav.protocol import messages as m
 from circumnav.protocol.errors import DecodeError, UserError
@@ -51,7 +54,7 @@ class RecordedRun:
 
 
 def load_run(folder: str | Path) -> RecordedRun:
-    """Read ``recording.mcap``, ``map.json``, ``scenario.yaml`` and ``metrics.json`` (if any)."""
+    """Read ``recording.mcap``, ``map.json``, ``run.yaml`` and ``metrics.json`` (if any)."""
     from circumnav.deploy.faults import parse_fault_plan
     from circumnav.world.maps.io import load_map
 
@@ -67,10 +70,8 @@ def load_run(folder: str | Path) -> RecordedRun:
     except (KeyError, TypeError, ValueError) as exc:
         raise UserError(f"{path}: no usable run settings in the recording ({exc})") from None
     raw_faults = json.loads(meta["faults"]) if meta.get("faults") else None
-    if raw_faults is None and (root / "scenario.yaml").exists():
-        import yaml
-
-        raw_faults = (yaml.safe_load((root / "scenario.yaml").read_text()) or {}).get("faults")
+    if raw_faults is None and (root / RUN_FILE).exists():
+        raw_faults = read_run_config(root / RUN_FILE).faults
     faults = parse_fault_plan(raw_faults, f"{path}: faults") if raw_faults is not None else None
     if not (root / "map.json").exists():
         raise UserError(f"{root}: no map.json in this run folder")
@@ -370,9 +371,12 @@ def check_agent(run: RecordedRun, robot: int) -> AgentCheck:
     commands, replies = robot_trace(run, robot)
     link = RecordedLink(robot, commands, replies)
     fn = get_strategy(run.settings.strategy)
-    config = StrategyConfig(
-        backtrack=run.settings.backtrack, wait_timeout=run.settings.wait_timeout
-    )
+    if (run.folder / RUN_FILE).exists():
+        config = strategy_config(read_run_config(run.folder / RUN_FILE))
+    else:  # a run started by hand (`circumnav oracle`): the recorded settings
+        config = StrategyConfig(
+            backtrack=run.settings.backtrack, wait_timeout=run.settings.wait_timeout
+        )
     divergence = None
     quiet = logging.getLogger("circumnav.agents")
     level = quiet.level
@@ -434,27 +438,26 @@ def verify_run(run: RecordedRun, out_dir: Path, timeout: float | None = 600) -> 
     and compare the new recording with the old one, message for message."""
     import asyncio
 
-    import yaml
-
-    from circumnav.deploy.launch import launch
-    from circumnav.deploy.scenario import Scenario, check
+    from circumnav.deploy.launch import free_port, launch_config
 
     if run.settings.clock != "virtual":
         raise UserError(
             f"{run.folder}: --verify reruns a run to compare it message for message, and a "
             f"{run.settings.clock}-clock run is not reproducible by design; replay its metrics"
         )
-    spec_path = run.folder / "scenario.yaml"
+    spec_path = run.folder / RUN_FILE
     if not spec_path.exists():
-        raise UserError(f"{run.folder}: no scenario.yaml to rerun")
-    spec = yaml.safe_load(spec_path.read_text()) or {}
-    map_path = (run.folder / "map.json").resolve()
-    spec.update(map=str(map_path), out=str(out_dir))
-    try:
-        scenario = check(Scenario(**spec), source=str(spec_path))
-    except TypeError as exc:
-        raise UserError(f"{spec_path}: {exc}") from None
-    asyncio.run(launch(scenario, map_path, out_dir, timeout=timeout))
+        raise UserError(f"{run.folder}: no {RUN_FILE} to rerun")
+    config = read_run_config(spec_path)
+    port = free_port()
+    config = dataclasses.replace(
+        config,
+        run_id=f"verify{port}",
+        out=str(out_dir),
+        world=dataclasses.replace(config.world, map=str((run.folder / "map.json").resolve())),
+        transport=dataclasses.replace(config.transport, endpoint=f"tcp/127.0.0.1:{port}"),
+    )
+    asyncio.run(launch_config(config, out_dir, timeout=timeout))
     old = wire_trace(run.records)
     new = wire_trace(read_recording(out_dir / "recording.mcap"))
     first = None

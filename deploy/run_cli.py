@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import asyncio
+import dataclasses
 import logging
 from pathlib import Path
 from typing import Annotated, Any
@@ -80,6 +80,22 @@ KillOpt = Annotated[
 FaultSeedOpt = Annotated[
     int | None, typer.Option("--fault-seed", help="Seed of the faults (default: run seed).", min=0)
 ]
+ParamOpt = Annotated[
+    list[str] | None,
+    typer.Option("--param", help="KEY=VALUE strategy parameter (repeatable; strategy_params)."),
+]
+ConfigOpt = Annotated[
+    Path | None, typer.Option("--config", help="A resolved run.yaml (what `run` writes).")
+]
+ListenOpt = Annotated[list[str], typer.Option("--listen", help="Zenoh endpoint to listen on.")]
+ConnectOpt = Annotated[
+    list[str], typer.Option("--connect", help="Zenoh endpoint to connect to, tcp/HOST:PORT.")
+]
+ModeOpt = Annotated[str | None, typer.Option("--mode", help="Zenoh mode: peer, client, router.")]
+ZenohConfigOpt = Annotated[
+    Path | None, typer.Option("--zenoh-config", help="Zenoh json5 config file.")
+]
+RunIdOpt = Annotated[str | None, typer.Option("--run-id", help="Run id scoping every key.")]
 ScenarioArg = Annotated[
     Path | None, typer.Argument(help="Scenario YAML file (default: the bundled one).")
 ]
@@ -129,6 +145,8 @@ def build_scenario(
     ``faults``: the fault flags (see :func:`circumnav.deploy.faults.merge_faults`).
     """
     s = load_scenario(scenario) if scenario is not None else load_scenario(DEFAULT_SCENARIO)
+    if overrides.get("strategy_params"):  # flags add to (and win over) the file's parameters
+        overrides["strategy_params"] = {**s.strategy_params, **overrides["strategy_params"]}
     if faults:
         from circumnav.deploy.faults import merge_faults
 
@@ -163,217 +181,276 @@ def _logging(verbose: bool) -> None:
     )
 
 
+def run_cmd(
+    scenario: ScenarioArg = None,
+    map_file: MapOpt = None,
+    generate: GenOpt = None,
+    obstacles: ObstOpt = None,
+    robots: RobotsOpt = None,
+    strategy: StratOpt = None,
+    backtrack: BackOpt = None,
+    seed: SeedOpt = None,
+    clock: ClockOpt = None,
+    realtime_scale: ScaleOpt = None,
+    robots_per_process: PerProcOpt = None,
+    wait_timeout: WaitOpt = None,
+    out: OutOpt = None,
+    fault_plan: FaultPlanOpt = None,
+    radio_loss: RadioLossOpt = None,
+    link_loss: LinkLossOpt = None,
+    duplicate: DupOpt = None,
+    delay: DelayOpt = None,
+    delay_distribution: DelayDistOpt = None,
+    reorder: ReorderOpt = None,
+    crash: CrashOpt = None,
+    kill_process: KillOpt = None,
+    fault_seed: FaultSeedOpt = None,
+    param: ParamOpt = None,
+    quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
+) -> None:
+    """Run the oracle and the agents as separate processes over Zenoh; write DIR/metrics.json,
+    DIR/recording.mcap and DIR/final.png."""
+    from circumnav.deploy.run_main import run_scenario
+
+    s = build_scenario(
+        scenario,
+        map_file=map_file,
+        generate=generate,
+        obstacles=obstacles,
+        robots=robots,
+        strategy=strategy,
+        backtrack=backtrack,
+        seed=seed,
+        clock=clock,
+        realtime_scale=realtime_scale,
+        robots_per_process=robots_per_process,
+        wait_timeout=wait_timeout,
+        out=str(out) if out is not None else None,
+        strategy_params=parse_params(param) or None,
+        faults=_fault_flags(
+            fault_plan,
+            radio_loss,
+            link_loss,
+            duplicate,
+            delay,
+            delay_distribution,
+            reorder,
+            crash,
+            fault_seed,
+            kill_process=kill_process,
+        ),
+    )
+    run_scenario(s, progress=not quiet)
+
+
+def oracle_cmd(
+    scenario: ScenarioArg = None,
+    config: ConfigOpt = None,
+    listen: ListenOpt = [],  # noqa: B006
+    connect: ConnectOpt = [],  # noqa: B006
+    mode: ModeOpt = None,
+    zenoh_config: ZenohConfigOpt = None,
+    run_id: RunIdOpt = None,
+    map_file: MapOpt = None,
+    generate: GenOpt = None,
+    obstacles: ObstOpt = None,
+    robots: RobotsOpt = None,
+    strategy: StratOpt = None,
+    backtrack: BackOpt = None,
+    seed: SeedOpt = None,
+    clock: ClockOpt = None,
+    realtime_scale: ScaleOpt = None,
+    join_timeout: Annotated[
+        float, typer.Option("--join-timeout", help="Wall s to wait for robots.")
+    ] = 60.0,
+    out: OutOpt = None,
+    fault_plan: FaultPlanOpt = None,
+    radio_loss: RadioLossOpt = None,
+    link_loss: LinkLossOpt = None,
+    duplicate: DupOpt = None,
+    delay: DelayOpt = None,
+    delay_distribution: DelayDistOpt = None,
+    reorder: ReorderOpt = None,
+    crash: CrashOpt = None,
+    fault_seed: FaultSeedOpt = None,
+    picture: Annotated[
+        bool, typer.Option("--picture/--no-picture", help="Draw final.png at the end.")
+    ] = True,
+    verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
+) -> None:
+    """Start the world oracle alone (runs across hosts); agents join with `circumnav agents`.
+
+    Either a scenario with flags (the run folder then gets map.json and run.yaml), or
+    --config RUN/run.yaml, the resolved run that `circumnav run` writes."""
+    from circumnav.deploy.run_config import read_run_config
+    from circumnav.deploy.run_main import oracle_config, serve_oracle, transport_cfg
+
+    _logging(verbose)
+    if config is not None:
+        _only_config("oracle", scenario, map_file, generate, robots, strategy, out, run_id)
+        resolved = read_run_config(config)
+    else:
+        s = build_scenario(
+            scenario,
+            map_file=map_file,
+            generate=generate,
+            obstacles=obstacles,
+            robots=robots,
+            strategy=strategy,
+            backtrack=backtrack,
+            seed=seed,
+            clock=clock,
+            realtime_scale=realtime_scale,
+            out=str(out) if out is not None else None,
+            faults=_fault_flags(
+                fault_plan,
+                radio_loss,
+                link_loss,
+                duplicate,
+                delay,
+                delay_distribution,
+                reorder,
+                crash,
+                fault_seed,
+            ),
+        )
+        endpoint = (listen or connect or ["tcp/127.0.0.1:7447"])[0]
+        resolved = oracle_config(s, run_id=run_id or "default", endpoint=endpoint)
+    if not listen and not connect:
+        listen = [resolved.transport.endpoint]
+    cfg = transport_cfg(
+        mode or resolved.transport.mode, tuple(listen), tuple(connect), zenoh_config
+    )
+    serve_oracle(resolved, cfg=cfg, join_timeout=join_timeout, picture=picture)
+
+
+def agents_cmd(
+    ids: Annotated[
+        str | None, typer.Option("--ids", help="Robot ids to host, e.g. 0-9 or 0-4,7.")
+    ] = None,
+    config: ConfigOpt = None,
+    process: Annotated[
+        int | None,
+        typer.Option("--process", help="With --config: host agent process K's robots.", min=0),
+    ] = None,
+    connect: ConnectOpt = [],  # noqa: B006
+    listen: ListenOpt = [],  # noqa: B006
+    mode: ModeOpt = None,
+    zenoh_config: ZenohConfigOpt = None,
+    run_id: RunIdOpt = None,
+    strategy: Annotated[str | None, typer.Option("--strategy")] = None,
+    backtrack: Annotated[int | None, typer.Option("--backtrack", min=0)] = None,
+    wait_timeout: WaitOpt = None,
+    param: ParamOpt = None,
+    oracle_timeout: Annotated[
+        float, typer.Option("--oracle-timeout", help="Wall s to wait for the oracle.")
+    ] = 60.0,
+    no_batch: Annotated[
+        bool,
+        typer.Option("--no-batch", help="One Zenoh message per command (per-robot ACLs)."),
+    ] = False,
+    verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
+) -> None:
+    """Host robots in this process; they find the oracle through Zenoh.
+
+    Either --config RUN/run.yaml with --process K (or --ids), or --ids with the strategy
+    flags and --run-id, for a run started elsewhere."""
+    from circumnav.deploy.run_main import host_agents, transport_cfg
+
+    _logging(verbose)
+    resolved, ids_list = _agents_setup(
+        config, process, ids, run_id, strategy, backtrack, wait_timeout, param
+    )
+    agents = resolved.agents
+    if no_batch:
+        agents = dataclasses.replace(agents, batch=False)
+    if not listen and not connect:
+        connect = [resolved.transport.endpoint]
+    cfg = transport_cfg(
+        mode or resolved.transport.mode, tuple(listen), tuple(connect), zenoh_config
+    )
+    host_agents(
+        ids_list,
+        agents,
+        run_id=resolved.run_id,
+        cfg=cfg,
+        oracle_timeout=oracle_timeout,
+        faults=resolved.faults,
+        run_seed=resolved.world.seed,
+    )
+
+
 def register(app: typer.Typer) -> None:
     """Attach the three commands to the main app."""
-
-    @app.command("run")
-    def run_cmd(
-        scenario: ScenarioArg = None,
-        map_file: MapOpt = None,
-        generate: GenOpt = None,
-        obstacles: ObstOpt = None,
-        robots: RobotsOpt = None,
-        strategy: StratOpt = None,
-        backtrack: BackOpt = None,
-        seed: SeedOpt = None,
-        clock: ClockOpt = None,
-        realtime_scale: ScaleOpt = None,
-        robots_per_process: PerProcOpt = None,
-        wait_timeout: WaitOpt = None,
-        out: OutOpt = None,
-        fault_plan: FaultPlanOpt = None,
-        radio_loss: RadioLossOpt = None,
-        link_loss: LinkLossOpt = None,
-        duplicate: DupOpt = None,
-        delay: DelayOpt = None,
-        delay_distribution: DelayDistOpt = None,
-        reorder: ReorderOpt = None,
-        crash: CrashOpt = None,
-        kill_process: KillOpt = None,
-        fault_seed: FaultSeedOpt = None,
-        quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
-    ) -> None:
-        """Run the oracle and the agents as separate processes over Zenoh; write DIR/metrics.json,
-        DIR/recording.mcap and DIR/final.png."""
-        from circumnav.deploy.run_main import run_scenario
-
-        s = build_scenario(
-            scenario,
-            map_file=map_file,
-            generate=generate,
-            obstacles=obstacles,
-            robots=robots,
-            strategy=strategy,
-            backtrack=backtrack,
-            seed=seed,
-            clock=clock,
-            realtime_scale=realtime_scale,
-            robots_per_process=robots_per_process,
-            wait_timeout=wait_timeout,
-            out=str(out) if out is not None else None,
-            faults=_fault_flags(
-                fault_plan,
-                radio_loss,
-                link_loss,
-                duplicate,
-                delay,
-                delay_distribution,
-                reorder,
-                crash,
-                fault_seed,
-                kill_process=kill_process,
-            ),
-        )
-        run_scenario(s, progress=not quiet)
-
-    @app.command("oracle")
-    def oracle_cmd(
-        scenario: ScenarioArg = None,
-        listen: Annotated[
-            list[str], typer.Option("--listen", help="Zenoh endpoint to listen on.")
-        ] = [],  # noqa: B006
-        connect: Annotated[
-            list[str], typer.Option("--connect", help="Zenoh endpoint to connect to.")
-        ] = [],  # noqa: B006
-        mode: Annotated[
-            str, typer.Option("--mode", help="Zenoh mode: peer, client or router.")
-        ] = "peer",
-        zenoh_config: Annotated[
-            Path | None, typer.Option("--zenoh-config", help="Zenoh json5 config file.")
-        ] = None,
-        run_id: Annotated[
-            str, typer.Option("--run-id", help="Run id scoping every key.")
-        ] = "default",
-        map_file: MapOpt = None,
-        generate: GenOpt = None,
-        obstacles: ObstOpt = None,
-        robots: RobotsOpt = None,
-        strategy: StratOpt = None,
-        backtrack: BackOpt = None,
-        seed: SeedOpt = None,
-        clock: ClockOpt = None,
-        realtime_scale: ScaleOpt = None,
-        join_timeout: Annotated[
-            float, typer.Option("--join-timeout", help="Wall s to wait for robots.")
-        ] = 60.0,
-        out: OutOpt = None,
-        fault_plan: FaultPlanOpt = None,
-        radio_loss: RadioLossOpt = None,
-        link_loss: LinkLossOpt = None,
-        duplicate: DupOpt = None,
-        delay: DelayOpt = None,
-        delay_distribution: DelayDistOpt = None,
-        reorder: ReorderOpt = None,
-        crash: CrashOpt = None,
-        fault_seed: FaultSeedOpt = None,
-        picture: Annotated[
-            bool, typer.Option("--picture/--no-picture", help="Draw final.png at the end.")
-        ] = True,
-        verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
-    ) -> None:
-        """Start the world oracle alone (runs across hosts); agents join with `circumnav agents`."""
-        from circumnav.deploy.run_main import serve_oracle
-
-        _logging(verbose)
-        s = build_scenario(
-            scenario,
-            map_file=map_file,
-            generate=generate,
-            obstacles=obstacles,
-            robots=robots,
-            strategy=strategy,
-            backtrack=backtrack,
-            seed=seed,
-            clock=clock,
-            realtime_scale=realtime_scale,
-            out=str(out) if out is not None else None,
-            faults=_fault_flags(
-                fault_plan,
-                radio_loss,
-                link_loss,
-                duplicate,
-                delay,
-                delay_distribution,
-                reorder,
-                crash,
-                fault_seed,
-            ),
-        )
-        serve_oracle(
-            s,
-            run_id=run_id,
-            listen=tuple(listen),
-            connect=tuple(connect),
-            mode=mode,
-            zenoh_config=zenoh_config,
-            join_timeout=join_timeout,
-            picture=picture,
-        )
-
-    @app.command("agents")
-    def agents_cmd(
-        ids: Annotated[str, typer.Option("--ids", help="Robot ids to host, e.g. 0-9 or 0-4,7.")],
-        connect: Annotated[
-            list[str], typer.Option("--connect", help="Zenoh endpoint, e.g. tcp/HOST:PORT.")
-        ] = [],  # noqa: B006
-        listen: Annotated[
-            list[str], typer.Option("--listen", help="Zenoh endpoint to listen on.")
-        ] = [],  # noqa: B006
-        mode: Annotated[
-            str, typer.Option("--mode", help="Zenoh mode: peer, client or router.")
-        ] = "peer",
-        zenoh_config: Annotated[
-            Path | None, typer.Option("--zenoh-config", help="Zenoh json5 config file.")
-        ] = None,
-        run_id: Annotated[
-            str, typer.Option("--run-id", help="Run id scoping every key.")
-        ] = "default",
-        strategy: Annotated[str, typer.Option("--strategy")] = "distinguishable",
-        backtrack: Annotated[int, typer.Option("--backtrack", min=0)] = 0,
-        wait_timeout: WaitOpt = None,
-        oracle_timeout: Annotated[
-            float, typer.Option("--oracle-timeout", help="Wall s to wait for the oracle.")
-        ] = 60.0,
-        no_batch: Annotated[
-            bool,
-            typer.Option("--no-batch", help="One Zenoh message per command (per-robot ACLs)."),
-        ] = False,
-        link_loss: Annotated[
-            float, typer.Option("--link-loss", help="Lose this fraction of commands.")
-        ] = 0.0,
-        link_duplicate: Annotated[
-            float, typer.Option("--link-duplicate", help="Send this fraction of commands twice.")
-        ] = 0.0,
-        fault_seed: Annotated[
-            int, typer.Option("--fault-seed", help="Seed of the link faults.", min=0)
-        ] = 0,
-        retransmit: Annotated[
-            float | None, typer.Option("--retransmit", help="Retransmission timeout (wall s).")
-        ] = None,
-        verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
-    ) -> None:
-        """Host robots in this process; they find the oracle through Zenoh."""
-        from circumnav.deploy.run_main import host_agents
-
-        _logging(verbose)
-        host_agents(
-            ids,
-            run_id=run_id,
-            connect=tuple(connect),
-            listen=tuple(listen),
-            mode=mode,
-            zenoh_config=zenoh_config,
-            strategy=strategy,
-            backtrack=backtrack,
-            wait_timeout=wait_timeout,
-            oracle_timeout=oracle_timeout,
-            batch=not no_batch,
-            link_loss=link_loss,
-            link_duplicate=link_duplicate,
-            fault_seed=fault_seed,
-            retransmit=retransmit,
-        )
+    app.command("run")(run_cmd)
+    app.command("oracle")(oracle_cmd)
+    app.command("agents")(agents_cmd)
 
 
-def _run(coro: Any) -> Any:
-    return asyncio.run(coro)
+def _only_config(command: str, *flags: Any) -> None:
+    if any(f is not None for f in flags):
+        raise UserError(f"{command}: --config holds the whole run; give it without run settings")
+
+
+def _agents_setup(
+    config: Path | None,
+    process: int | None,
+    ids: str | None,
+    run_id: str | None,
+    strategy: str | None,
+    backtrack: int | None,
+    wait_timeout: float | None,
+    param: list[str] | None,
+) -> tuple[Any, list[int]]:
+    """The run configuration an agent process works from, and the robots it hosts."""
+    from circumnav.deploy.run_config import (
+        AgentsSection,
+        RunConfig,
+        TransportSection,
+        WorldSection,
+        read_run_config,
+    )
+    from circumnav.deploy.split import parse_ids
+
+    if config is not None:
+        _only_config("agents", run_id, strategy, backtrack, wait_timeout, param)
+        resolved = read_run_config(config)
+        if (process is None) == (ids is None):
+            raise UserError("agents: with --config give --process K or --ids, one of them")
+        return resolved, resolved.ids_of(process) if process is not None else parse_ids(ids or "")
+    if ids is None:
+        raise UserError("agents: give --ids (or --config RUN/run.yaml with --process K)")
+    if process is not None:
+        raise UserError("agents: --process needs --config")
+    name = strategy or "distinguishable"
+    agents = AgentsSection(
+        strategy=name,
+        backtrack=backtrack or 0,
+        wait_timeout=wait_timeout,
+        strategy_params=parse_params(param),
+    )
+    resolved = RunConfig(
+        run_id=run_id or "default",
+        out=".",
+        world=WorldSection(map="", robots=0, strategy=name),
+        agents=agents,
+        transport=TransportSection(endpoint="tcp/127.0.0.1:7447"),
+    )
+    return resolved, parse_ids(ids)
+
+
+def parse_params(items: list[str] | None) -> dict[str, Any]:
+    """``--param KEY=VALUE`` flags as a mapping (each value read as YAML: numbers, booleans,
+    lists, strings)."""
+    import yaml
+
+    out: dict[str, Any] = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise UserError(f"--param {item!r}: give KEY=VALUE")
+        try:
+            out[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise UserError(f"--param {item!r}: the value is not valid YAML") from None
+    return out

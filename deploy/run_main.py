@@ -8,6 +8,12 @@ import time
 from pathlib import Path
 from typing import Any
 
+from circumnav.deploy.run_config import (
+    AgentsSection,
+    RunConfig,
+    resolve_run,
+    run_settings,
+)
 from circumnav.deploy.scenario import Scenario, resolve_map
 from circumnav.protocol import event_loop
 from circumnav.protocol import messages as m
@@ -15,9 +21,10 @@ from circumnav.protocol.errors import UserError
 from circumnav.protocol.transport import TransportConfig
 
 
-def _transport_cfg(
+def transport_cfg(
     mode: str, listen: tuple[str, ...], connect: tuple[str, ...], zenoh_config: Path | None
 ) -> TransportConfig:
+    """A :class:`TransportConfig` from the command line's transport flags."""
     if mode not in ("peer", "client", "router"):
         raise UserError(f"--mode must be peer, client or router, got {mode!r}")
     return TransportConfig(
@@ -34,46 +41,40 @@ def _out_dir(s: Scenario) -> Path:
     return Path("runs") / f"{s.name}-{time.strftime('%Y%m%d-%H%M%S')}"
 
 
-def _settings(s: Scenario, run_id: str) -> Any:
-    from circumnav.deploy.sim import default_distinguishable
-    from circumnav.world.session import RunSettings
-
-    return RunSettings(
-        robots=s.robots,
-        strategy=s.strategy,
-        backtrack=s.backtrack,
-        seed=s.seed,
-        distinguishable=default_distinguishable(s.strategy),
-        clock=s.clock,
-        realtime_scale=s.realtime_scale,
-        speed=s.speed,
-        sensor_range=s.sensor_range,
-        wait_timeout=s.wait_timeout,
-        run_id=run_id,
-    )
-
-
-def serve_oracle(
-    s: Scenario,
-    *,
-    run_id: str,
-    listen: tuple[str, ...],
-    connect: tuple[str, ...],
-    mode: str,
-    zenoh_config: Path | None,
-    join_timeout: float,
-    picture: bool = True,
-) -> dict[str, Any]:
-    """Run the oracle process until the run ends (``picture``: draw final.png)."""
-    from circumnav.deploy.faults import parse_fault_plan, plan_yaml
+def oracle_config(s: Scenario, *, run_id: str, endpoint: str) -> RunConfig:
+    """``circumnav oracle SCENARIO ...``: resolve the scenario into its run folder (the map is
+    saved there as ``map.json``, the configuration as ``run.yaml``)."""
     from circumnav.protocol import keys
-    from circumnav.world.service import ServiceOptions, serve
+    from circumnav.world.maps.io import save_map
 
     keys.check_run_id(run_id)
     map_ = resolve_map(s)
-    cfg = _transport_cfg(mode, listen, connect, zenoh_config)
     out = _out_dir(s)
-    plan = parse_fault_plan(s.faults) if s.faults is not None else None
+    out.mkdir(parents=True, exist_ok=True)
+    map_path = out / "map.json"
+    save_map(map_, map_path)
+    config = resolve_run(s, map_path, run_id=run_id, endpoint=endpoint, out=out)
+    config.write(out)
+    return config
+
+
+def serve_oracle(
+    config: RunConfig,
+    *,
+    cfg: TransportConfig,
+    join_timeout: float,
+    picture: bool = True,
+) -> dict[str, Any]:
+    """Run the oracle process of ``config`` until the run ends (``picture``: draw final.png)."""
+    from circumnav.deploy.faults import parse_fault_plan, plan_yaml
+    from circumnav.protocol import keys
+    from circumnav.world.maps.io import load_map
+    from circumnav.world.service import ServiceOptions, serve
+
+    keys.check_run_id(config.run_id)
+    map_ = load_map(Path(config.world.map))
+    out = Path(config.out)
+    plan = parse_fault_plan(config.faults) if config.faults is not None else None
     options = ServiceOptions(join_timeout=join_timeout, picture=picture)
     if plan is not None:
         out.mkdir(parents=True, exist_ok=True)
@@ -81,58 +82,49 @@ def serve_oracle(
         if plan.link_active:
             # Lost messages stall the virtual clock's barrier: re-send sooner.
             options = dataclasses.replace(options, nudge_after=0.1)
-    return event_loop.run(serve(map_, _settings(s, run_id), cfg, out, options, faults=plan))
+    settings = run_settings(config)
+    return event_loop.run(serve(map_, settings, cfg, out, options, faults=plan))  # type: ignore[no-any-return]
 
 
 def host_agents(
-    ids_text: str,
+    ids: list[int],
+    agents: AgentsSection,
     *,
     run_id: str,
-    connect: tuple[str, ...],
-    listen: tuple[str, ...],
-    mode: str,
-    zenoh_config: Path | None,
-    strategy: str,
-    backtrack: int,
-    wait_timeout: float | None,
+    cfg: TransportConfig,
     oracle_timeout: float,
-    batch: bool = True,
-    link_loss: float = 0.0,
-    link_duplicate: float = 0.0,
-    fault_seed: int = 0,
-    retransmit: float | None = None,
+    faults: dict[str, Any] | None = None,
+    run_seed: int = 0,
 ) -> None:
-    """Run an agent process hosting the robots ``ids_text``."""
+    """Run an agent process hosting the robots ``ids`` as ``agents`` says."""
     from circumnav.agents.host import LinkFaults, host_robots
     from circumnav.agents.strategies import StrategyConfig, get_strategy
-    from circumnav.deploy.launch import parse_ids
+    from circumnav.deploy.faults import parse_fault_plan
     from circumnav.protocol import keys
 
-    ids = parse_ids(ids_text)
     keys.check_run_id(run_id)
-    get_strategy(strategy)  # a bad name is a user error before anything starts
-    cfg = _transport_cfg(mode, listen, connect, zenoh_config)
-    config = StrategyConfig(backtrack=backtrack, wait_timeout=wait_timeout)
-    for name, p in (("--link-loss", link_loss), ("--link-duplicate", link_duplicate)):
-        if not 0.0 <= p <= 1.0:
-            raise UserError(f"{name} must be a probability in [0, 1], got {p}")
-    if retransmit is not None and not retransmit > 0:
-        raise UserError(f"--retransmit must be positive, got {retransmit}")
-    faults = (
-        LinkFaults(link_loss, link_duplicate, fault_seed) if link_loss or link_duplicate else None
+    get_strategy(agents.strategy)  # a bad name is a user error before anything starts
+    config = StrategyConfig(
+        backtrack=agents.backtrack,
+        wait_timeout=agents.wait_timeout,
+        params=dict(agents.strategy_params),
     )
+    plan = parse_fault_plan(faults) if faults is not None else None
+    link = None
+    if plan is not None and plan.link_active:
+        link = LinkFaults(plan.link_loss, plan.link_duplicate, plan.seed_for(run_seed))
     try:
         event_loop.run(
             host_robots(
                 ids,
                 run=run_id,
-                strategy=strategy,
+                strategy=agents.strategy,
                 config=config,
                 transport_cfg=cfg,
                 oracle_timeout=oracle_timeout,
-                batch=batch,
-                link_faults=faults,
-                retransmit=retransmit if retransmit is not None else 1.0,
+                batch=agents.batch,
+                link_faults=link,
+                retransmit=agents.retransmit if agents.retransmit is not None else 1.0,
             )
         )
     except TimeoutError:
@@ -147,7 +139,8 @@ def run_scenario(s: Scenario, *, progress: bool = True) -> dict[str, Any]:
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from circumnav.agents.strategies import get_strategy
-    from circumnav.deploy.launch import check_faults, launch
+    from circumnav.deploy.launch import launch
+    from circumnav.deploy.run_config import check_faults
     from circumnav.deploy.summary import summary_table
     from circumnav.world.maps.io import save_map
 

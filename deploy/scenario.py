@@ -12,6 +12,7 @@ Example::
     robots_per_process: 50    # default: 50, but at most cores + 1 agent processes
     out: runs/grid36
     faults: {radio_loss: 0.05, crash: [3@40]}   # see circumnav.deploy.faults
+    strategy_params: {}       # strategy-specific settings (StrategyConfig.params)
 
 Command-line flags override the file. Every problem is a :class:`ScenarioError` naming the file
 and the key.
@@ -46,6 +47,7 @@ _KEYS = {
     "wait_timeout",
     "name",
     "faults",
+    "strategy_params",
 }
 
 
@@ -68,6 +70,8 @@ class Scenario:
     wait_timeout: float | None = None
     name: str = "scenario"
     faults: dict[str, Any] | None = None
+    #: Strategy-specific settings, handed to every robot as ``StrategyConfig.params``.
+    strategy_params: dict[str, Any] = field(default_factory=dict)
     base_dir: str = "."
 
     def with_overrides(self, **kw: Any) -> Scenario:
@@ -119,6 +123,9 @@ def check(s: Scenario, *, source: str) -> Scenario:
         raise ScenarioError(f"{source}: clock must be 'virtual' or 'realtime', got {s.clock!r}")
     if not isinstance(s.strategy, str) or not s.strategy:
         raise ScenarioError(f"{source}: strategy must be a name, got {s.strategy!r}")
+    params = s.strategy_params
+    if not isinstance(params, dict) or not all(isinstance(k, str) for k in params):
+        raise ScenarioError(f"{source}: strategy_params must be a mapping of names to values")
     if s.faults is not None:
         from circumnav.deploy.faults import parse_fault_plan
 

@@ -40,11 +40,13 @@ def simulate(
     lookahead: float | None = None,
     run_id: str = "sim",
     faults: FaultPlan | None = None,
+    params: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Run ``strategy`` (a name or a coroutine function) with ``robots`` robots on ``map_`` in
     this process; return the metrics. ``lookahead`` overrides the virtual clock's (tests).
     ``faults``: the radio faults and crashes of a fault plan (link faults and killed processes
-    need real processes: see :mod:`circumnav.deploy.launch`)."""
+    need real processes: see :mod:`circumnav.deploy.launch`). ``params``: the strategy's
+    parameters (``StrategyConfig.params``, a scenario's ``strategy_params``)."""
     name = strategy if isinstance(strategy, str) else getattr(strategy, "__name__", "custom")
     settings = RunSettings(
         robots=robots,
@@ -59,13 +61,17 @@ def simulate(
         run_id=run_id,
     )
     fn = get_strategy(strategy) if isinstance(strategy, str) else strategy
-    return asyncio.run(_simulate(map_, settings, fn, recorder, lookahead, faults))
+    config = StrategyConfig(
+        backtrack=backtrack, wait_timeout=wait_timeout, params=dict(params or {})
+    )
+    return asyncio.run(_simulate(map_, settings, fn, config, recorder, lookahead, faults))
 
 
 async def _simulate(
     map_: Any,
     settings: RunSettings,
     fn: Strategy,
+    config: StrategyConfig,
     recorder: Any,
     lookahead: float | None,
     faults: FaultPlan | None = None,
@@ -86,7 +92,6 @@ async def _simulate(
     for rid in range(settings.robots):
         key = keys.robot_cmd(run, rid)
         links[rid] = ReliableLink(rid, (lambda k: lambda p: oracle.on_command(k, p))(key))
-    config = StrategyConfig(backtrack=settings.backtrack, wait_timeout=settings.wait_timeout)
     t0 = time.perf_counter()
     results = await asyncio.gather(
         *(run_robot(Robot(rid, links[rid]), fn, config) for rid in range(settings.robots))

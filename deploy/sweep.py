@@ -18,7 +18,7 @@ import contextlib
 import hashlib
 import json
 import time
-from collections.abc import AsyncIterator, Awaitable, Callable, Iterable, Mapping, Sequence
+from collections.abc import AsyncIterator, Awaitable, Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -441,7 +441,3 @@ def pending(spec: SweepSpec, out_dir: Path, *, retry_failed: bool = False) -> li
     """Points of ``spec`` that a sweep into ``out_dir`` would run now."""
     done = ResultsTable(out_dir / "results.csv").finished_keys(include_failed=not retry_failed)
     return [p for p in spec.points() if p.key not in done]
-
-
-def count_points(specs: Iterable[SweepSpec]) -> int:
-    return sum(len(s.points()) for s in specs)

@@ -68,22 +68,7 @@ def _decoder_for(tp: Any, meta: typing.Mapping[str, Any]) -> _Decoder:
         return _decode_bitangents
     origin = get_origin(tp)
     if origin in (Union, types.UnionType):
-        args = get_args(tp)
-        nullable = type(None) in args
-        rest = tuple(a for a in args if a is not type(None))
-        if rest and all(dataclasses.is_dataclass(a) for a in rest):
-            inner = _message_union_decoder(rest)
-        elif len(rest) == 1:
-            inner = _decoder_for(rest[0], meta)
-        else:
-            raise TypeError(f"unsupported union {tp!r}")
-        if not nullable:
-            return inner
-
-        def dec_opt(v: Any, path: str) -> Any:
-            return None if v is None else inner(v, path)
-
-        return dec_opt
+        return _union_decoder(tp, meta)
     if origin is Literal:
         allowed = frozenset(get_args(tp))
 
@@ -94,35 +79,61 @@ def _decoder_for(tp: Any, meta: typing.Mapping[str, Any]) -> _Decoder:
 
         return dec_lit
     if origin is tuple:
-        args = get_args(tp)
-        if len(args) != 2 or args[1] is not Ellipsis:
-            raise TypeError(f"only tuple[X, ...] is supported, got {tp!r}")
-        item = _decoder_for(args[0], {})
-        if args[0] is int:
-            # Robot id lists can be hundreds long (everyone at the start vertex): check the
-            # element types at C speed, and only walk item by item to name a bad one.
-            def dec_int_tuple(v: Any, path: str) -> Any:
-                if not isinstance(v, (list, tuple)):
-                    _fail(path, f"expected a list, got {type(v).__name__}")
-                if len(v) > MAX_ITEMS:
-                    _fail(path, f"{len(v)} items is more than {MAX_ITEMS}")
-                if set(map(type, v)) <= _INT_ONLY:
-                    return tuple(v)
-                return tuple(item(x, f"{path}[{i}]") for i, x in enumerate(v))
+        return _tuple_decoder(tp)
+    if dataclasses.is_dataclass(tp):
+        return _message_union_decoder((tp,))  # type: ignore[arg-type]
+    return _scalar_decoder(tp, _range_check(meta))
 
-            return dec_int_tuple
 
-        def dec_tuple(v: Any, path: str) -> Any:
+def _union_decoder(tp: Any, meta: typing.Mapping[str, Any]) -> _Decoder:
+    args = get_args(tp)
+    nullable = type(None) in args
+    rest = tuple(a for a in args if a is not type(None))
+    if rest and all(dataclasses.is_dataclass(a) for a in rest):
+        inner = _message_union_decoder(rest)
+    elif len(rest) == 1:
+        inner = _decoder_for(rest[0], meta)
+    else:
+        raise TypeError(f"unsupported union {tp!r}")
+    if not nullable:
+        return inner
+
+    def dec_opt(v: Any, path: str) -> Any:
+        return None if v is None else inner(v, path)
+
+    return dec_opt
+
+
+def _tuple_decoder(tp: Any) -> _Decoder:
+    args = get_args(tp)
+    if len(args) != 2 or args[1] is not Ellipsis:
+        raise TypeError(f"only tuple[X, ...] is supported, got {tp!r}")
+    item = _decoder_for(args[0], {})
+    if args[0] is int:
+        # Robot id lists can be hundreds long (everyone at the start vertex): check the
+        # element types at C speed, and only walk item by item to name a bad one.
+        def dec_int_tuple(v: Any, path: str) -> Any:
             if not isinstance(v, (list, tuple)):
                 _fail(path, f"expected a list, got {type(v).__name__}")
             if len(v) > MAX_ITEMS:
                 _fail(path, f"{len(v)} items is more than {MAX_ITEMS}")
+            if set(map(type, v)) <= _INT_ONLY:
+                return tuple(v)
             return tuple(item(x, f"{path}[{i}]") for i, x in enumerate(v))
 
-        return dec_tuple
-    if dataclasses.is_dataclass(tp):
-        return _message_union_decoder((tp,))  # type: ignore[arg-type]
-    check = _range_check(meta)
+        return dec_int_tuple
+
+    def dec_tuple(v: Any, path: str) -> Any:
+        if not isinstance(v, (list, tuple)):
+            _fail(path, f"expected a list, got {type(v).__name__}")
+        if len(v) > MAX_ITEMS:
+            _fail(path, f"{len(v)} items is more than {MAX_ITEMS}")
+        return tuple(item(x, f"{path}[{i}]") for i, x in enumerate(v))
+
+    return dec_tuple
+
+
+def _scalar_decoder(tp: Any, check: Any) -> _Decoder:
     if tp is bool:
 
         def dec_bool(v: Any, path: str) -> Any:
@@ -154,6 +165,10 @@ def _decoder_for(tp: Any, meta: typing.Mapping[str, Any]) -> _Decoder:
             return v
 
         return dec_float
+    return _text_decoder(tp)
+
+
+def _text_decoder(tp: Any) -> _Decoder:
     if tp is str:
 
         def dec_str(v: Any, path: str) -> Any:

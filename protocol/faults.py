@@ -54,7 +54,6 @@ class Fault:
 STREAM_RADIO = 0xFA01
 STREAM_LINK_ORACLE = 0xFA02
 STREAM_LINK_ROBOT = 0xFA03
-STREAM_PLAN = 0xFA04
 
 
 def fault_rng(seed: int, stream: int, *ids: int) -> np.random.Generator:

@@ -76,12 +76,6 @@ def get_strategy(name: str) -> Strategy:
         raise UserError(f"unknown strategy {name!r} (known: {known})") from None
 
 
-def strategy_names() -> list[str]:
-    """Names of all registered strategies."""
-    _load_builtins()
-    return sorted(STRATEGIES)
-
-
 def _import_strategy(spec: str) -> Strategy:
     mod_name, _, attr = spec.partition(":")
     try:

@@ -303,13 +303,3 @@ def _repair(poly: Polygon) -> BaseGeometry:
     if isinstance(fixed, (Polygon, MultiPolygon)):
         return fixed
     return shapely.make_valid(poly).buffer(0)
-
-
-def visibility_polygon(
-    layout: VertexLayout,
-    point: tuple[float, float],
-    vertex: int | None = None,
-    sensor_range: float | None = None,
-) -> Polygon:
-    """One-off visibility polygon; use :class:`VisibilityIndex` for many queries."""
-    return VisibilityIndex(layout).polygon(point, vertex=vertex, sensor_range=sensor_range)

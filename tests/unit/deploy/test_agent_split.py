@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from circumnav.deploy.launch import agent_ranges, auto_robots_per_process
+from circumnav.deploy.split import agent_ranges, auto_robots_per_process
 
 
 @pytest.mark.parametrize(

@@ -1,0 +1,237 @@
+"""A run's configuration, resolved once: ``RUN/run.yaml``, read by the oracle and every agent.
+
+A scenario (file plus command-line flags, :mod:`.scenario`) says what the user asked for; a
+:class:`RunConfig` is what it comes to for one run, in four sections::
+
+    run_id: run4711
+    out: runs/grid-h1
+    world:     {map: /abs/map.json, robots: 50, seed: 3, clock: virtual, ...}   # the oracle's
+    agents:    {strategy: distinguishable, backtrack: 1, processes: [[0, 24], [25, 49]], ...}
+    transport: {endpoint: tcp/127.0.0.1:7447, mode: peer}
+    faults:    {radio_loss: 0.05, ...}    # or null; see circumnav.deploy.faults
+
+``circumnav run`` writes it into the run folder and starts ``circumnav oracle --config
+RUN/run.yaml`` and ``circumnav agents --config RUN/run.yaml --process K``: the launcher builds no
+settings of its own into their command lines, so what each process runs is exactly what the file
+says, and the file is the record of the run (``circumnav replay --verify`` reruns it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from circumnav.protocol.errors import ScenarioError
+
+FILE_NAME = "run.yaml"
+
+
+@dataclass(frozen=True)
+class WorldSection:
+    """What the oracle needs: the map and everything that changes what happens in the world."""
+
+    map: str
+    robots: int
+    seed: int = 0
+    strategy: str = "circumnavigate"  # recorded with the run; the world only needs the sensor
+    backtrack: int = 0
+    distinguishable: bool = True
+    clock: str = "virtual"
+    realtime_scale: float = 1.0
+    speed: float = 1.0
+    sensor_range: float | None = None
+    wait_timeout: float | None = None
+
+
+@dataclass(frozen=True)
+class AgentsSection:
+    """What every agent process needs: the strategy, its settings, and who hosts which robots."""
+
+    strategy: str
+    backtrack: int = 0
+    wait_timeout: float | None = None
+    strategy_params: dict[str, Any] = field(default_factory=dict)
+    #: Inclusive robot-id ranges, one per agent process.
+    processes: tuple[tuple[int, int], ...] = ()
+    #: Retransmission timeout of the robots' links (wall s); ``None``: the default.
+    retransmit: float | None = None
+    #: Commands travel in envelopes, one per loop turn (``False``: one message per command).
+    batch: bool = True
+
+
+@dataclass(frozen=True)
+class TransportSection:
+    """How the processes find each other."""
+
+    endpoint: str
+    mode: str = "peer"
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """One run, resolved."""
+
+    run_id: str
+    out: str
+    world: WorldSection
+    agents: AgentsSection
+    transport: TransportSection
+    faults: dict[str, Any] | None = None
+
+    def write(self, folder: Path) -> Path:
+        """Write ``folder/run.yaml``; return its path."""
+        path = folder / FILE_NAME
+        data = asdict(self)
+        data["agents"]["processes"] = [list(p) for p in self.agents.processes]
+        path.write_text(yaml.safe_dump(data, sort_keys=False))
+        return path
+
+    def ids_of(self, process: int) -> list[int]:
+        """The robot ids agent process ``process`` hosts."""
+        n = len(self.agents.processes)
+        if not 0 <= process < n:
+            raise ScenarioError(f"--process {process}: this run has agent processes 0..{n - 1}")
+        a, b = self.agents.processes[process]
+        return list(range(a, b + 1))
+
+
+def _section(cls: type, data: Any, where: str) -> Any:
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{where}: must be a mapping")
+    known = {f.name for f in fields(cls)}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise ScenarioError(f"{where}: unknown setting {unknown[0]!r}")
+    try:
+        return cls(**data)
+    except TypeError as exc:
+        raise ScenarioError(f"{where}: {exc}") from None
+
+
+def read_run_config(path: Path) -> RunConfig:
+    """Read a ``run.yaml``; every problem is a :class:`ScenarioError` naming the file."""
+    source = str(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ScenarioError(f"{source}: no such file") from None
+    except (OSError, yaml.YAMLError) as exc:
+        raise ScenarioError(f"{source}: cannot read: {exc}") from None
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{source}: not a run configuration")
+    missing = sorted({"run_id", "out", "world", "agents", "transport"} - set(data))
+    if missing:
+        raise ScenarioError(f"{source}: missing {missing[0]!r}")
+    agents = dict(data["agents"]) if isinstance(data["agents"], dict) else data["agents"]
+    if isinstance(agents, dict) and "processes" in agents:
+        agents["processes"] = tuple(tuple(p) for p in agents["processes"] or ())
+    faults = data.get("faults")
+    if faults is not None and not isinstance(faults, dict):
+        raise ScenarioError(f"{source}: faults must be a mapping or null")
+    return RunConfig(
+        run_id=str(data["run_id"]),
+        out=str(data["out"]),
+        world=_section(WorldSection, data["world"], f"{source}: world"),
+        agents=_section(AgentsSection, agents, f"{source}: agents"),
+        transport=_section(TransportSection, data["transport"], f"{source}: transport"),
+        faults=faults,
+    )
+
+
+def check_faults(scenario: Any) -> Any:
+    """The scenario's fault plan, checked against the run (``None`` without faults).
+
+    Called before anything is written, so a bad plan costs the user no half-made run folder.
+    """
+    from circumnav.deploy.faults import parse_fault_plan
+    from circumnav.deploy.split import agent_ranges
+
+    plan = parse_fault_plan(scenario.faults) if scenario.faults is not None else None
+    processes = len(agent_ranges(scenario.robots, scenario.robots_per_process))
+    for k, _after in plan.kill if plan is not None else ():
+        if k >= processes:
+            raise ScenarioError(
+                f"kill_process: there is no agent process {k} (this run has {processes}, "
+                f"numbered from 0)"
+            )
+    return plan
+
+
+def resolve_run(
+    scenario: Any, map_path: Path, *, run_id: str, endpoint: str, out: Path
+) -> RunConfig:
+    """What ``scenario`` comes to for one run on ``map_path`` (written already), at
+    ``endpoint``, in folder ``out``. The fault plan is checked here, before anything starts."""
+    from circumnav.deploy.sim import default_distinguishable
+    from circumnav.deploy.split import agent_ranges
+
+    s = scenario
+    plan = check_faults(s)
+    ranges = tuple(agent_ranges(s.robots, s.robots_per_process))
+    retransmit = None
+    if plan is not None and plan.link_active:
+        # Lost commands stall the virtual clock's barrier until a robot retransmits: sooner
+        # than the fault-free default.
+        retransmit = plan.retransmit if plan.retransmit is not None else 0.25
+    world = WorldSection(
+        map=str(map_path.resolve()),
+        robots=s.robots,
+        seed=s.seed,
+        strategy=s.strategy,
+        backtrack=s.backtrack,
+        distinguishable=default_distinguishable(s.strategy),
+        clock=s.clock,
+        realtime_scale=s.realtime_scale,
+        speed=s.speed,
+        sensor_range=s.sensor_range,
+        wait_timeout=s.wait_timeout,
+    )
+    agents = AgentsSection(
+        strategy=s.strategy,
+        backtrack=s.backtrack,
+        wait_timeout=s.wait_timeout,
+        strategy_params=dict(s.strategy_params),
+        processes=ranges,
+        retransmit=retransmit,
+    )
+    return RunConfig(
+        run_id=run_id,
+        out=str(out),
+        world=world,
+        agents=agents,
+        transport=TransportSection(endpoint=endpoint),
+        faults=plan.as_dict() if plan is not None else None,
+    )
+
+
+def run_settings(config: RunConfig) -> Any:
+    """The oracle's :class:`~circumnav.world.session.RunSettings` of ``config``."""
+    from circumnav.world.session import RunSettings
+
+    w = config.world
+    return RunSettings(
+        robots=w.robots,
+        strategy=w.strategy,
+        backtrack=w.backtrack,
+        seed=w.seed,
+        distinguishable=w.distinguishable,
+        clock=w.clock,
+        realtime_scale=w.realtime_scale,
+        speed=w.speed,
+        sensor_range=w.sensor_range,
+        wait_timeout=w.wait_timeout,
+        run_id=config.run_id,
+    )
+
+
+def strategy_config(config: RunConfig) -> Any:
+    """The :class:`~circumnav.agents.strategies.StrategyConfig` every robot of ``config`` gets."""
+    from circumnav.agents.strategies import StrategyConfig
+
+    a = config.agents
+    return StrategyConfig(
+        backtrack=a.backtrack, wait_timeout=a.wait_timeout, params=dict(a.strategy_params)
+    )
