@@ -76,7 +76,8 @@ def watch_peaks(
                     else:
                         name = "oracle-tracker"
                 elif " agents " in f" {cmd} ":
-                    name = "agents:" + cmd.split("--ids", 1)[1].split()[0]
+                    flag = "--ids" if "--ids" in cmd else "--process"
+                    name = "agents:" + cmd.split(flag, 1)[1].split()[0]
                 else:
                     continue
                 peaks[name] = max(peaks.get(name, 0.0), rss)
