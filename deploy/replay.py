@@ -454,7 +454,8 @@ def verify_run(run: RecordedRun, out_dir: Path, timeout: float | None = 600) -> 
         config,
         run_id=f"verify{port}",
         out=str(out_dir),
-        world=dataclasses.replace(config.world, map=str((run.folder / "map.json").resolve())),
+        map=str((run.folder / "map.json").resolve()),
+        world=dataclasses.replace(config.world, run_id=f"verify{port}"),
         transport=dataclasses.replace(config.transport, endpoint=f"tcp/127.0.0.1:{port}"),
     )
     asyncio.run(launch_config(config, out_dir, timeout=timeout))

@@ -407,10 +407,10 @@ def _agents_setup(
         AgentsSection,
         RunConfig,
         TransportSection,
-        WorldSection,
         read_run_config,
     )
     from circumnav.deploy.split import parse_ids
+    from circumnav.world.settings import RunSettings
 
     if config is not None:
         _only_config("agents", run_id, strategy, backtrack, wait_timeout, param)
@@ -432,7 +432,8 @@ def _agents_setup(
     resolved = RunConfig(
         run_id=run_id or "default",
         out=".",
-        world=WorldSection(map="", robots=0, strategy=name),
+        map="",
+        world=RunSettings(strategy=name, run_id=run_id or "default"),
         agents=agents,
         transport=TransportSection(endpoint="tcp/127.0.0.1:7447"),
     )

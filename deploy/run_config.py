@@ -5,7 +5,7 @@ A scenario (file plus command-line flags, :mod:`.scenario`) says what the user a
 
     run_id: run4711
     out: runs/grid-h1
-    world:     {map: /abs/map.json, robots: 50, seed: 3, clock: virtual, ...}   # the oracle's
+    world:     {map: /abs/map.json, robots: 50, seed: 3, clock: virtual, ...}   # RunSettings
     agents:    {strategy: distinguishable, backtrack: 1, processes: [[0, 24], [25, 49]], ...}
     transport: {endpoint: tcp/127.0.0.1:7447, mode: peer}
     faults:    {radio_loss: 0.05, ...}    # or null; see circumnav.deploy.faults
@@ -25,25 +25,9 @@ from typing import Any
 import yaml
 
 from circumnav.protocol.errors import ScenarioError
+from circumnav.world.settings import RunSettings
 
 FILE_NAME = "run.yaml"
-
-
-@dataclass(frozen=True)
-class WorldSection:
-    """What the oracle needs: the map and everything that changes what happens in the world."""
-
-    map: str
-    robots: int
-    seed: int = 0
-    strategy: str = "circumnavigate"  # recorded with the run; the world only needs the sensor
-    backtrack: int = 0
-    distinguishable: bool = True
-    clock: str = "virtual"
-    realtime_scale: float = 1.0
-    speed: float = 1.0
-    sensor_range: float | None = None
-    wait_timeout: float | None = None
 
 
 @dataclass(frozen=True)
@@ -76,7 +60,10 @@ class RunConfig:
 
     run_id: str
     out: str
-    world: WorldSection
+    #: The map file (absolute path).
+    map: str
+    #: The oracle's settings: everything that changes what happens in the world.
+    world: RunSettings
     agents: AgentsSection
     transport: TransportSection
     faults: dict[str, Any] | None = None
@@ -85,6 +72,9 @@ class RunConfig:
         """Write ``folder/run.yaml``; return its path."""
         path = folder / FILE_NAME
         data = asdict(self)
+        world = data.pop("world")
+        world.pop("run_id")  # the run's, at the top
+        data["world"] = {"map": data.pop("map"), **world}
         data["agents"]["processes"] = [list(p) for p in self.agents.processes]
         path.write_text(yaml.safe_dump(data, sort_keys=False))
         return path
@@ -131,10 +121,17 @@ def read_run_config(path: Path) -> RunConfig:
     faults = data.get("faults")
     if faults is not None and not isinstance(faults, dict):
         raise ScenarioError(f"{source}: faults must be a mapping or null")
+    world = dict(data["world"]) if isinstance(data["world"], dict) else data["world"]
+    map_ = world.pop("map", None) if isinstance(world, dict) else None
+    if isinstance(world, dict) and ("run_id" in world or map_ is None):
+        raise ScenarioError(f"{source}: world: needs a map and no run_id of its own")
+    run_id = str(data["run_id"])
+    settings = _section(RunSettings, {**world, "run_id": run_id}, f"{source}: world")
     return RunConfig(
-        run_id=str(data["run_id"]),
+        run_id=run_id,
         out=str(data["out"]),
-        world=_section(WorldSection, data["world"], f"{source}: world"),
+        map=str(map_),
+        world=settings,
         agents=_section(AgentsSection, agents, f"{source}: agents"),
         transport=_section(TransportSection, data["transport"], f"{source}: transport"),
         faults=faults,
@@ -176,8 +173,7 @@ def resolve_run(
         # Lost commands stall the virtual clock's barrier until a robot retransmits: sooner
         # than the fault-free default.
         retransmit = plan.retransmit if plan.retransmit is not None else 0.25
-    world = WorldSection(
-        map=str(map_path.resolve()),
+    world = RunSettings(
         robots=s.robots,
         seed=s.seed,
         strategy=s.strategy,
@@ -188,6 +184,7 @@ def resolve_run(
         speed=s.speed,
         sensor_range=s.sensor_range,
         wait_timeout=s.wait_timeout,
+        run_id=run_id,
     )
     agents = AgentsSection(
         strategy=s.strategy,
@@ -200,30 +197,11 @@ def resolve_run(
     return RunConfig(
         run_id=run_id,
         out=str(out),
+        map=str(map_path.resolve()),
         world=world,
         agents=agents,
         transport=TransportSection(endpoint=endpoint),
         faults=plan.as_dict() if plan is not None else None,
-    )
-
-
-def run_settings(config: RunConfig) -> Any:
-    """The oracle's :class:`~circumnav.world.session.RunSettings` of ``config``."""
-    from circumnav.world.session import RunSettings
-
-    w = config.world
-    return RunSettings(
-        robots=w.robots,
-        strategy=w.strategy,
-        backtrack=w.backtrack,
-        seed=w.seed,
-        distinguishable=w.distinguishable,
-        clock=w.clock,
-        realtime_scale=w.realtime_scale,
-        speed=w.speed,
-        sensor_range=w.sensor_range,
-        wait_timeout=w.wait_timeout,
-        run_id=config.run_id,
     )
 
 

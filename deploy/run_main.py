@@ -12,7 +12,6 @@ from circumnav.deploy.run_config import (
     AgentsSection,
     RunConfig,
     resolve_run,
-    run_settings,
 )
 from circumnav.deploy.scenario import Scenario, resolve_map
 from circumnav.protocol import event_loop
@@ -72,7 +71,7 @@ def serve_oracle(
     from circumnav.world.service import ServiceOptions, serve
 
     keys.check_run_id(config.run_id)
-    map_ = load_map(Path(config.world.map))
+    map_ = load_map(Path(config.map))
     out = Path(config.out)
     plan = parse_fault_plan(config.faults) if config.faults is not None else None
     options = ServiceOptions(join_timeout=join_timeout, picture=picture)
@@ -82,8 +81,7 @@ def serve_oracle(
         if plan.link_active:
             # Lost messages stall the virtual clock's barrier: re-send sooner.
             options = dataclasses.replace(options, nudge_after=0.1)
-    settings = run_settings(config)
-    return event_loop.run(serve(map_, settings, cfg, out, options, faults=plan))  # type: ignore[no-any-return]
+    return event_loop.run(serve(map_, config.world, cfg, out, options, faults=plan))  # type: ignore[no-any-return]
 
 
 def host_agents(

@@ -13,7 +13,6 @@ import hashlib
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
 from typing import Any
 
 from circumnav.world.clock import make_clock
@@ -28,29 +27,9 @@ from circumnav.world.oracle import Oracle, RecordSink
 from circumnav.world.radio.base import Radio
 from circumnav.world.radio.faulty import FaultyRadio
 from circumnav.world.radio.rendezvous import RendezvousRadio
+from circumnav.world.settings import RunSettings
 
 log = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True)
-class RunSettings:
-    """Settings that change what happens in a run (all recorded with it)."""
-
-    robots: int = 1
-    strategy: str = "circumnavigate"
-    backtrack: int = 0
-    seed: int = 0
-    distinguishable: bool = True
-    clock: str = "virtual"
-    realtime_scale: float = 1.0
-    speed: float = 1.0
-    sensor_range: float | None = None
-    wait_timeout: float | None = None
-    run_id: str = ""
-
-    def as_dict(self) -> dict[str, Any]:
-        """JSON-ready view."""
-        return asdict(self)
 
 
 def _build_environment(map_: Any) -> Environment:

@@ -12,7 +12,6 @@ import yaml
 from circumnav.deploy.run_config import (
     read_run_config,
     resolve_run,
-    run_settings,
     strategy_config,
 )
 from circumnav.deploy.scenario import Scenario
@@ -38,9 +37,9 @@ def test_sections_carry_the_scenario(tmp_path: Path) -> None:
     assert c.agents.processes == ((0, 2), (3, 5), (6, 6))
     assert c.agents.strategy_params == {"gather": "subtree", "k": 3}
     assert c.agents.retransmit == 0.25  # link faults: robots retransmit sooner
-    assert c.world.map == str((tmp_path / "map.json").resolve())
+    assert c.map == str((tmp_path / "map.json").resolve())
     assert c.faults is not None and c.faults["crash"] == [{"robot": 2, "at": 10.0}]
-    settings = run_settings(c)
+    settings = c.world
     assert (settings.robots, settings.backtrack, settings.seed, settings.run_id) == (7, 2, 5, "r1")
     cfg = strategy_config(c)
     assert (cfg.backtrack, cfg.wait_timeout, cfg.params["k"]) == (2, 40.0, 3)
