@@ -1,0 +1,132 @@
+"""One control step's velocity for a robot travelling a bitangent (Sec 6.3).
+
+`choose_velocity(situation)` is the whole contract; `decide` also returns the cones and whether the
+answer is feasible, for tests and pictures. Only robots moving without contact call it (Sec 6.3
+item 1: the velocity obstacles are only active on bitangents); a robot following a boundary keeps
+its speed and contact (item 4) and is seen by the others as a `Neighbour` with
+`following_boundary=True`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .cones import ConeKind, Cones, FloatArray, concat, robot_cones
+from .params import DEFAULT_PARAMS, AvoidanceParams
+from .reflex import reflex_cones, sight_half_planes
+from .sensing import Situation, Vec
+from .solver import solve
+
+
+@dataclass(frozen=True, slots=True)
+class Decision:
+    """The chosen velocity (my axes, map units/s) and how it was reached."""
+
+    velocity: Vec
+    feasible: bool  # outside every cone (else the fallback of solver.py)
+    cones: Cones  # in priority order: reflex circles, robots by distance, sight half-planes
+    detoured: bool = False  # the stall rule turned the preferred velocity clockwise
+
+
+def _clip(v: Vec, max_speed: float) -> Vec:
+    n = math.hypot(v[0], v[1])
+    if n <= max_speed or n == 0.0:
+        return (float(v[0]), float(v[1]))
+    k = max_speed / n
+    return (v[0] * k, v[1] * k)
+
+
+def _robot_part(s: Situation, p: AvoidanceParams) -> Cones:
+    if not s.neighbours:
+        return concat([])
+    pos = np.array([n.position for n in s.neighbours], dtype=float)
+    vel = np.array([n.velocity for n in s.neighbours], dtype=float)
+    rad = np.array([n.radius for n in s.neighbours], dtype=float)
+    follower = np.array([n.following_boundary for n in s.neighbours])
+    ident = np.array([n.ident for n in s.neighbours])
+    gap = np.hypot(pos[:, 0], pos[:, 1]) - rad - s.radius - p.safety_margin
+    closing = s.max_speed + np.hypot(vel[:, 0], vel[:, 1])
+    near = gap <= closing * p.horizon
+    if not near.any():
+        return concat([])
+    # Nearest first, then by id: the order does not depend on how the oracle listed them.
+    order = np.lexsort((ident, np.hypot(pos[:, 0], pos[:, 1])))
+    order = order[near[order]]
+    resp = np.where(follower[order], 1.0, p.responsibility)
+    apex, side1, side2 = robot_cones(
+        s.radius,
+        np.asarray(s.velocity, dtype=float),
+        np.asarray(s.preferred_velocity, dtype=float),
+        pos[order],
+        vel[order],
+        rad[order],
+        resp,
+        p,
+    )
+    kind = np.where(follower[order], ConeKind.FOLLOWER, ConeKind.ROBOT).astype(np.int8)
+    return Cones(apex, side1, side2, kind)
+
+
+def build_cones(s: Situation, p: AvoidanceParams = DEFAULT_PARAMS) -> Cones:
+    """Every velocity obstacle of this situation, in priority order."""
+    parts = []
+    centres: FloatArray | None = None
+    labels: list[int] = []
+    if s.reflex_vertices:
+        centres = np.array([r.position for r in s.reflex_vertices], dtype=float)
+        labels = [r.obstacle for r in s.reflex_vertices]
+        parts.append(
+            reflex_cones(
+                centres,
+                labels,
+                s.radius + p.static_margin,
+                s.max_speed * p.horizon,
+                p.contact_epsilon,
+            )
+        )
+    parts.append(_robot_part(s, p))
+    if p.sight and s.destination is not None and centres is not None:
+        parts.append(
+            sight_half_planes(
+                np.asarray(s.destination, dtype=float), centres, labels, s.control_step, s.max_speed
+            )
+        )
+    return concat(parts)
+
+
+def _rotate(v: FloatArray, angle: float) -> FloatArray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+
+
+def decide(s: Situation, p: AvoidanceParams = DEFAULT_PARAMS) -> Decision:
+    """The velocity for the next control step, with the cones it avoided."""
+    cones = build_cones(s, p)
+    pref = np.asarray(s.preferred_velocity, dtype=float)
+    if not len(cones):
+        return Decision(_clip(s.preferred_velocity, s.max_speed), True, cones)
+    v, feasible = solve(cones, pref, s.max_speed)
+    detoured = False
+    pref_speed = min(float(np.hypot(*pref)), s.max_speed)
+    speed = float(np.hypot(*v))
+    if p.detour and pref_speed > 0.0 and speed < p.stall_fraction * pref_speed:
+        # Stalled: everybody turns right, so a symmetric jam turns into a roundabout.
+        v2, feasible2 = solve(cones, _rotate(pref, -p.detour_angle), s.max_speed)
+        if feasible2 >= feasible and float(np.hypot(*v2)) > speed:
+            v, feasible, detoured = v2, feasible2, True
+    vx, vy = _clip((float(v[0]), float(v[1])), s.max_speed)  # circle points carry rounding
+    return Decision((vx, vy), feasible, cones, detoured)
+
+
+def choose_velocity(s: Situation, p: AvoidanceParams = DEFAULT_PARAMS) -> Vec:
+    """The velocity (my axes, map units/s, norm <= s.max_speed) for the next control step.
+
+    Nothing near (no neighbour and no reflex circle reachable within `p.horizon`): the preferred
+    velocity, clipped to `s.max_speed`, at the cost of a few comparisons.
+    """
+    if not s.neighbours and not s.reflex_vertices:
+        return _clip(s.preferred_velocity, s.max_speed)
+    return decide(s, p).velocity

@@ -1,0 +1,67 @@
+"""The avoidance module's settings (one frozen record, passed explicitly, no globals)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+
+class ApexRule(Enum):
+    """Where the hybrid cone's apex goes when the robot prefers to pass on its right.
+
+    `SNAPE_2011`: the intersection of the RVO's right side with the VO's left side, the mirror
+    image of the left-hand construction (Snape et al. 2011, Fig 3). Mirror-symmetric; the default.
+    `HRVO_LIBRARY`: the formula of the HRVO library (0.5 beta and 1.x) that navground 0.7.0 wraps:
+    it divides by sin 2θ in both branches although the right-hand branch needs det(side2, side1)
+    = -sin 2θ, so its right-hand apex is reflected through the VO apex along the VO's left side.
+    Only for comparing with navground (docs/algorithms.md, Sec 6.3).
+    """
+
+    SNAPE_2011 = "snape-2011"
+    HRVO_LIBRARY = "hrvo-library"
+
+
+@dataclass(frozen=True, slots=True)
+class AvoidanceParams:
+    """How the robot chooses its velocity.
+
+    `responsibility`: my share of avoiding a robot that also avoids me (0.5: reciprocal, HRVO).
+    Robots following a boundary get 1.0 (non-reciprocal: I give way fully).
+    `safety_margin`: added to the sum of radii of two robots (map units), as navground does.
+    `contact_epsilon`: a neighbour closer than this gap is treated as if exactly this far
+    (navground's push-away, 2e-3): the cone stays a cone at contact.
+    `horizon`: seconds ahead that count. A robot or reflex circle that cannot be reached within
+    it at the closing speed bound is ignored; this is what keeps a decision cheap when nobody is
+    near. `math.inf` considers everything sensed.
+    `static_margin`: added to R for the reflex circles (map units).
+    `sight`: keep the destination vertex in sight (Sec 6.3 item 1).
+    `detour`: when stalled (speed below `stall_fraction` of the preferred speed with something
+    near), try the preferred velocity turned clockwise by `detour_angle` and keep the faster
+    result: everybody turns right, so a jam becomes a roundabout instead of a deadlock.
+    `apex_rule`: see `ApexRule`.
+    """
+
+    responsibility: float = 0.5
+    safety_margin: float = 0.0
+    contact_epsilon: float = 2e-3
+    horizon: float = 4.0
+    static_margin: float = 0.0
+    sight: bool = True
+    detour: bool = True
+    stall_fraction: float = 0.1
+    detour_angle: float = math.pi / 4
+    apex_rule: ApexRule = ApexRule.SNAPE_2011
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.responsibility <= 1.0:
+            raise ValueError(f"responsibility must be in (0, 1], got {self.responsibility}")
+        for name in ("safety_margin", "contact_epsilon", "static_margin", "stall_fraction"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"{name} must be finite and >= 0, got {value}")
+        if not self.horizon > 0.0:
+            raise ValueError(f"horizon must be > 0, got {self.horizon}")
+
+
+DEFAULT_PARAMS = AvoidanceParams()
