@@ -9,6 +9,7 @@ keeps the candidate construction of `solver.py` identical to navground's.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -49,73 +50,68 @@ class Cones:
         return (d1 > 0.0) & (d2 < 0.0)
 
 
-def concat(parts: list[Cones]) -> Cones:
-    """The cones of several groups, in the given order."""
-    parts = [p for p in parts if len(p)]
-    if not parts:
+Row = tuple[float, float, float, float, float, float, int]
+"""One cone as plain floats: apex x, y, side1 x, y, side2 x, y, kind (cheap to build in Python)."""
+
+
+def from_rows(rows: list[Row]) -> Cones:
+    """The cones of rows, in the given order."""
+    if not rows:
         return EMPTY
-    if len(parts) == 1:
-        return parts[0]
-    return Cones(
-        np.concatenate([p.apex for p in parts]),
-        np.concatenate([p.side1 for p in parts]),
-        np.concatenate([p.side2 for p in parts]),
-        np.concatenate([p.kind for p in parts]),
-    )
+    a = np.array(rows, dtype=float)
+    return Cones(a[:, 0:2], a[:, 2:4], a[:, 4:6], a[:, 6].astype(np.int8))
 
 
 EMPTY = Cones(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0, dtype=np.int8))
-
-
-def _unit(angle: FloatArray) -> FloatArray:
-    return np.stack([np.cos(angle), np.sin(angle)], axis=-1)
 
 
 def _det(a: FloatArray, b: FloatArray) -> FloatArray:
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
-def robot_cones(
+def robot_cone(
     radius: float,
-    velocity: FloatArray,
-    preferred: FloatArray,
-    positions: FloatArray,
-    velocities: FloatArray,
-    radii: FloatArray,
-    responsibility: FloatArray,
+    velocity: tuple[float, float],
+    preferred: tuple[float, float],
+    position: tuple[float, float],
+    their_velocity: tuple[float, float],
+    their_radius: float,
+    responsibility: float,
     params: AvoidanceParams,
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Hybrid reciprocal cones against robots (apex, side1, side2), one per row of `positions`.
+) -> tuple[float, float, float, float, float, float]:
+    """The hybrid reciprocal cone against one robot B: apex, side1, side2 (plain floats).
 
-    With responsibility r for a neighbour B (my share of the avoidance), the reciprocal cone has
-    its apex at v_B + (1 - r)(v_A - v_B): r = 0.5 is the RVO, r = 1 the plain VO (non-reciprocal).
-    The hybrid cone keeps the reciprocal side on the side I prefer to pass (where my preferred
-    velocity relative to B's velocity lies; an exact tie counts as passing on the right) and the
-    plain VO's side on the other, so that crossing over to the other side is not encouraged.
+    With responsibility r for B (my share of the avoidance), the reciprocal cone has its apex at
+    v_B + (1 - r)(v_A - v_B): r = 0.5 is the RVO, r = 1 the plain VO (non-reciprocal). The hybrid
+    cone keeps the reciprocal side on the side I prefer to pass (where my preferred velocity
+    relative to B's velocity lies; an exact tie counts as passing on the right) and the plain VO's
+    side on the other, so that crossing over to the other side is not encouraged.
     """
-    margin = radii + radius + params.safety_margin
-    dist = np.hypot(positions[:, 0], positions[:, 1])
+    px, py = position
+    bx, by = their_velocity
+    margin = their_radius + radius * (1.0 + params.safety_margin)
+    dist = math.hypot(px, py)
     # navground's push-away: a neighbour closer than contact_epsilon is treated as exactly that far,
-    # which keeps the opening angle below pi/2. Two coincident centres get my +x axis (they never
-    # occur: the oracle enforces non-penetration).
-    close = dist - margin < params.contact_epsilon
-    if close.any():
-        safe = np.where(dist > 0.0, dist, 1.0)
-        direction = np.where(dist[:, None] > 0.0, positions / safe[:, None], [1.0, 0.0])
-        positions = np.where(
-            close[:, None], direction * (margin + params.contact_epsilon)[:, None], positions
-        )
-        dist = np.where(close, margin + params.contact_epsilon, dist)
-    angle = np.arctan2(positions[:, 1], positions[:, 0])
-    opening = np.arcsin(margin / dist)
-    side1 = _unit(angle - opening)
-    side2 = _unit(angle + opening)
-    sin2 = 2.0 * np.sin(opening) * np.cos(opening)
-    w = (1.0 - responsibility)[:, None] * (velocity[None, :] - velocities)
-    left = _det(positions, preferred[None, :] - velocities) > 0.0
-    s_left = _det(w, side2) / sin2
-    s_right = _det(w, side1) / sin2
+    # which keeps the opening angle below pi/2. Coincident centres get my +x axis (they never occur:
+    # the oracle enforces non-penetration).
+    if dist - margin < params.contact_epsilon:
+        if dist > 0.0:
+            k = (margin + params.contact_epsilon) / dist
+            px, py = px * k, py * k
+        else:
+            px, py = margin + params.contact_epsilon, 0.0
+        dist = margin + params.contact_epsilon
+    angle = math.atan2(py, px)
+    opening = math.asin(margin / dist)
+    s1x, s1y = math.cos(angle - opening), math.sin(angle - opening)
+    s2x, s2y = math.cos(angle + opening), math.sin(angle + opening)
+    sin2 = 2.0 * math.sin(opening) * math.cos(opening)
+    share = 1.0 - responsibility
+    wx, wy = share * (velocity[0] - bx), share * (velocity[1] - by)
+    if px * (preferred[1] - by) - py * (preferred[0] - bx) > 0.0:
+        t = (wx * s2y - wy * s2x) / sin2
+        return bx + t * s1x, by + t * s1y, s1x, s1y, s2x, s2y
+    t = (wx * s1y - wy * s1x) / sin2
     if params.apex_rule is ApexRule.SNAPE_2011:
-        s_right = -s_right
-    apex = velocities + np.where(left[:, None], s_left[:, None] * side1, s_right[:, None] * side2)
-    return apex, side1, side2
+        t = -t  # det(side2, side1) = -sin 2θ
+    return bx + t * s2x, by + t * s2y, s1x, s1y, s2x, s2y

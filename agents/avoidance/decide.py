@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cones import ConeKind, Cones, FloatArray, concat, robot_cones
+from .cones import ConeKind, Cones, FloatArray, Row, from_rows, robot_cone
 from .params import DEFAULT_PARAMS, AvoidanceParams
 from .reflex import reflex_cones, sight_half_planes
 from .sensing import Situation, Vec
@@ -39,62 +39,40 @@ def _clip(v: Vec, max_speed: float) -> Vec:
     return (v[0] * k, v[1] * k)
 
 
-def _robot_part(s: Situation, p: AvoidanceParams) -> Cones:
-    if not s.neighbours:
-        return concat([])
-    pos = np.array([n.position for n in s.neighbours], dtype=float)
-    vel = np.array([n.velocity for n in s.neighbours], dtype=float)
-    rad = np.array([n.radius for n in s.neighbours], dtype=float)
-    follower = np.array([n.following_boundary for n in s.neighbours])
-    ident = np.array([n.ident for n in s.neighbours])
-    gap = np.hypot(pos[:, 0], pos[:, 1]) - rad - s.radius - p.safety_margin
-    closing = s.max_speed + np.hypot(vel[:, 0], vel[:, 1])
-    near = gap <= closing * p.horizon
-    if not near.any():
-        return concat([])
+def _robot_rows(s: Situation, p: AvoidanceParams) -> list[Row]:
+    near = []
+    for n in s.neighbours:
+        x, y = n.position
+        d = math.hypot(x, y)
+        gap = d - n.radius - s.radius * (1.0 + p.safety_margin)
+        if gap <= (s.max_speed + math.hypot(*n.velocity)) * p.horizon:
+            near.append((d, n.ident, n))
     # Nearest first, then by id: the order does not depend on how the oracle listed them.
-    order = np.lexsort((ident, np.hypot(pos[:, 0], pos[:, 1])))
-    order = order[near[order]]
-    resp = np.where(follower[order], 1.0, p.responsibility)
-    apex, side1, side2 = robot_cones(
-        s.radius,
-        np.asarray(s.velocity, dtype=float),
-        np.asarray(s.preferred_velocity, dtype=float),
-        pos[order],
-        vel[order],
-        rad[order],
-        resp,
-        p,
-    )
-    kind = np.where(follower[order], ConeKind.FOLLOWER, ConeKind.ROBOT).astype(np.int8)
-    return Cones(apex, side1, side2, kind)
+    near.sort(key=lambda e: (e[0], e[1]))
+    rows: list[Row] = []
+    for _, _, n in near:
+        resp = 1.0 if n.following_boundary else p.responsibility
+        kind = ConeKind.FOLLOWER if n.following_boundary else ConeKind.ROBOT
+        cone = robot_cone(
+            s.radius, s.velocity, s.preferred_velocity, n.position, n.velocity, n.radius, resp, p
+        )
+        rows.append((*cone, kind))
+    return rows
 
 
 def build_cones(s: Situation, p: AvoidanceParams = DEFAULT_PARAMS) -> Cones:
     """Every velocity obstacle of this situation, in priority order."""
-    parts = []
-    centres: FloatArray | None = None
-    labels: list[int] = []
+    rows: list[Row] = []
     if s.reflex_vertices:
-        centres = np.array([r.position for r in s.reflex_vertices], dtype=float)
+        centres = [r.position for r in s.reflex_vertices]
         labels = [r.obstacle for r in s.reflex_vertices]
-        parts.append(
-            reflex_cones(
-                centres,
-                labels,
-                s.radius + p.static_margin,
-                s.max_speed * p.horizon,
-                p.contact_epsilon,
-            )
+        rows += reflex_cones(
+            centres, labels, s.radius * (1.0 + p.static_margin), s.max_speed * p.static_horizon
         )
-    parts.append(_robot_part(s, p))
-    if p.sight and s.destination is not None and centres is not None:
-        parts.append(
-            sight_half_planes(
-                np.asarray(s.destination, dtype=float), centres, labels, s.control_step, s.max_speed
-            )
-        )
-    return concat(parts)
+    rows += _robot_rows(s, p)
+    if p.sight and s.destination is not None and s.reflex_vertices:
+        rows += sight_half_planes(s.destination, centres, labels, s.control_step, s.max_speed)
+    return from_rows(rows)
 
 
 def _rotate(v: FloatArray, angle: float) -> FloatArray:

@@ -28,13 +28,18 @@ class AvoidanceParams:
 
     `responsibility`: my share of avoiding a robot that also avoids me (0.5: reciprocal, HRVO).
     Robots following a boundary get 1.0 (non-reciprocal: I give way fully).
-    `safety_margin`: added to the sum of radii of two robots (map units), as navground does.
+    `safety_margin`: added to the sum of the radii of two robots, as a fraction of my radius
+    (navground's absolute `safety_margin` is this times R). It absorbs what the discrete control
+    step and imperfect reciprocity cost: with 0 a 20-robot antipodal swap overlaps by 15% of R,
+    with 0.2 the closest approach keeps 7% of R (docs/algorithms.md, Sec 6.3).
     `contact_epsilon`: a neighbour closer than this gap is treated as if exactly this far
     (navground's push-away, 2e-3): the cone stays a cone at contact.
     `horizon`: seconds ahead that count. A robot or reflex circle that cannot be reached within
     it at the closing speed bound is ignored; this is what keeps a decision cheap when nobody is
     near. `math.inf` considers everything sensed.
-    `static_margin`: added to R for the reflex circles (map units).
+    `static_horizon`: the same for reflex circles (seconds at `max_speed`); shorter, since a wall
+    only needs avoiding when it is about to be reached, and a far one must not bend the path.
+    `static_margin`: the reflex circles' radius is R (1 + static_margin) (Fig 18: R).
     `sight`: keep the destination vertex in sight (Sec 6.3 item 1).
     `detour`: when stalled (speed below `stall_fraction` of the preferred speed with something
     near), try the preferred velocity turned clockwise by `detour_angle` and keep the faster
@@ -43,9 +48,10 @@ class AvoidanceParams:
     """
 
     responsibility: float = 0.5
-    safety_margin: float = 0.0
+    safety_margin: float = 0.2
     contact_epsilon: float = 2e-3
     horizon: float = 4.0
+    static_horizon: float = 1.0
     static_margin: float = 0.0
     sight: bool = True
     detour: bool = True
@@ -60,8 +66,8 @@ class AvoidanceParams:
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"{name} must be finite and >= 0, got {value}")
-        if not self.horizon > 0.0:
-            raise ValueError(f"horizon must be > 0, got {self.horizon}")
+        if not (self.horizon > 0.0 and self.static_horizon > 0.0):
+            raise ValueError(f"horizons must be > 0, got {self.horizon}, {self.static_horizon}")
 
 
 DEFAULT_PARAMS = AvoidanceParams()

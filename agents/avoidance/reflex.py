@@ -18,97 +18,94 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from .cones import EMPTY, ConeKind, Cones, FloatArray, _det, _unit
+from .cones import ConeKind, Row
 
 _HALF_TURN = math.pi - 1e-9
+_TWO_PI = 2.0 * math.pi
+
+Point = tuple[float, float]
 
 
-def _spans(angles: FloatArray, half: FloatArray) -> tuple[float, float, float]:
-    """Reference angle and the lowest and highest offsets of intervals angle ± half from it."""
-    ref = float(angles[0])
-    rel = np.mod(angles - ref + math.pi, 2.0 * math.pi) - math.pi
-    return ref, float(np.min(rel - half)), float(np.max(rel + half))
+def _wrap(a: float) -> float:
+    """a mapped into [-pi, pi)."""
+    return (a + math.pi) % _TWO_PI - math.pi
+
+
+def _spans(angles: list[float], half: list[float]) -> tuple[float, float, float]:
+    """Reference angle (the first) and the lowest and highest offsets of angle ± half from it."""
+    ref = angles[0]
+    rel = [_wrap(a - ref) for a in angles]
+    return (
+        ref,
+        min(r - h for r, h in zip(rel, half, strict=True)),
+        max(r + h for r, h in zip(rel, half, strict=True)),
+    )
+
+
+def _groups(keys: list[tuple[float, int]], labels: list[int]) -> list[list[int]]:
+    """Indices grouped by label, groups and members nearest first (ties by listing order)."""
+    groups: dict[int, list[int]] = {}
+    for _, k in sorted(keys):
+        groups.setdefault(labels[k], []).append(k)
+    return list(groups.values())
+
+
+def _cone_row(lo: float, hi: float) -> Row:
+    return (0.0, 0.0, math.cos(lo), math.sin(lo), math.cos(hi), math.sin(hi), ConeKind.REFLEX)
 
 
 def reflex_cones(
-    centres: FloatArray, labels: list[int], circle_radius: float, reach: float, eps: float
-) -> Cones:
+    centres: list[Point], labels: list[int], circle_radius: float, reach: float
+) -> list[Row]:
     """One static cone per obstacle label (Fig 18), or one per circle when they span >= pi.
 
     `reach`: circles whose gap is larger are ignored (they cannot be reached within the horizon).
     """
-    dist = np.hypot(centres[:, 0], centres[:, 1])
-    keep = dist - circle_radius <= reach
-    if not keep.any():
-        return EMPTY
-    angle = np.arctan2(centres[:, 1], centres[:, 0])
-    # At contact or closer the circle's cone is the half-plane facing it (opening pi/2), clamped so
-    # that a velocity along the tangent is on the side, not inside.
-    half = np.arcsin(np.minimum(circle_radius / np.maximum(dist, eps), 1.0))
-    order = np.lexsort((dist, np.asarray(labels)))
-    lo: list[float] = []
-    hi: list[float] = []
-    groups: dict[int, list[int]] = {}
-    for k in order:
-        if keep[k]:
-            groups.setdefault(labels[k], []).append(int(k))
-    for members in groups.values():
-        idx = np.asarray(members)  # nearest first, so the reference angle is the nearest circle's
-        ref, a, b = _spans(angle[idx], half[idx])
+    dist = [math.hypot(x, y) for x, y in centres]
+    keys = [(d, k) for k, d in enumerate(dist) if d - circle_radius <= reach]
+    rows: list[Row] = []
+    for members in _groups(keys, labels):
+        angle = [math.atan2(centres[k][1], centres[k][0]) for k in members]
+        # At contact or closer a circle's cone is the half-plane facing it (opening pi/2), so that
+        # a velocity along the tangent lies on the side, not inside.
+        half = [
+            math.asin(min(circle_radius / dist[k], 1.0)) if dist[k] > 0.0 else math.pi / 2
+            for k in members
+        ]
+        ref, a, b = _spans(angle, half)
         if b - a < _HALF_TURN:
-            lo.append(ref + a)
-            hi.append(ref + b)
+            rows.append(_cone_row(ref + a, ref + b))
         else:
-            lo.extend((angle[idx] - half[idx]).tolist())
-            hi.extend((angle[idx] + half[idx]).tolist())
-    n = len(lo)
-    return Cones(
-        np.zeros((n, 2)),
-        _unit(np.asarray(lo)),
-        _unit(np.asarray(hi)),
-        np.full(n, ConeKind.REFLEX, dtype=np.int8),
-    )
+            rows.extend(_cone_row(g - h, g + h) for g, h in zip(angle, half, strict=True))
+    return rows
 
 
 def sight_half_planes(
-    destination: FloatArray,
-    centres: FloatArray,
-    labels: list[int],
-    step: float,
-    max_speed: float,
-) -> Cones:
+    destination: Point, centres: list[Point], labels: list[int], step: float, max_speed: float
+) -> list[Row]:
     """Half-planes that keep D in sight for one more step, from the obstacles' extremal vertices."""
-    rel = centres - destination[None, :]
-    dist = np.hypot(rel[:, 0], rel[:, 1])
-    scale = max(1.0, float(np.hypot(*destination)))
-    groups: dict[int, list[int]] = {}
-    for k in np.argsort(dist, kind="stable"):
-        if dist[k] > 1e-9 * scale:  # D itself is not its own occluder
-            groups.setdefault(labels[k], []).append(int(k))
-    me = -destination  # my position as seen from D
-    apex, side, reach = [], [], max_speed * step
-    for members in groups.values():
-        idx = np.asarray(members)
-        ang = np.arctan2(rel[idx, 1], rel[idx, 0])
-        ref, a, b = _spans(ang, np.zeros(len(idx)))
+    dx, dy = destination
+    rel = [(x - dx, y - dy) for x, y in centres]
+    dist = [math.hypot(x, y) for x, y in rel]
+    tiny = 1e-9 * max(1.0, math.hypot(dx, dy))
+    keys = [(d, k) for k, d in enumerate(dist) if d > tiny]  # D is not its own occluder
+    mx, my = -dx, -dy  # my position as seen from D
+    reach = max_speed * step
+    rows: list[Row] = []
+    for members in _groups(keys, labels):
+        ang = [math.atan2(rel[k][1], rel[k][0]) for k in members]
+        ref, a, b = _spans(ang, [0.0] * len(ang))
         if b - a >= _HALF_TURN:
             continue  # D is surrounded by this obstacle's corners: no shadow boundary to keep to
         for offset, shadow_side in ((a, 1.0), (b, -1.0)):
-            u = _unit(np.asarray(ref + offset))
-            k = idx[
-                int(np.argmin(np.abs(np.mod(ang - ref - offset + math.pi, 2 * math.pi) - math.pi)))
-            ]
-            along = float(me @ u)
-            across = float(_det(u, me))
+            ux, uy = math.cos(ref + offset), math.sin(ref + offset)
+            k = members[min(range(len(ang)), key=lambda i: abs(_wrap(ang[i] - ref - offset)))]
+            along = mx * ux + my * uy
+            across = ux * my - uy * mx
             # Only the ray beyond the vertex bounds the shadow; only a nearby ray can be crossed in
             # one step; and if I am already on the shadow side there is nothing left to keep.
             if along <= dist[k] or abs(across) >= reach or across * shadow_side > 0.0:
                 continue
-            apex.append(destination / step)
-            side.append(u * shadow_side)
-    if not apex:
-        return EMPTY
-    s1 = np.asarray(side)
-    return Cones(np.asarray(apex), s1, -s1, np.full(len(apex), ConeKind.SIGHT, dtype=np.int8))
+            sx, sy = ux * shadow_side, uy * shadow_side
+            rows.append((dx / step, dy / step, sx, sy, -sx, -sy, ConeKind.SIGHT))
+    return rows

@@ -94,9 +94,17 @@ def solve(c: Cones, preferred: FloatArray, max_speed: float) -> tuple[FloatArray
     n = len(c)
     if n == 0:
         return first.copy(), True
+    # The clipped preferred velocity is the nearest point of the disc to v_pref, so when it is
+    # outside every cone it is the answer the sorted candidates would give: skip building them.
+    if not c.contains(first[None, :]).any():
+        return first.copy(), True
     proj, proj_ok = _projections(c, preferred, vmax2)
     circ, circ_ok = _circle_hits(c, vmax2)
-    pair, pair_ok, pi, pj = _pair_hits(c, vmax2)
+    if n > 1:
+        pair, pair_ok, pi, pj = _pair_hits(c, vmax2)
+    else:
+        pair, pair_ok = np.zeros((0, 2)), np.zeros(0, dtype=bool)
+        pi = pj = np.zeros(0, dtype=np.intp)
     ar = np.arange(n)
     points = np.concatenate([first[None, :], proj[proj_ok], circ[circ_ok], pair[pair_ok]])
     own1 = np.concatenate(

@@ -43,15 +43,17 @@ core = pytest.importorskip("navground.core")
 from navground.core.behaviors import HRVOBehavior  # noqa: E402
 from navground.core.kinematics import OmnidirectionalKinematics  # noqa: E402
 
-LIBRARY = AvoidanceParams(apex_rule=ApexRule.HRVO_LIBRARY, horizon=math.inf, detour=False)
-SNAPE = AvoidanceParams(horizon=math.inf, detour=False)
+LIBRARY = AvoidanceParams(
+    apex_rule=ApexRule.HRVO_LIBRARY, horizon=math.inf, detour=False, safety_margin=0.1
+)
+SNAPE = AvoidanceParams(horizon=math.inf, detour=False, safety_margin=0.1)
 
 
 def navground_velocity(s: Situation) -> np.ndarray:
     speed = math.hypot(*s.preferred_velocity)
     b = HRVOBehavior(OmnidirectionalKinematics(speed, 1.0), s.radius)
     b.horizon = 1e6
-    b.safety_margin = 0.0
+    b.safety_margin = 0.1 * s.radius  # ours is a fraction of R
     b.pose = core.Pose2((0.0, 0.0), 0.0)
     b.twist = core.Twist2(s.velocity, 0.0)
     b.target = core.Target(direction=s.preferred_velocity, speed=speed)
@@ -73,7 +75,7 @@ def scenes(draw: st.DrawFn) -> Situation:
         # Clear of contact (navground pushes nearer ones out to a 2e-3 gap, and so do we, but the
         # cone then becomes ill-conditioned in single precision) and at distinct distances (the
         # order of equally near neighbours is float32 rounding in navground).
-        if math.hypot(x, y) - r - radius < 0.05:
+        if math.hypot(x, y) - r - 1.1 * radius < 0.05:
             continue
         if any(abs(math.hypot(x, y) - math.hypot(*n.position)) < 1e-4 for n in neighbours):
             continue
