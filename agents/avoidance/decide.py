@@ -91,10 +91,16 @@ def decide(s: Situation, p: AvoidanceParams = DEFAULT_PARAMS) -> Decision:
     pref_speed = min(float(np.hypot(*pref)), s.max_speed)
     speed = float(np.hypot(*v))
     if p.detour and pref_speed > 0.0 and speed < p.stall_fraction * pref_speed:
-        # Stalled: everybody turns right, so a symmetric jam turns into a roundabout.
-        v2, feasible2 = solve(cones, _rotate(pref, -p.detour_angle), s.max_speed)
-        if feasible2 >= feasible and float(np.hypot(*v2)) > speed:
-            v, feasible, detoured = v2, feasible2, True
+        # Stalled: turn the preferred velocity clockwise step by step until I can move. Everybody
+        # turns right, so a symmetric jam becomes a roundabout, and a robot caught in the pocket
+        # between two that will not move backs out round the right one instead of waiting.
+        for k in range(1, p.detour_steps + 1):
+            v2, feasible2 = solve(cones, _rotate(pref, -k * p.detour_angle), s.max_speed)
+            # Only a free velocity: a faster way into a cone is no way out of a jam.
+            if feasible2 and float(np.hypot(*v2)) > speed:
+                v, feasible, detoured, speed = v2, True, True, float(np.hypot(*v2))
+            if speed >= p.stall_fraction * pref_speed:
+                break
     vx, vy = _clip((float(v[0]), float(v[1])), s.max_speed)  # circle points carry rounding
     return Decision((vx, vy), feasible, cones, detoured)
 

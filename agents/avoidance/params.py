@@ -30,8 +30,9 @@ class AvoidanceParams:
     Robots following a boundary get 1.0 (non-reciprocal: I give way fully).
     `safety_margin`: added to the sum of the radii of two robots, as a fraction of my radius
     (navground's absolute `safety_margin` is this times R). It absorbs what the discrete control
-    step and imperfect reciprocity cost: with 0 a 20-robot antipodal swap overlaps by 15% of R,
-    with 0.2 the closest approach keeps 7% of R (docs/algorithms.md, Sec 6.3).
+    step and imperfect reciprocity cost among more than two robots: over 104 crowd scenes, 0
+    let discs overlap by up to 15% of R and 0.2 by up to 9%, 0.3 kept them 15% of R apart
+    (docs/algorithms.md, Sec 6.3).
     `contact_epsilon`: a neighbour closer than this gap is treated as if exactly this far
     (navground's push-away, 2e-3): the cone stays a cone at contact.
     `horizon`: seconds ahead that count. A robot or reflex circle that cannot be reached within
@@ -42,13 +43,14 @@ class AvoidanceParams:
     `static_margin`: the reflex circles' radius is R (1 + static_margin) (Fig 18: R).
     `sight`: keep the destination vertex in sight (Sec 6.3 item 1).
     `detour`: when stalled (speed below `stall_fraction` of the preferred speed with something
-    near), try the preferred velocity turned clockwise by `detour_angle` and keep the faster
-    result: everybody turns right, so a jam becomes a roundabout instead of a deadlock.
+    near), try the preferred velocity turned clockwise by `detour_angle`, then twice that, ... up
+    to `detour_steps` times, until the robot can move: everybody turns right, so a jam becomes a
+    roundabout instead of a deadlock.
     `apex_rule`: see `ApexRule`.
     """
 
     responsibility: float = 0.5
-    safety_margin: float = 0.2
+    safety_margin: float = 0.3
     contact_epsilon: float = 2e-3
     horizon: float = 4.0
     static_horizon: float = 1.0
@@ -57,6 +59,7 @@ class AvoidanceParams:
     detour: bool = True
     stall_fraction: float = 0.1
     detour_angle: float = math.pi / 4
+    detour_steps: int = 3
     apex_rule: ApexRule = ApexRule.SNAPE_2011
 
     def __post_init__(self) -> None:

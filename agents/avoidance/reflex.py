@@ -59,10 +59,13 @@ def reflex_cones(
 ) -> list[Row]:
     """One static cone per obstacle label (Fig 18), or one per circle when they span >= pi.
 
-    `reach`: circles whose gap is larger are ignored (they cannot be reached within the horizon).
+    `reach`: an obstacle none of whose circles is nearer (gap) is ignored: it cannot be reached
+    within the horizon. An obstacle with one circle in reach counts whole, so that the edge to a
+    farther corner is covered too.
     """
     dist = [math.hypot(x, y) for x, y in centres]
-    keys = [(d, k) for k, d in enumerate(dist) if d - circle_radius <= reach]
+    near = {labels[k] for k, d in enumerate(dist) if d - circle_radius <= reach}
+    keys = [(d, k) for k, d in enumerate(dist) if labels[k] in near]
     rows: list[Row] = []
     for members in _groups(keys, labels):
         angle = [math.atan2(centres[k][1], centres[k][0]) for k in members]

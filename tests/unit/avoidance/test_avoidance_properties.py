@@ -56,7 +56,7 @@ def random_scene(seed: int, reflex: bool = True, followers: bool = True) -> Situ
     neighbours = []
     for ident in range(int(rng.integers(0, 7))):
         r = rng.uniform(0.2, 0.8)
-        d = rng.uniform(radius * 1.2 + r + 0.02, 6.0)
+        d = rng.uniform(radius * (1.0 + DEFAULT_PARAMS.safety_margin) + r + 0.02, 6.0)
         a = rng.uniform(-math.pi, math.pi)
         neighbours.append(
             Neighbour(
