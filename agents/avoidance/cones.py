@@ -78,8 +78,10 @@ def robot_cone(
     their_radius: float,
     responsibility: float,
     params: AvoidanceParams,
-) -> tuple[float, float, float, float, float, float]:
+) -> tuple[float, float, float, float, float, float] | None:
     """The hybrid reciprocal cone against one robot B: apex, side1, side2 (plain floats).
+
+    None when there is nothing to avoid: two points (radii and margin all 0) never collide.
 
     With responsibility r for B (my share of the avoidance), the reciprocal cone has its apex at
     v_B + (1 - r)(v_A - v_B): r = 0.5 is the RVO, r = 1 the plain VO (non-reciprocal). The hybrid
@@ -106,6 +108,8 @@ def robot_cone(
     s1x, s1y = math.cos(angle - opening), math.sin(angle - opening)
     s2x, s2y = math.cos(angle + opening), math.sin(angle + opening)
     sin2 = 2.0 * math.sin(opening) * math.cos(opening)
+    if sin2 <= 0.0:
+        return None
     share = 1.0 - responsibility
     wx, wy = share * (velocity[0] - bx), share * (velocity[1] - by)
     if px * (preferred[1] - by) - py * (preferred[0] - bx) > 0.0:

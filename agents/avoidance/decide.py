@@ -56,7 +56,8 @@ def _robot_rows(s: Situation, p: AvoidanceParams) -> list[Row]:
         cone = robot_cone(
             s.radius, s.velocity, s.preferred_velocity, n.position, n.velocity, n.radius, resp, p
         )
-        rows.append((*cone, kind))
+        if cone is not None:
+            rows.append((*cone, kind))
     return rows
 
 

@@ -30,16 +30,17 @@ class AvoidanceParams:
     Robots following a boundary get 1.0 (non-reciprocal: I give way fully).
     `safety_margin`: added to the sum of the radii of two robots, as a fraction of my radius
     (navground's absolute `safety_margin` is this times R). It absorbs what the discrete control
-    step and imperfect reciprocity cost among more than two robots: over 104 crowd scenes, 0
-    let discs overlap by up to 15% of R and 0.2 by up to 9%, 0.3 kept them 15% of R apart
-    (docs/algorithms.md, Sec 6.3).
+    step and imperfect reciprocity cost among more than two robots: without it a 20-robot swap
+    overlaps by 22% of R; over 104 crowd scenes 0.2 overlapped by up to 9% and 0.3 kept the
+    discs at least 15% of R apart (tests/unit/avoidance/crowd_sweep.py; docs/algorithms.md).
     `contact_epsilon`: a neighbour closer than this gap is treated as if exactly this far
     (navground's push-away, 2e-3): the cone stays a cone at contact.
-    `horizon`: seconds ahead that count. A robot or reflex circle that cannot be reached within
-    it at the closing speed bound is ignored; this is what keeps a decision cheap when nobody is
-    near. `math.inf` considers everything sensed.
-    `static_horizon`: the same for reflex circles (seconds at `max_speed`); shorter, since a wall
-    only needs avoiding when it is about to be reached, and a far one must not bend the path.
+    `horizon`: seconds ahead that count for robots. A neighbour whose gap exceeds (my max speed +
+    its speed) x horizon is ignored; this is what keeps a decision cheap when nobody is near.
+    `math.inf` considers everything sensed.
+    `static_horizon`: the same for obstacles (seconds at `max_speed`): an obstacle counts, whole,
+    when one of its reflex circles is that near. Shorter, since a wall only needs avoiding when it
+    is about to be reached, and a far one must not bend the path.
     `static_margin`: the reflex circles' radius is R (1 + static_margin) (Fig 18: R).
     `sight`: keep the destination vertex in sight (Sec 6.3 item 1).
     `detour`: when stalled (speed below `stall_fraction` of the preferred speed with something
@@ -71,6 +72,8 @@ class AvoidanceParams:
                 raise ValueError(f"{name} must be finite and >= 0, got {value}")
         if not (self.horizon > 0.0 and self.static_horizon > 0.0):
             raise ValueError(f"horizons must be > 0, got {self.horizon}, {self.static_horizon}")
+        if self.detour_steps < 0 or not math.isfinite(self.detour_angle):
+            raise ValueError(f"bad detour: {self.detour_steps} steps of {self.detour_angle}")
 
 
 DEFAULT_PARAMS = AvoidanceParams()

@@ -340,3 +340,45 @@ def test_impossible_sensing_is_refused(kwargs: dict[str, object]) -> None:
         Neighbour((0.0, math.nan), (0.0, 0.0), 0.5)
     with pytest.raises(SensingError):
         Neighbour((1.0, 0.0), (0.0, 0.0), -0.5)
+
+
+finite = st.floats(-1e12, 1e12, allow_nan=False)
+vec = st.tuples(finite, finite)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    st.floats(0.0, 1e6),
+    st.floats(0.0, 1e6),
+    vec,
+    vec,
+    st.lists(st.tuples(vec, vec, st.floats(0.0, 1e6), st.booleans()), max_size=5),
+    st.lists(st.tuples(vec, st.integers(-3, 3)), max_size=6),
+    st.none() | vec,
+    st.floats(1e-9, 1e6),
+)
+def test_any_well_formed_message_gives_a_finite_velocity_within_max_speed(
+    radius: float,
+    vmax: float,
+    velocity: tuple[float, float],
+    pref: tuple[float, float],
+    neighbours: list[tuple[tuple[float, float], tuple[float, float], float, bool]],
+    corners: list[tuple[tuple[float, float], int]],
+    destination: tuple[float, float] | None,
+    step: float,
+) -> None:
+    """Extreme but finite numbers from a hostile or broken sensor never crash the decision."""
+    s = Situation(
+        0,
+        radius,
+        vmax,
+        velocity,
+        pref,
+        tuple(Neighbour(p, v, r, f, i) for i, (p, v, r, f) in enumerate(neighbours)),
+        tuple(ReflexVertex(p, k) for p, k in corners),
+        destination,
+        step,
+    )
+    v = choose_velocity(s)
+    assert all(math.isfinite(c) for c in v)
+    assert math.hypot(*v) <= vmax * (1.0 + 1e-9)
