@@ -29,7 +29,9 @@ def corners(draw: st.DrawFn) -> tuple[Polygon, int, tuple[float, float]]:
     cuts = sorted(draw(st.lists(st.floats(0.0, 2 * math.pi), min_size=k, max_size=k, unique=True)))
     pts = [(5.0 * math.cos(a), 5.0 * math.sin(a)) for a in cuts]
     poly = Polygon(pts)
-    if not poly.is_valid or poly.area < 1.0:
+    edges = [math.dist(pts[i - 1], pts[i]) for i in range(k)]
+    # A map's corners are corners: no edge shorter than 0.1 (maps are validated on loading).
+    if not poly.is_valid or poly.area < 1.0 or min(edges) < 0.1:
         poly = Polygon([(0.0, 0.0), (4.0, 0.0), (4.0, 3.0), (0.0, 3.0)])
     coords = list(poly.exterior.coords[:-1])
     if not Polygon(coords).exterior.is_ccw:
