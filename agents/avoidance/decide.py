@@ -61,8 +61,7 @@ def _robot_rows(s: Situation, p: AvoidanceParams) -> list[Row]:
     return rows
 
 
-def build_cones(s: Situation, p: AvoidanceParams = DEFAULT_PARAMS) -> Cones:
-    """Every velocity obstacle of this situation, in priority order."""
+def _rows(s: Situation, p: AvoidanceParams) -> list[Row]:
     rows: list[Row] = []
     if s.reflex_vertices:
         centres = [r.position for r in s.reflex_vertices]
@@ -73,7 +72,32 @@ def build_cones(s: Situation, p: AvoidanceParams = DEFAULT_PARAMS) -> Cones:
     rows += _robot_rows(s, p)
     if p.sight and s.destination is not None and s.reflex_vertices:
         rows += sight_half_planes(s.destination, centres, labels, s.control_step, s.max_speed)
-    return from_rows(rows)
+    return rows
+
+
+def build_cones(s: Situation, p: AvoidanceParams = DEFAULT_PARAMS) -> Cones:
+    """Every velocity obstacle of this situation, in priority order."""
+    return from_rows(_rows(s, p))
+
+
+def _first(pref: Vec, max_speed: float) -> Vec:
+    """The preferred velocity clipped to the speed disc, computed exactly as `solver.solve` does."""
+    px, py = pref
+    p2 = px * px + py * py
+    if p2 < max_speed * max_speed or p2 == 0.0:
+        return (float(px), float(py))
+    n = math.sqrt(p2)
+    return (max_speed * px / n, max_speed * py / n)
+
+
+def _free(rows: list[Row], v: Vec) -> bool:
+    """v lies in no cone (the test of `Cones.contains`, in plain floats for a handful of rows)."""
+    vx, vy = v
+    for ax, ay, s1x, s1y, s2x, s2y, _ in rows:
+        qx, qy = vx - ax, vy - ay
+        if s1x * qy - s1y * qx > 0.0 and s2x * qy - s2y * qx < 0.0:
+            return False
+    return True
 
 
 def _rotate(v: FloatArray, angle: float) -> FloatArray:
@@ -83,10 +107,13 @@ def _rotate(v: FloatArray, angle: float) -> FloatArray:
 
 def decide(s: Situation, p: AvoidanceParams = DEFAULT_PARAMS) -> Decision:
     """The velocity for the next control step, with the cones it avoided."""
-    cones = build_cones(s, p)
+    return _decide(s, p, from_rows(_rows(s, p)))
+
+
+def _decide(s: Situation, p: AvoidanceParams, cones: Cones) -> Decision:
     pref = np.asarray(s.preferred_velocity, dtype=float)
     if not len(cones):
-        return Decision(_clip(s.preferred_velocity, s.max_speed), True, cones)
+        return Decision(_clip(_first(s.preferred_velocity, s.max_speed), s.max_speed), True, cones)
     v, feasible = solve(cones, pref, s.max_speed)
     detoured = False
     pref_speed = min(float(np.hypot(*pref)), s.max_speed)
@@ -109,9 +136,13 @@ def decide(s: Situation, p: AvoidanceParams = DEFAULT_PARAMS) -> Decision:
 def choose_velocity(s: Situation, p: AvoidanceParams = DEFAULT_PARAMS) -> Vec:
     """The velocity (my axes, map units/s, norm <= s.max_speed) for the next control step.
 
-    Nothing near (no neighbour and no reflex circle reachable within `p.horizon`): the preferred
-    velocity, clipped to `s.max_speed`, at the cost of a few comparisons.
+    Equal to `decide(s, p).velocity`. When the clipped preferred velocity is free (nobody near, or
+    nobody in the way) it is the answer, found in plain floats without building the candidates.
     """
+    first = _first(s.preferred_velocity, s.max_speed)
     if not s.neighbours and not s.reflex_vertices:
-        return _clip(s.preferred_velocity, s.max_speed)
-    return decide(s, p).velocity
+        return _clip(first, s.max_speed)
+    rows = _rows(s, p)
+    if _free(rows, first):
+        return _clip(first, s.max_speed)
+    return _decide(s, p, from_rows(rows)).velocity

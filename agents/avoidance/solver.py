@@ -27,69 +27,65 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .cones import Cones, FloatArray, _det
+from .cones import Cones, FloatArray
 
 BoolArray = NDArray[np.bool_]
 
 
-def _projections(c: Cones, pref: FloatArray, vmax2: float) -> tuple[FloatArray, BoolArray]:
-    rel = pref[None, :] - c.apex
-    d1 = np.einsum("ij,ij->i", rel, c.side1)
-    d2 = np.einsum("ij,ij->i", rel, c.side2)
-    p1 = c.apex + d1[:, None] * c.side1
-    p2 = c.apex + d2[:, None] * c.side2
-    ok1 = (d1 > 0.0) & (_det(c.side1, rel) > 0.0) & (np.einsum("ij,ij->i", p1, p1) < vmax2)
-    ok2 = (d2 > 0.0) & (_det(c.side2, rel) < 0.0) & (np.einsum("ij,ij->i", p2, p2) < vmax2)
-    pts = np.stack([p1, p2], axis=1).reshape(-1, 2)
-    return pts, np.stack([ok1, ok2], axis=1).reshape(-1)
+def _projections(
+    apex: FloatArray, sides: FloatArray, pref: FloatArray, vmax2: float
+) -> tuple[FloatArray, BoolArray]:
+    """Feet of v_pref on each side, cone-major then side (the library's order)."""
+    rel = (pref[None, :] - apex)[:, None, :]  # (n, 1, 2)
+    dot = (rel * sides).sum(axis=2)  # (n, side)
+    across = sides[..., 0] * rel[..., 1] - sides[..., 1] * rel[..., 0]
+    pts = apex[:, None, :] + dot[..., None] * sides
+    inner = np.stack([across[:, 0] > 0.0, across[:, 1] < 0.0], axis=1)
+    ok = (dot > 0.0) & inner & ((pts * pts).sum(axis=2) < vmax2)
+    return pts.reshape(-1, 2), ok.reshape(-1)
 
 
-def _circle_hits(c: Cones, vmax2: float) -> tuple[FloatArray, BoolArray]:
-    sides = np.stack([c.side1, c.side2], axis=1)  # (n, 2, 2)
-    apex = c.apex[:, None, :]
-    along = -np.einsum("nsk,nsk->ns", apex.repeat(2, axis=1), sides)
-    across = apex[..., 0] * sides[..., 1] - apex[..., 1] * sides[..., 0]
+def _circle_hits(apex: FloatArray, sides: FloatArray, vmax2: float) -> tuple[FloatArray, BoolArray]:
+    """Each side's crossings of the speed circle, cone-major, then side, then the larger root."""
+    a = apex[:, None, :]
+    along = -(a * sides).sum(axis=2)  # (n, side)
+    across = a[..., 0] * sides[..., 1] - a[..., 1] * sides[..., 0]
     disc = vmax2 - across * across
     root = np.sqrt(np.maximum(disc, 0.0))
     t = np.stack([along + root, along - root], axis=2)  # (n, side, root)
     ok = (disc > 0.0)[..., None] & (t >= 0.0)
-    pts = apex[:, :, None, :] + t[..., None] * sides[:, :, None, :]
+    pts = a[:, :, None, :] + t[..., None] * sides[:, :, None, :]
     return pts.reshape(-1, 2), ok.reshape(-1)
 
 
+_A_SIDE = np.array(
+    [0, 1, 0, 1]
+)  # side1_i/side1_j, side2_i/side1_j, side1_i/side2_j, side2_i/side2_j
+_B_SIDE = np.array([0, 0, 1, 1])
+
+
 def _pair_hits(
-    c: Cones, vmax2: float
+    apex: FloatArray, sides: FloatArray, vmax2: float
 ) -> tuple[FloatArray, BoolArray, NDArray[np.intp], NDArray[np.intp]]:
-    i, j = np.triu_indices(len(c), 1)
-    di = c.apex[j] - c.apex[i]
-    pts, oks = [], []
-    for a_side, b_side in (
-        (c.side1, c.side1),
-        (c.side2, c.side1),
-        (c.side1, c.side2),
-        (c.side2, c.side2),
-    ):
-        a, b = a_side[i], b_side[j]
-        d = _det(a, b)
-        nz = d != 0.0
-        safe = np.where(nz, d, 1.0)
-        s = _det(di, b) / safe
-        t = _det(di, a) / safe
-        p = c.apex[i] + s[:, None] * a
-        pts.append(p)
-        oks.append(nz & (s >= 0.0) & (t >= 0.0) & (np.einsum("ij,ij->i", p, p) < vmax2))
-    return (
-        np.stack(pts, axis=1).reshape(-1, 2),
-        np.stack(oks, axis=1).reshape(-1),
-        np.repeat(i, 4),
-        np.repeat(j, 4),
-    )
+    """Crossings of the sides of cones i < j, pair-major, in the library's four combinations."""
+    i, j = np.triu_indices(len(apex), 1)
+    a = sides[i][:, _A_SIDE, :]  # (pairs, 4, 2)
+    b = sides[j][:, _B_SIDE, :]
+    di = (apex[j] - apex[i])[:, None, :]
+    d = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    nz = d != 0.0
+    safe = np.where(nz, d, 1.0)
+    s = (di[..., 0] * b[..., 1] - di[..., 1] * b[..., 0]) / safe
+    t = (di[..., 0] * a[..., 1] - di[..., 1] * a[..., 0]) / safe
+    pts = apex[i][:, None, :] + s[..., None] * a
+    ok = nz & (s >= 0.0) & (t >= 0.0) & ((pts * pts).sum(axis=2) < vmax2)
+    return pts.reshape(-1, 2), ok.reshape(-1), np.repeat(i, 4), np.repeat(j, 4)
 
 
 def solve(c: Cones, preferred: FloatArray, max_speed: float) -> tuple[FloatArray, bool]:
     """The chosen velocity and whether it lies outside every cone."""
     vmax2 = max_speed * max_speed
-    p2 = float(preferred @ preferred)
+    p2 = float(preferred[0] * preferred[0] + preferred[1] * preferred[1])
     first = preferred if p2 < vmax2 or p2 == 0.0 else max_speed * preferred / np.sqrt(p2)
     n = len(c)
     if n == 0:
@@ -98,10 +94,11 @@ def solve(c: Cones, preferred: FloatArray, max_speed: float) -> tuple[FloatArray
     # outside every cone it is the answer the sorted candidates would give: skip building them.
     if not c.contains(first[None, :]).any():
         return first.copy(), True
-    proj, proj_ok = _projections(c, preferred, vmax2)
-    circ, circ_ok = _circle_hits(c, vmax2)
+    sides = np.stack([c.side1, c.side2], axis=1)  # (n, side, 2)
+    proj, proj_ok = _projections(c.apex, sides, preferred, vmax2)
+    circ, circ_ok = _circle_hits(c.apex, sides, vmax2)
     if n > 1:
-        pair, pair_ok, pi, pj = _pair_hits(c, vmax2)
+        pair, pair_ok, pi, pj = _pair_hits(c.apex, sides, vmax2)
     else:
         pair, pair_ok = np.zeros((0, 2)), np.zeros(0, dtype=bool)
         pi = pj = np.zeros(0, dtype=np.intp)
@@ -112,7 +109,7 @@ def solve(c: Cones, preferred: FloatArray, max_speed: float) -> tuple[FloatArray
     )
     own2 = np.concatenate([[-1], np.repeat(ar, 2)[proj_ok], np.repeat(ar, 4)[circ_ok], pj[pair_ok]])
     delta = points - preferred[None, :]
-    order = np.argsort(np.einsum("ij,ij->i", delta, delta), kind="stable")
+    order = np.argsort((delta * delta).sum(axis=1), kind="stable")
     points, own1, own2 = points[order], own1[order], own2[order]
     inside = c.contains(points)
     inside &= (ar[None, :] != own1[:, None]) & (ar[None, :] != own2[:, None])

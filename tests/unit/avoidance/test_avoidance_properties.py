@@ -382,3 +382,24 @@ def test_any_well_formed_message_gives_a_finite_velocity_within_max_speed(
     v = choose_velocity(s)
     assert all(math.isfinite(c) for c in v)
     assert math.hypot(*v) <= vmax * (1.0 + 1e-9)
+
+
+@settings(max_examples=200, deadline=None)
+@given(seeds)
+def test_the_shortcut_gives_exactly_what_the_full_decision_gives(seed: int) -> None:
+    """choose_velocity skips the candidates when v_pref is free; the answer is decide's, bit for
+    bit, with and without neighbours, corners and a destination."""
+    s = random_scene(seed)
+    with_sight = Situation(
+        s.ident,
+        s.radius,
+        s.max_speed,
+        s.velocity,
+        s.preferred_velocity,
+        s.neighbours,
+        s.reflex_vertices,
+        s.reflex_vertices[0].position if s.reflex_vertices else None,
+        0.5,
+    )
+    for situation in (s, with_sight):
+        assert choose_velocity(situation) == decide(situation).velocity
