@@ -25,10 +25,12 @@ from __future__ import annotations
 
 import math
 
+import navground.core as core  # a dev extra: a missing install fails here, it is not skipped
 import numpy as np
-import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from navground.core.behaviors import HRVOBehavior
+from navground.core.kinematics import OmnidirectionalKinematics
 
 from circumnav.agents.avoidance import (
     ApexRule,
@@ -38,10 +40,6 @@ from circumnav.agents.avoidance import (
     build_cones,
     decide,
 )
-
-core = pytest.importorskip("navground.core")
-from navground.core.behaviors import HRVOBehavior  # noqa: E402
-from navground.core.kinematics import OmnidirectionalKinematics  # noqa: E402
 
 LIBRARY = AvoidanceParams(
     apex_rule=ApexRule.HRVO_LIBRARY, horizon=math.inf, detour=False, safety_margin=0.1
