@@ -124,7 +124,9 @@ def _clear_of(
     return (det > tol).astype(np.int64) - (det < -tol)
 
 
-def _blocked(layout: VertexLayout, a: NDArray[np.int64], b: NDArray[np.int64]) -> NDArray[np.bool_]:
+def blocked_segments(
+    layout: VertexLayout, a: NDArray[np.int64], b: NDArray[np.int64]
+) -> NDArray[np.bool_]:
     """Step 3 (c): does the open segment ``a b`` meet any edge? Exact.
 
     An STRtree over the obstacles' bounding boxes (boundary edges one by one) gives the boxes
@@ -189,7 +191,7 @@ def find_bitangents(layout: VertexLayout) -> BitangentSet:
     ok = _supports_exact(layout, b, a)
     ok[~corner] &= _supports_exact(layout, a[~corner], b[~corner])
     a, b, corner = a[ok], b[ok], corner[ok]
-    ok = ~_blocked(layout, a, b)
+    ok = ~blocked_segments(layout, a, b)
     a, b, corner = a[ok], b[ok], corner[ok]
     # Corner pairs have the corner first; plain pairs have u < w. Sort for a stable order.
     order = np.lexsort((b, a))

@@ -58,11 +58,13 @@ def _supports_float(
     e0y: FloatArray,
     e1x: FloatArray,
     e1y: FloatArray,
+    slack: FloatArray | float = 0.0,
 ) -> NDArray[np.bool_]:
-    """Float local-support test for directions ``d``; False only when certainly unsupported."""
+    """Float local-support test for directions ``d``; False only when certainly unsupported,
+    even after turning the line by any angle whose sine is below ``slack``."""
     c0 = dx * e0y - dy * e0x
     c1 = dx * e1y - dy * e1x
-    scale = 1e-9 * (np.abs(dx) + np.abs(dy))
+    scale = (1e-9 + slack) * (np.abs(dx) + np.abs(dy))
     t0 = scale * (np.abs(e0x) + np.abs(e0y))
     t1 = scale * (np.abs(e1x) + np.abs(e1y))
     opposite = ((c0 > t0) & (c1 < -t1)) | ((c0 < -t0) & (c1 > t1))
@@ -250,9 +252,12 @@ def _grazed(
     return hidden
 
 
-def candidate_pairs(layout: VertexLayout) -> tuple[IntArray, IntArray]:
+def candidate_pairs(layout: VertexLayout, radius: float = 0.0) -> tuple[IntArray, IntArray]:
     """Pairs ``(a, b)`` that may be bitangents (``a < b``) or corner segments (``a`` the boundary
     corner, ``b`` an obstacle vertex): a superset of the answer, each pair once.
+
+    With ``radius > 0`` the support test allows the line to turn by ``asin(2 radius / |ab|)``:
+    the pairs whose inner disc tangents may support both ends (:mod:`.cspace.tangents`).
 
     Pairs are formed from ``a``'s side (groups ``a`` can see, then each vertex), and then also
     checked against ``b``'s horizon, which is stored for every source (float32, rounded up).
@@ -303,8 +308,11 @@ def candidate_pairs(layout: VertexLayout) -> tuple[IntArray, IntArray]:
         keep = ~plain | ((target > s) & (target != layout.nxt[s]) & (target != layout.prv[s]))
         row, target, s = row[keep], target[keep], s[keep]
         dx, dy = x[target] - x[s], y[target] - y[s]
-        ok = _supports_float(-dx, -dy, e0x[target], e0y[target], e1x[target], e1y[target])
-        ok &= is_corner[row] | _supports_float(dx, dy, e0x[s], e0y[s], e1x[s], e1y[s])
+        slack = 0.0
+        if radius > 0.0:
+            slack = np.minimum(2.0 * radius * (1.0 + 1e-6) / np.hypot(dx, dy) + 1e-12, 2.0)
+        ok = _supports_float(-dx, -dy, e0x[target], e0y[target], e1x[target], e1y[target], slack)
+        ok &= is_corner[row] | _supports_float(dx, dy, e0x[s], e0y[s], e1x[s], e1y[s], slack)
         row, target, dx, dy = row[ok], target[ok], dx[ok], dy[ok]
         if row.size == 0:
             continue

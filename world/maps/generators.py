@@ -234,3 +234,61 @@ def room(n: int, rng: np.random.Generator) -> Map:
         (0.0, h + 2.5 * pitch),
     )
     return Map(obstacles=tuple(inner), boundary=boundary, start=(BOUNDARY, 0), name=f"room-{n}")
+
+
+COURTYARD_GAP = 1.0
+
+
+def _courtyard_walls(k: int, size: float) -> list[Ring]:
+    """A square ring ``[0, size]^2`` minus ``[1, size - 1]^2`` cut by ``k`` gaps of width
+    :data:`COURTYARD_GAP` in the middle of the bottom, top, right and left sides (in that
+    order); the piece holding the corner (0, 0) first."""
+    from shapely.geometry import Polygon, box
+
+    ring = box(0, 0, size, size).difference(box(1, 1, size - 1, size - 1))
+    mid, half = size / 2.0, COURTYARD_GAP / 2.0
+    cuts = [
+        box(mid - half, -1, mid + half, 2),
+        box(mid - half, size - 2, mid + half, size + 1),
+        box(size - 2, mid - half, size + 1, mid + half),
+        box(-1, mid - half, 2, mid + half),
+    ]
+    for cut in cuts[:k]:
+        ring = ring.difference(cut)
+    parts = list(getattr(ring, "geoms", [ring]))
+    parts.sort(key=lambda p: (not p.covers(Polygon([(0, 0), (1, 0), (1, 1)])), p.bounds))
+    return [_ring(list(p.exterior.coords)[:-1]) for p in parts]
+
+
+@register("courtyard", 8)
+def courtyard(n: int, rng: np.random.Generator) -> Map:
+    """A walled courtyard whose gaps are narrower than a large disc (issue 12; Sec 5.1, Remark
+    1: inaccessible regions). The walls (thickness 1) are ``min(n, 4)`` pieces of a square ring,
+    cut by gaps of width ``GAP = COURTYARD_GAP = 1`` in the middle of its sides; the other
+    ``n - 4`` obstacles are 2x2 squares on a pitch-4 lattice inside::
+
+        +------+ +------+      start: the outer corner (0, 0) of wall 0
+        | +----+ +----+ |
+        | |  []  []   | |      inner squares: 2 apart from each other
+        +-+           +-+      and from the walls
+        +-+  []  []   +-+
+        | |           | |
+        | +----+ +----+ |
+        +------+ +------+      gaps: exactly GAP wide
+
+    Guarantees (tested): every gap is exactly ``GAP`` wide and every other distance between
+    obstacles is at least 2, nothing lies outside the walls, the start is a convex corner
+    outside. So discs with ``GAP/2 < R < 1`` see two free components (outside and the
+    courtyard): the walls are reachable and the inner squares are not; below ``GAP/2`` the free
+    space is one component. Integer and half-integer coordinates; the seed is not used.
+    """
+    inner = max(n - 4, 0)
+    cols = max(1, math.ceil(math.sqrt(inner)))
+    size = 4.0 * cols + 4.0
+    walls = _courtyard_walls(min(n, 4), size)
+    squares = [
+        _ring(shapes.place(shapes.square(), 4.0 + 4.0 * (k % cols), 4.0 + 4.0 * (k // cols), 1.0))
+        for k in range(inner)
+    ]
+    start = walls[0].index((0.0, 0.0))
+    return Map(obstacles=(*walls, *squares), start=(0, start), name=f"courtyard-{n}")

@@ -8,7 +8,7 @@ from shapely.geometry import Polygon
 
 from circumnav.world.environment import BOUNDARY
 from circumnav.world.geometry.environment import build_environment
-from circumnav.world.maps.generators import GENERATORS, ROOM_GAP, generate
+from circumnav.world.maps.generators import COURTYARD_GAP, GENERATORS, ROOM_GAP, generate
 from circumnav.world.maps.validate import validate_map
 
 KINDS = sorted(GENERATORS)
@@ -34,7 +34,7 @@ def test_valid_deterministic_connected(kind: str, n: int) -> None:
     m = generate(kind, obstacles=n, seed=5)
     validate_map(m)
     assert m == generate(kind, obstacles=n, seed=5)
-    if kind not in ("grid", "world"):  # grid and world ignore the seed's layout, not its shapes
+    if kind not in ("grid", "world", "courtyard"):  # these ignore the seed's layout
         assert m != generate(kind, obstacles=n, seed=6) or n == 1
     if kind != "world" or n >= 11:
         assert m.n_obstacles == n
@@ -92,3 +92,26 @@ def test_room_obstacles_keep_away_from_walls() -> None:
     assert all(Polygon(r).distance(wall) >= ROOM_GAP - 1e-9 for r in m.obstacles)
     env = build_environment(m)
     assert any(not env.is_convex(v) for v in env.obstacle_vertices(BOUNDARY))  # non-convex room
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 9, 30])
+def test_courtyard_gaps_and_clearances(n: int) -> None:
+    m = generate("courtyard", obstacles=n, seed=0)
+    polys = [Polygon(r) for r in m.obstacles]
+    walls = min(n, 4)
+    gaps = []
+    for i in range(n):
+        for j in range(i + 1, n):
+            d = polys[i].distance(polys[j])
+            if i < walls and j < walls and d < 2.0:
+                gaps.append(d)
+            else:
+                assert d >= 2.0 - 1e-12, (i, j, d)
+    # Neighbouring wall pieces: exactly one gap apart (4 pieces: 4 gaps; 2 pieces: 1 pair).
+    assert gaps == [COURTYARD_GAP] * {1: 0, 2: 1, 3: 3, 4: 4}[walls]
+    # The start is the outer corner (0, 0): nothing lies outside the walls' square.
+    assert m.start_point == (0.0, 0.0)
+    hull = shapely.unary_union(polys[:walls]).envelope
+    assert all(hull.contains(p) for p in polys)
+    env = build_environment(m)
+    assert not env.is_convex(env.start_vertex)  # a convex obstacle corner
