@@ -68,6 +68,7 @@ def check_sound(env: DiscEnvironment) -> None:
                 assert abs(cos) < 1e-9  # tangent
             for curve in path:
                 if isinstance(curve, Arc):
+                    check_arc(curve)
                     assert curve.radius == rc
                     assert tuple(curve.centre) in {
                         tuple(pts[env.touched_vertex(v)]),
@@ -75,6 +76,13 @@ def check_sound(env: DiscEnvironment) -> None:
                     }
             back = env.bitangents_at(b.target)[env.rank_back(v, b.target)]
             assert back.target == v and back.length == pytest.approx(b.length, rel=1e-12)
+
+
+def check_arc(arc: Arc) -> None:
+    """The stored end points are where the angles say."""
+    cx, cy = arc.centre
+    for p, a in ((arc.start, arc.start_angle), (arc.end, arc.start_angle + arc.sweep)):
+        assert math.dist(p, (cx + arc.radius * math.cos(a), cy + arc.radius * math.sin(a))) < 1e-9
 
 
 def vertex_key(env: DiscEnvironment, station: int) -> tuple[int, int]:
@@ -193,17 +201,18 @@ def test_graze_along_a_third_obstacles_offset_splits_the_bitangent() -> None:
     # Three squares in a row: the outer tangent under all of them runs along the middle one's
     # offset edge, at exactly R: a graze, as for points. It splits into 0-1 and 1-2.
     m = Map(obstacles=(square(0.0, 0.0), square(3.0, 0.0), square(6.0, 0.0)))
-    env = DiscEnvironment(m, 0.3)
-    rc = env.contact_radius
-    segs = {
-        key(segment_of(env, v, b.rank).start, segment_of(env, v, b.rank).end)
-        for v in range(env.n_vertices)
-        for b in env.bitangents_at(v)
-    }
-    assert key((1.0, -rc), (3.0, -rc)) in segs
-    assert key((4.0, -rc), (6.0, -rc)) in segs
-    assert key((1.0, -rc), (6.0, -rc)) not in segs
-    check_sound(env)
+    for all_pairs in (False, True):  # the pruning already drops it: check the test itself too
+        env = DiscEnvironment(m, 0.3, all_pairs=all_pairs)
+        rc = env.contact_radius
+        segs = {
+            key(segment_of(env, v, b.rank).start, segment_of(env, v, b.rank).end)
+            for v in range(env.n_vertices)
+            for b in env.bitangents_at(v)
+        }
+        assert key((1.0, -rc), (3.0, -rc)) in segs
+        assert key((4.0, -rc), (6.0, -rc)) in segs
+        assert key((1.0, -rc), (6.0, -rc)) not in segs
+        check_sound(env)
 
 
 def test_facing_spikes_get_inner_tangents_that_points_lack() -> None:

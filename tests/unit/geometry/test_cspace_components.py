@@ -71,7 +71,14 @@ def check_boundary(m: Map, cs: CSpace) -> None:
     h = 1e-4 * rc
     for k in range(len(cs.loops.loops)):
         sign = 1.0 if cs.walks[k].forward else -1.0
-        for curve in loop_path(cs, k):
+        path = loop_path(cs, k)
+        for a, b in zip(path, path[1:] + path[:1], strict=True):
+            assert math.dist(a.end, b.start) < 1e-9  # closed and continuous
+        for curve in path:
+            if isinstance(curve, Arc):
+                cx, cy = curve.centre
+                a1 = curve.start_angle + curve.sweep
+                assert math.dist(curve.end, (cx + rc * math.cos(a1), cy + rc * math.sin(a1))) < 1e-9
             assert abs(distance_to_walls(m, curve.start) - rc) < 1e-7 * max(1.0, rc)
             if curve.length < 1e-2 * rc:
                 continue
@@ -105,6 +112,36 @@ def convex_maps(draw: st.DrawFn) -> tuple[Map, float]:
     return m, radius
 
 
+@st.composite
+def walled_maps(draw: st.DrawFn) -> tuple[Map, float]:
+    """A square wall ring (thickness 1) with one gap of random width, random convex obstacles
+    inside and outside it: some radii close the gap and cut the inner obstacles off."""
+    size = 10.0
+    g = draw(st.floats(0.3, 2.5))
+    x = draw(st.floats(2.0, size - 2.0 - g))
+    c_wall = (
+        (0.0, 0.0),
+        (x, 0.0),
+        (x, 1.0),
+        (1.0, 1.0),
+        (1.0, size - 1),
+        (size - 1, size - 1),
+        (size - 1, 1.0),
+        (x + g, 1.0),
+        (x + g, 0.0),
+        (size, 0.0),
+        (size, size),
+        (0.0, size),
+    )
+    inner = random_convex_map(draw(st.integers(0, 10**6)), draw(st.integers(1, 4)), span=4.0)
+    inner = [[(px + 3.0, py + 3.0) for px, py in r] for r in inner]
+    inner = [r for r in inner if Polygon(r).distance(Polygon(c_wall)) > 0.05]
+    outside = [(-3.0, 4.0), (-1.5, 4.5), (-2.0, 6.0)]
+    m = Map(obstacles=(c_wall, tuple(outside), *(tuple(r) for r in inner)), start=(1, 0))
+    validate_map(m)
+    return m, draw(st.floats(0.1, 1.6))
+
+
 def components_by_shapely(m: Map, radius: float) -> tuple[int, list[float]] | None:
     """(component count, sorted bounded areas) by buffering, or None when radii 0.3% apart
     disagree (a gap or pocket within rounding of closing)."""
@@ -123,7 +160,7 @@ def components_by_shapely(m: Map, radius: float) -> tuple[int, list[float]] | No
     return mid
 
 
-@given(convex_maps())
+@given(st.one_of(convex_maps(), walled_maps()))
 @PROPERTY
 def test_components_agree_with_shapely_buffers(case: tuple[Map, float]) -> None:
     m, radius = case
@@ -144,7 +181,7 @@ def test_components_agree_with_shapely_buffers(case: tuple[Map, float]) -> None:
         assert b - 1e-3 * max(b, 1.0) <= a <= b + 1e-9
 
 
-@given(convex_maps())
+@given(st.one_of(convex_maps(), walled_maps()))
 @PROPERTY
 def test_start_component_and_reachable_agree_with_shapely(case: tuple[Map, float]) -> None:
     m, radius = case
