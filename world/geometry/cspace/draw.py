@@ -61,8 +61,8 @@ def draw_cspace(ax: Any, env: DiscEnvironment, bitangents: bool = True) -> None:
     sx, sy = env.position(env.start_vertex)
     ax.plot([sx], [sy], "o", color="red", markersize=5, zorder=6)
     ax.set_title(
-        f"R = {env.radius:g}: {space.n_components} components, "
-        f"{len(env.reachable_obstacles())}/{env.map.n_obstacles} obstacles reachable"
+        f"{env.map.name}, R = {env.radius:g}: free components {space.n_components}, "
+        f"reachable obstacles {len(env.reachable_obstacles())} of {env.map.n_obstacles}"
     )
 
 

@@ -78,6 +78,12 @@ class CSpace:
         mask = self.component_of_loop[loops.loop_of] == component
         return {int(o) for o in np.unique(self.rings.owner[loops.prim[mask]])}
 
+    def loops_without_stations(self, component: int) -> list[int]:
+        """Loops of ``component`` that no station lies on (only offset segments and the corners
+        where grown obstacles meet): robots that move between stations cannot reach them."""
+        stationed = {s.loop for s in self.stations}
+        return [k for k in self.loops_of(component) if k not in stationed]
+
     def free_area(self, component: int) -> float:
         """Area of a component (infinite for the unbounded one)."""
         if self.enclosing[component] < 0:
