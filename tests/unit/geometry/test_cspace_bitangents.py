@@ -146,23 +146,25 @@ def test_pruned_candidates_lose_nothing(case: tuple[Map, float]) -> None:
 
 
 @pytest.mark.parametrize(
-    ("kind", "n", "radius"),
+    ("kind", "n", "radius", "seed"),
     [
-        ("grid", 16, 0.3),
-        ("grid", 16, 1.0),  # gaps of exactly 2R: closed
-        ("random", 8, 0.4),
-        ("room", 6, 0.5),  # corner segments
-        ("few", 5, 0.6),
-        ("chain", 6, 0.45),
-        ("world", 11, 0.8),
-        ("courtyard", 8, 0.3),
-        ("courtyard", 8, 0.7),
+        ("grid", 16, 0.3, 2),
+        ("grid", 16, 1.0, 2),  # gaps of exactly 2R: closed; diamond arcs split in two
+        ("grid", 12, 0.25, 1),  # tangent points exactly at stations (collinear rows)
+        ("random", 8, 0.4, 2),
+        ("random", 12, 0.25, 0),
+        ("room", 6, 0.5, 2),  # corner segments
+        ("few", 5, 0.6, 2),
+        ("chain", 6, 0.45, 2),
+        ("world", 11, 0.8, 2),
+        ("courtyard", 8, 0.3, 2),
+        ("courtyard", 8, 0.7, 2),
     ],
 )
 def test_bitangents_are_tangent_and_clear_on_generated_maps(
-    kind: str, n: int, radius: float
+    kind: str, n: int, radius: float, seed: int
 ) -> None:
-    m = generate(kind, obstacles=n, seed=2)
+    m = generate(kind, obstacles=n, seed=seed)
     env = DiscEnvironment(m, radius)
     check_sound(env)
     slow = DiscEnvironment(m, radius, all_pairs=True)

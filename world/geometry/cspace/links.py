@@ -141,14 +141,15 @@ def build_links(
     stations = {ids[k]: s for k, s in enumerate(space.stations) if k in ids}
     best: dict[tuple[int, int], Link] = {}
     for i, a, b in _ends(space, tangents, ids, vertex_station):
+        # Where a tangent point is the station itself (no roll), the path starts at the
+        # station's own floats, so that consecutive travels meet exactly.
+        pa, pb = stations[a.station].point, stations[b.station].point
         curves: list[Curve] = []
-        if a.entry is not None:
-            roll = _roll(rings, a.vertex, a.entry, a.lam, stations[a.station].point, a.point)
-            curves += [roll] if roll is not None else []
-        curves.append(Segment(a.point, b.point))
-        if b.entry is not None:
-            roll = _roll(rings, b.vertex, b.lam, b.entry, b.point, stations[b.station].point)
-            curves += [roll] if roll is not None else []
+        first = _roll(rings, a.vertex, a.entry, a.lam, pa, a.point) if a.entry is not None else None
+        last = _roll(rings, b.vertex, b.lam, b.entry, b.point, pb) if b.entry is not None else None
+        curves += [first] if first is not None else []
+        curves.append(Segment(a.point if first else pa, b.point if last else pb))
+        curves += [last] if last is not None else []
         link = Link(a.station, b.station, tuple(curves), bool(tangents.corner[i]))
         pair = (min(a.station, b.station), max(a.station, b.station))
         if pair not in best or link.length < best[pair].length:
