@@ -15,7 +15,7 @@ app = typer.Typer(help="Map files: generate, check, bitangents, show.", no_args_
 
 @app.command()
 def generate(
-    kind: Annotated[str, typer.Argument(help="grid, few, chain, world, random or room")],
+    kind: Annotated[str, typer.Argument(help="grid, few, chain, world, random, room or courtyard")],
     output: Annotated[Path, typer.Option("--output", "-o", help="map file (.json or .geojson)")],
     obstacles: Annotated[int | None, typer.Option("--obstacles", "-n", help="obstacles")] = None,
     seed: Annotated[int, typer.Option("--seed", "-s", help="random seed")] = 0,

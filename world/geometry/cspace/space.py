@@ -21,7 +21,7 @@ import numpy as np
 from circumnav.protocol.errors import UserError
 from circumnav.world.environment import BOUNDARY
 from circumnav.world.geometry.cspace.clip import free_pieces
-from circumnav.world.geometry.cspace.grown import ARC, GrownRings, IntArray, grow
+from circumnav.world.geometry.cspace.grown import GrownRings, IntArray, grow
 from circumnav.world.geometry.cspace.loops import Loops, stitch
 from circumnav.world.geometry.cspace.nesting import components, loop_parents
 from circumnav.world.geometry.cspace.stations import Station, Walk, find_stations, walks
@@ -137,8 +137,3 @@ def cspace_components(space: CSpace) -> int:
 def obstacles_reachable(space: CSpace) -> frozenset[int]:
     """Obstacles with some grown boundary in the start component (the boundary not counted)."""
     return frozenset(o for o in space.owners_in(space.start_component) if o != BOUNDARY)
-
-
-def arc_pieces(space: CSpace) -> int:
-    """Number of arc pieces on the free boundary (for summaries)."""
-    return int(np.sum(space.rings.kind[space.loops.prim] == ARC))

@@ -20,7 +20,6 @@ segment after its corner. With R = 0 that is the outgoing edge, as for point rob
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -92,7 +91,9 @@ def piece_curve(rings: GrownRings, loops: Loops, piece: int, forward: bool) -> C
     return Arc(c, rings.contact, a0, a1 - a0, entry, leave)
 
 
-def _direction(rings: GrownRings, loops: Loops, piece: int, forward: bool, at_end: bool):
+def _direction(
+    rings: GrownRings, loops: Loops, piece: int, forward: bool, at_end: bool
+) -> tuple[float, float]:
     """Walking direction at the entry (``at_end`` False) or exit of a piece."""
     prim = int(loops.prim[piece])
     if rings.kind[prim] != ARC:
@@ -162,12 +163,3 @@ def step_path(rings: GrownRings, loops: Loops, walk: Walk, i: int, j: int) -> Pa
         piece_curve(rings, loops, int(walk.pieces[k]), walk.forward)
         for k in step_pieces(walk, i, j)
     )
-
-
-def angle_from(reference: tuple[float, float], direction: tuple[float, float]) -> float:
-    """Angle ccw from ``reference`` to ``direction`` in ``[0, 2 pi)`` (as the point-robot
-    environment computes it, so that R = 0 gives the same floats)."""
-    cross = reference[0] * direction[1] - reference[1] * direction[0]
-    dot = reference[0] * direction[0] + reference[1] * direction[1]
-    a = float(np.mod(np.arctan2(cross, dot), 2.0 * math.pi))
-    return 0.0 if a >= 2.0 * math.pi else a

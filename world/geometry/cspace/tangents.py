@@ -33,6 +33,7 @@ pointing strictly into the corner's free wedge.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -94,7 +95,9 @@ def _support_side(o_prev: IntArray, o_next: IntArray) -> IntArray:
     return np.where(ok, np.sign(o_prev + o_next), 0).astype(np.int64)
 
 
-def _float_side_ok(f: FloatArray, vertex: FloatArray, nb: FloatArray, side: float | IntArray):
+def _float_side_ok(
+    f: FloatArray, vertex: FloatArray, nb: FloatArray, side: float | IntArray | FloatArray
+) -> NDArray[np.bool_]:
     d = nb - vertex
     cross = f[:, 0] * d[:, 1] - f[:, 1] * d[:, 0]
     scale = np.hypot(f[:, 0], f[:, 1]) * np.hypot(d[:, 0], d[:, 1])
@@ -223,7 +226,7 @@ def candidate_vertex_pairs(rings: GrownRings, vertices: IntArray) -> tuple[IntAr
     return a[free], b[free]
 
 
-def _all_pairs(rings: GrownRings, vertices: IntArray):
+def _all_pairs(rings: GrownRings, vertices: IntArray) -> Iterator[tuple[IntArray, IntArray]]:
     rows = max(1, _BLOCK // max(vertices.size, 1))
     for lo in range(0, vertices.size, rows):
         u = np.repeat(vertices[lo : lo + rows], vertices.size)
