@@ -33,6 +33,9 @@ def _attach() -> None:
 
     replay_cli.register(app)
     sweep_cli.register(app)
+    from circumnav.deploy import view_cli
+
+    view_cli.register(app)
     try:
         from circumnav.deploy import log_cli
     except ImportError:  # pragma: no cover - only while the recording module is being written

@@ -132,9 +132,11 @@ async def launch(
     env: dict[str, str] | None = None,
     timeout: float | None = None,
     picture: bool = True,
+    view: Any = None,
 ) -> Launch:
     """Resolve ``scenario`` on ``map_path`` into ``out_dir/run.yaml`` and run it
-    (:func:`launch_config`); on a fresh loopback port, with a fresh run id."""
+    (:func:`launch_config`); on a fresh loopback port, with a fresh run id. ``view``: a
+    :class:`~circumnav.deploy.view_live.LiveView` to serve while the run goes."""
     port = free_port()
     config = resolve_run(
         scenario,
@@ -144,7 +146,7 @@ async def launch(
         out=out_dir,
     )
     return await launch_config(
-        config, out_dir, on_status=on_status, env=env, timeout=timeout, picture=picture
+        config, out_dir, on_status=on_status, env=env, timeout=timeout, picture=picture, view=view
     )
 
 
@@ -190,10 +192,13 @@ async def launch_config(
     env: dict[str, str] | None = None,
     timeout: float | None = None,
     picture: bool = True,
+    view: Any = None,
 ) -> Launch:
     """Write ``out_dir/run.yaml``, start the oracle and one agent process per range of
     ``config.agents.processes`` on it; await the end. ``picture=False``: no final.png (sweeps:
-    drawing hundreds of them costs minutes)."""
+    drawing hundreds of them costs minutes). ``view``: a
+    :class:`~circumnav.deploy.view_live.LiveView`, started before the oracle (a port in use
+    stops the run before it starts)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     logs = out_dir / "logs"
     logs.mkdir(exist_ok=True)
@@ -203,9 +208,13 @@ async def launch_config(
     procs = _Processes(logs, penv)
     plan = parse_fault_plan(config.faults) if config.faults is not None else None
     watchers: list[Any] = []
+    if view is not None:
+        await view.start()
     try:
-        picture_flag = () if picture else ("--no-picture",)
-        procs.oracle = await procs.start("oracle", "oracle", "--config", path, *picture_flag)
+        flags = ("--no-picture",) if not picture else ()
+        if view is not None:
+            flags += ("--view-rate", repr(view.rate))
+        procs.oracle = await procs.start("oracle", "oracle", "--config", path, *flags)
         port = int(config.transport.endpoint.rsplit(":", 1)[1])
         await _wait_port(port, procs.oracle, 30.0)
         if procs.oracle.returncode is not None:
@@ -217,9 +226,11 @@ async def launch_config(
             procs.agents.append(
                 await procs.start(f"agents-{k}", "agents", "--config", path, "--process", str(k))
             )
-        watchers = await _watch(config, procs, plan, on_status)
+        watchers = await _watch(config, procs, plan, on_status, view)
         rcs = await _await_end(procs, out_dir, timeout)
     finally:
+        if view is not None:
+            await view.stop()
         for w in watchers:
             await w.close()
         await procs.close()
@@ -264,8 +275,8 @@ async def _await_end(procs: _Processes, out_dir: Path, timeout: float | None) ->
 
 
 class _Watcher:
-    """The launcher's own Zenoh session: the status key for the progress bar, and the kills
-    of the fault plan."""
+    """The launcher's own Zenoh session: the status key for the progress bar, the kills of the
+    fault plan and the live view's frames."""
 
     def __init__(self, transport: Any):
         self.transport = transport
@@ -285,9 +296,10 @@ async def _watch(
     procs: _Processes,
     plan: Any,
     on_status: Callable[[m.Status], None] | None,
+    view: Any = None,
 ) -> list[_Watcher]:
     kills = plan.kill if plan is not None else ()
-    if on_status is None and not kills:
+    if on_status is None and not kills and view is None:
         return []
     endpoint = config.transport.endpoint
     w = _Watcher(open_transport(TransportConfig(connect=(endpoint,)), asyncio.get_running_loop()))
@@ -307,4 +319,6 @@ async def _watch(
                 pass  # a progress bar must never break a run
 
         w.subs.append(w.transport.subscribe(keys.oracle_status(config.run_id), on_status_payload))
+    if view is not None:
+        view.attach(w.transport, config.run_id)
     return [w]

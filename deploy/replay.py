@@ -22,7 +22,7 @@ import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import msgpack
 
@@ -94,19 +94,35 @@ def _event(record: Record) -> dict[str, Any] | None:
     return data if isinstance(data, dict) else None
 
 
+class ReplayWatcher(Protocol):
+    """Looks at a replay as it goes (the live view's frames are taken this way)."""
+
+    def start(self, session: WorldSession) -> None:
+        """The fresh session, before any record is fed to it."""
+
+    def before(self, record: Record) -> None:
+        """``record`` is next: the session holds the state of every record before it."""
+
+
 def replay_world(
-    run: RecordedRun, on_reply: Callable[[int, bytes], None] | None = None
+    run: RecordedRun,
+    on_reply: Callable[[int, bytes], None] | None = None,
+    watcher: ReplayWatcher | None = None,
 ) -> WorldSession:
     """A fresh session that has been fed the recorded commands and crashes, in file order."""
     if run.settings.clock == "realtime":
-        return _replay_realtime(run, on_reply)
+        return _replay_realtime(run, on_reply, watcher)
     if run.settings.clock != "virtual":
         raise UserError(f"{run.folder}: cannot replay a run of clock {run.settings.clock!r}")
     session = WorldSession(
         run.map, run.settings, send=on_reply or (lambda _rid, _p: None), faults=run.faults
     )
     oracle = session.oracle
+    if watcher is not None:
+        watcher.start(session)
     for record in run.records:
+        if watcher is not None:
+            watcher.before(record)
         if record.kind == "rx":
             oracle.on_command(record.key, record.payload)
         elif record.kind == "event":
@@ -117,7 +133,9 @@ def replay_world(
 
 
 def _replay_realtime(
-    run: RecordedRun, on_reply: Callable[[int, bytes], None] | None
+    run: RecordedRun,
+    on_reply: Callable[[int, bytes], None] | None,
+    watcher: ReplayWatcher | None = None,
 ) -> WorldSession:
     """Replay a realtime-clock run: the recording says when each command was applied and which
     events were released together, so the world's rules are re-run in exactly that order.
@@ -142,6 +160,8 @@ def _replay_realtime(
     core = session.core
     batch: list[int] = []
     batch_time: float | None = None
+    if watcher is not None:
+        watcher.start(session)
 
     def release() -> None:
         nonlocal batch_time
@@ -153,6 +173,8 @@ def _replay_realtime(
         batch_time = None
 
     for record in run.records:
+        if watcher is not None:
+            watcher.before(record)
         if record.kind == "tx":
             try:
                 reply = codec.decode(record.payload, m.Reply)

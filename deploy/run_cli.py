@@ -181,6 +181,14 @@ def _logging(verbose: bool) -> None:
     )
 
 
+ViewRateOpt = Annotated[
+    float | None,
+    typer.Option(
+        "--view-rate", help="Publish live-view frames, at most this many per wall second."
+    ),
+]
+
+
 def run_cmd(
     scenario: ScenarioArg = None,
     map_file: MapOpt = None,
@@ -207,10 +215,24 @@ def run_cmd(
     fault_seed: FaultSeedOpt = None,
     param: ParamOpt = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
+    view: Annotated[
+        bool, typer.Option("--view", help="Watch the run in a web page (prints its URL).")
+    ] = False,
+    port: Annotated[
+        int | None, typer.Option("--port", help="Port of the --view page (default 8765).")
+    ] = None,
+    open_browser: Annotated[
+        bool, typer.Option("--open", help="With --view: open the page in a browser.")
+    ] = False,
+    view_rate: ViewRateOpt = None,
 ) -> None:
     """Run the oracle and the agents as separate processes over Zenoh; write DIR/metrics.json,
     DIR/recording.mcap and DIR/final.png."""
-    from circumnav.deploy.run_main import run_scenario
+    from circumnav.deploy.run_main import ViewRequest, run_scenario
+
+    if not view and (port is not None or open_browser or view_rate is not None):
+        raise UserError("--port, --open and --view-rate go with --view")
+    watch = ViewRequest.checked(port, open_browser, view_rate) if view else None
 
     s = build_scenario(
         scenario,
@@ -240,7 +262,7 @@ def run_cmd(
             kill_process=kill_process,
         ),
     )
-    run_scenario(s, progress=not quiet)
+    run_scenario(s, progress=not quiet, view=watch)
 
 
 def oracle_cmd(
@@ -276,6 +298,7 @@ def oracle_cmd(
     picture: Annotated[
         bool, typer.Option("--picture/--no-picture", help="Draw final.png at the end.")
     ] = True,
+    view_rate: ViewRateOpt = None,
     verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
 ) -> None:
     """Start the world oracle alone (runs across hosts); agents join with `circumnav agents`.
@@ -321,7 +344,9 @@ def oracle_cmd(
     cfg = transport_cfg(
         mode or resolved.transport.mode, tuple(listen), tuple(connect), zenoh_config
     )
-    serve_oracle(resolved, cfg=cfg, join_timeout=join_timeout, picture=picture)
+    serve_oracle(
+        resolved, cfg=cfg, join_timeout=join_timeout, picture=picture, view_rate=view_rate
+    )
 
 
 def agents_cmd(

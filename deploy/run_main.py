@@ -63,8 +63,10 @@ def serve_oracle(
     cfg: TransportConfig,
     join_timeout: float,
     picture: bool = True,
+    view_rate: float | None = None,
 ) -> dict[str, Any]:
-    """Run the oracle process of ``config`` until the run ends (``picture``: draw final.png)."""
+    """Run the oracle process of ``config`` until the run ends (``picture``: draw final.png;
+    ``view_rate``: publish live-view frames at most that often per wall second)."""
     from circumnav.deploy.faults import parse_fault_plan, plan_yaml
     from circumnav.protocol import keys
     from circumnav.world.maps.io import load_map
@@ -74,7 +76,9 @@ def serve_oracle(
     map_ = load_map(Path(config.map))
     out = Path(config.out)
     plan = parse_fault_plan(config.faults) if config.faults is not None else None
-    options = ServiceOptions(join_timeout=join_timeout, picture=picture)
+    if view_rate is not None and not view_rate > 0:
+        raise UserError(f"--view-rate must be positive, got {view_rate}")
+    options = ServiceOptions(join_timeout=join_timeout, picture=picture, view_rate=view_rate)
     if plan is not None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "faults.yaml").write_text(plan_yaml(plan))
@@ -131,8 +135,31 @@ def host_agents(
         ) from None
 
 
-def run_scenario(s: Scenario, *, progress: bool = True) -> dict[str, Any]:
-    """``circumnav run``: resolve the map, launch the processes, show progress, print a summary."""
+@dataclasses.dataclass(frozen=True)
+class ViewRequest:
+    """``circumnav run --view``: where to serve the page and how often the oracle publishes."""
+
+    port: int
+    open_browser: bool = False
+    rate: float = 10.0
+
+    @classmethod
+    def checked(cls, port: int | None, open_browser: bool, rate: float | None) -> ViewRequest:
+        """The flags, checked (one-line user errors); the port must be free right now."""
+        from circumnav.deploy.view_server import DEFAULT_PORT, ensure_free
+
+        port = DEFAULT_PORT if port is None else port
+        if rate is not None and not rate > 0:
+            raise UserError(f"--view-rate must be positive, got {rate}")
+        ensure_free(port)
+        return cls(port, open_browser, 10.0 if rate is None else rate)
+
+
+def run_scenario(
+    s: Scenario, *, progress: bool = True, view: ViewRequest | None = None
+) -> dict[str, Any]:
+    """``circumnav run``: resolve the map, launch the processes, show progress, print a summary;
+    with ``view``, serve the live view while the run goes."""
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -151,9 +178,20 @@ def run_scenario(s: Scenario, *, progress: bool = True) -> dict[str, Any]:
     save_map(map_, map_path)
     console = Console(stderr=True)
     n_obstacles = len(map_.obstacles)
+    live = None
+    if view is not None:
+        from circumnav.deploy.view_live import LiveView
+
+        live = LiveView(
+            view.port,
+            rate=view.rate,
+            open_browser=view.open_browser,
+            announce=lambda url: console.print(f"live view: {url}"),
+            title=f"{s.name}: {s.strategy}, {s.robots} robots",
+        )
 
     if not progress:
-        result = asyncio.run(launch(s, map_path, out))
+        result = asyncio.run(launch(s, map_path, out, view=live))
     else:
         with Progress(
             TextColumn("[bold]{task.description}"),
@@ -179,7 +217,7 @@ def run_scenario(s: Scenario, *, progress: bool = True) -> dict[str, Any]:
                     finished=st.robots_finished,
                 )
 
-            result = asyncio.run(launch(s, map_path, out, on_status=on_status))
+            result = asyncio.run(launch(s, map_path, out, on_status=on_status, view=live))
             bar.update(task, completed=result.metrics.get("obstacles_circumnavigated", 0))
     Console().print(summary_table(result.metrics, out))
     return result.metrics

@@ -5,10 +5,14 @@ All keys are scoped by a run id so that several runs can share one Zenoh network
     circumnav/<run>/robot/<id>/cmd      robot -> oracle: Command
     circumnav/<run>/robot/<id>/obs      oracle -> robot: Reply
     circumnav/<run>/oracle/status       oracle -> operators: Status
+    circumnav/<run>/operator/view       oracle -> operator: live-view frames (world positions)
+    circumnav/<run>/operator/view/sync  operator -> oracle: "send a keyframe"
     circumnav/<run>/alive/oracle        liveliness token of the oracle
     circumnav/<run>/alive/robot/<id>    liveliness token of each robot
 
-Per-robot keys are what Zenoh access control can later grant robot by robot.
+Per-robot keys are what Zenoh access control can later grant robot by robot. The
+``operator/`` keys carry the oracle's truth (real positions): only the operator may use them,
+never a robot.
 """
 
 from __future__ import annotations
@@ -46,6 +50,21 @@ def all_robot_cmds(run: str) -> str:
 def oracle_status(run: str) -> str:
     """Key the oracle publishes progress on."""
     return f"{ROOT}/{run}/oracle/status"
+
+
+def operator_view(run: str) -> str:
+    """Key the oracle publishes live-view frames on (real positions: for the operator only)."""
+    return f"{ROOT}/{run}/operator/view"
+
+
+def operator_view_sync(run: str) -> str:
+    """Key an operator's viewer asks the oracle for a keyframe on (it missed a frame)."""
+    return f"{ROOT}/{run}/operator/view/sync"
+
+
+def all_operator_keys(run: str) -> str:
+    """Key expression matching every operator key of a run (what an ACL grants the operator)."""
+    return f"{ROOT}/{run}/operator/**"
 
 
 def oracle_alive(run: str) -> str:

@@ -66,6 +66,12 @@ class Transport(abc.ABC):
         rather than silently dropping), because losing a command would stall a robot.
         """
 
+    def put_droppable(self, key: str, payload: bytes) -> None:
+        """Publish ``payload`` on ``key`` where losing it is better than waiting: under
+        congestion the Zenoh implementation drops it instead of blocking the caller (live-view
+        frames: a slow watcher must never slow the run). Here: the same as :meth:`put`."""
+        self.put(key, payload)
+
     @abc.abstractmethod
     def subscribe(self, key_expr: str, handler: DataHandler) -> Subscription:
         """Call ``handler(key, payload)`` on the loop for every sample matching ``key_expr``.

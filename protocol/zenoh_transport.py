@@ -74,6 +74,7 @@ class ZenohTransport(Transport):
         self._loop = loop
         self._bridge = LoopBridge(loop)
         self._publishers: dict[str, zenoh.Publisher] = {}
+        self._droppable: dict[str, zenoh.Publisher] = {}
         self._live: set[Subscription | Token] = set()
         self._closed = False
 
@@ -121,6 +122,21 @@ class ZenohTransport(Transport):
                 congestion_control=zenoh.CongestionControl.BLOCK,
             )
             self._publishers[key] = pub
+        pub.put(payload)
+
+    def put_droppable(self, key: str, payload: bytes) -> None:
+        self._check_open()
+        pub = self._droppable.get(key)
+        if pub is None:
+            pub = _zenoh_call(
+                "publisher",
+                key,
+                self._session.declare_publisher,
+                key,
+                congestion_control=zenoh.CongestionControl.DROP,
+                priority=zenoh.Priority.DATA_LOW,
+            )
+            self._droppable[key] = pub
         pub.put(payload)
 
     def subscribe(self, key_expr: str, handler: DataHandler) -> Subscription:
@@ -175,10 +191,11 @@ class ZenohTransport(Transport):
         self._bridge.close()
         for thing in list(self._live):
             thing.undeclare()
-        for pub in self._publishers.values():
+        for pub in [*self._publishers.values(), *self._droppable.values()]:
             with contextlib.suppress(zenoh.ZError):
                 pub.undeclare()
         self._publishers.clear()
+        self._droppable.clear()
         # Closing flushes and tears down links; it can take a few milliseconds, so keep it off
         # the loop thread.
         await asyncio.to_thread(self._session.close)

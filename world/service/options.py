@@ -27,6 +27,9 @@ class ServiceOptions:
     #: ``None``: for teams of at least :data:`RECORDER_PROCESS_ROBOTS` robots on machines with
     #: at least :data:`RECORDER_PROCESS_CORES` cores.
     recorder_process: bool | None = None
+    #: Publish live-view frames at most this many times per wall second (``None``: no view;
+    #: :mod:`circumnav.world.service.view`).
+    view_rate: float | None = None
 
 
 #: Teams at least this big get a recorder process when the caller leaves it open: below it the

@@ -133,6 +133,10 @@ def _plugins(ctx: RunContext, routes: ReplyRoutes, status: StatusPublisher) -> l
     plugins: list[Plugin] = [Joins(ctx), Nudger(ctx), status]
     if session.fault_log is not None:
         plugins.append(FaultReports(ctx, session.fault_log))
+    if ctx.options.view_rate is not None:
+        from circumnav.world.service.view import view_plugin
+
+        plugins.append(view_plugin(ctx))
     return plugins
 
 
