@@ -16,14 +16,21 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 from pathlib import Path
 
-from bench.bench_runtime import ROOT, machine
+import psutil
+
 from circumnav.deploy.launch import free_port
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))  # run as a script: `bench` is then not importable by itself
+from bench.bench_runtime import machine, watch_peaks  # noqa: E402
 
 
 def one_run(args: argparse.Namespace, view: bool) -> dict[str, float]:
@@ -51,11 +58,30 @@ def one_run(args: argparse.Namespace, view: bool) -> dict[str, float]:
     ]
     if view:
         cmd += ["--view", "--port", str(free_port()), "--view-rate", str(args.rate)]
-    res = subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True, text=True)
-    if res.returncode != 0:
-        sys.exit(f"run failed ({res.returncode}): {res.stderr.strip()[-400:]}")
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu: dict[str, float] = {}
+    stop = threading.Event()
+    proc = subprocess.Popen(
+        cmd, env=env, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
+    )
+    watcher = threading.Thread(
+        target=watch_peaks, args=(psutil.Process(proc.pid), {}, stop, cpu), daemon=True
+    )
+    watcher.start()
+    _, err = proc.communicate()
+    stop.set()
+    watcher.join()
+    if proc.returncode != 0:
+        sys.exit(f"run failed ({proc.returncode}): {err.strip()[-400:]}")
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    total = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     m = json.loads((out / "metrics.json").read_text())
-    return {"actions": m["actions"], "wall": m["wall_seconds"]}
+    return {
+        "actions": m["actions"],
+        "wall": m["wall_seconds"],
+        "oracle_cpu": cpu.get("oracle", float("nan")),
+        "total_cpu": total,
+    }
 
 
 def main() -> None:
@@ -74,7 +100,7 @@ def main() -> None:
         f"run: {args.robots} robots, grid {args.obstacles}, bench.walkers:walk x {args.steps} "
         f"steps, {args.per_process} per process; view at {args.rate:g} frames/s"
     )
-    ratios = []
+    ratios, cpu_ratios = [], []
     for i in range(args.pairs):
         order = (False, True) if i % 2 == 0 else (True, False)
         got = {}
@@ -83,11 +109,14 @@ def main() -> None:
         base = got[False]["actions"] / got[False]["wall"]
         watched = got[True]["actions"] / got[True]["wall"]
         ratios.append(watched / base)
+        a, b = got[False], got[True]
+        cpu_ratios.append(b["oracle_cpu"] / a["oracle_cpu"])
         print(
             f"pair {i + 1} ({'AB' if i % 2 == 0 else 'BA'}): without {base:,.0f} actions/s "
-            f"({got[False]['wall']:.1f} s), with --view {watched:,.0f} actions/s "
-            f"({got[True]['wall']:.1f} s): {100 * (watched / base - 1):+.1f}%  "
-            f"[load {os.getloadavg()[0]:.2f}]",
+            f"({a['wall']:.1f} s; CPU oracle {a['oracle_cpu']:.1f} s, all {a['total_cpu']:.1f} s), "
+            f"with --view {watched:,.0f} actions/s ({b['wall']:.1f} s; CPU oracle "
+            f"{b['oracle_cpu']:.1f} s, all {b['total_cpu']:.1f} s): "
+            f"{100 * (watched / base - 1):+.1f}%  [load {os.getloadavg()[0]:.2f}]",
             flush=True,
         )
     med = statistics.median(ratios)
@@ -96,6 +125,8 @@ def main() -> None:
         f"mean {statistics.fmean(ratios):.3f}, range {min(ratios):.3f}-{max(ratios):.3f} "
         f"over {len(ratios)} pairs"
     )
+    cm = statistics.median(cpu_ratios)
+    print(f"oracle CPU seconds with/without: median {cm:.3f} ({100 * (cm - 1):+.1f}%)")
 
 
 if __name__ == "__main__":
