@@ -7,6 +7,7 @@ The browser itself is tested in ``test_view_browser.py``.
 from __future__ import annotations
 
 import asyncio
+import itertools
 import json
 import shutil
 import socket
@@ -221,7 +222,7 @@ def test_the_live_page_gets_the_scene_then_frames_that_advance_then_the_end(tmp_
             _read(f"ws://127.0.0.1:{port}/ws", lambda g: g and g[-1]["type"] == "end")
         )
     finally:
-        stdout, stderr = proc.communicate(timeout=120)
+        _stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 0, stderr
     assert f"live view: http://127.0.0.1:{port}/" in stderr
     assert got[0]["type"] == "hello" and got[0]["mode"] == "live"
@@ -245,7 +246,7 @@ def test_the_live_page_gets_the_scene_then_frames_that_advance_then_the_end(tmp_
         verts = flat[1::2]
         length = sum(
             ((xy[2 * b] - xy[2 * a]) ** 2 + (xy[2 * b + 1] - xy[2 * a + 1]) ** 2) ** 0.5
-            for a, b in zip(verts, verts[1:], strict=False)
+            for a, b in itertools.pairwise(verts)
         )
         assert length == pytest.approx(metrics["robot_distance"][rid], rel=1e-6)
 
