@@ -215,29 +215,19 @@ function upTo(times, t) {
 function drawPaths(t, f) {
   const bitangents = new Set();
   const next = view.next;
-  ctx.lineWidth = 1;
-  ctx.globalAlpha = 0.45;
+  const n = Math.max(1, view.scene.robots);
+  const lines = [];
   for (const [rid, p] of view.paths) {
-    const n = upTo(p.t, t);
-    if (n === 0) continue;
-    ctx.strokeStyle = teamColour(rid, 40); // one colour per robot: paths that part stay apart
-    ctx.beginPath();
-    for (let i = 0; i < n; i++) {
-      const v = p.v[i];
-      const [x, y] = toScreen(...vertexXY(v));
-      if (i === 0) ctx.moveTo(x, y);
-      else ctx.lineTo(x, y);
-      if (i > 0) {
-        const u = p.v[i - 1];
-        if (u !== v && next[u] !== v) bitangents.add(u < v ? `${u},${v}` : `${v},${u}`);
-      }
+    const k = upTo(p.t, t);
+    if (k === 0) continue;
+    for (let i = 1; i < k; i++) {
+      const u = p.v[i - 1], v = p.v[i];
+      if (u !== v && next[u] !== v) bitangents.add(u < v ? `${u},${v}` : `${v},${u}`);
     }
-    if (f && f.robots[rid]) ctx.lineTo(...toScreen(f.robots[rid][0], f.robots[rid][1]));
-    ctx.stroke();
+    lines.push([rid, p, k]);
   }
-  ctx.globalAlpha = 1;
   ctx.strokeStyle = BITANGENT;
-  ctx.lineWidth = 2;
+  ctx.lineWidth = 2.5;
   ctx.beginPath();
   for (const key of bitangents) {
     const [u, v] = key.split(",").map(Number);
@@ -246,6 +236,26 @@ function drawPaths(t, f) {
   }
   ctx.stroke();
   view.bitangentsShown = bitangents.size;
+  // Trajectories over the bitangents, each robot's shifted by a pixel or two, as final.png
+  // does, so that a team walking one edge together still shows every colour.
+  ctx.lineWidth = 1.4;
+  ctx.globalAlpha = 0.85;
+  for (const [rid, p, k] of lines) {
+    const off = (rid / n - 0.5) * Math.min(6, n);
+    ctx.strokeStyle = teamColour(rid, 40); // one colour per robot
+    ctx.beginPath();
+    for (let i = 0; i < k; i++) {
+      const [x, y] = toScreen(...vertexXY(p.v[i]));
+      if (i === 0) ctx.moveTo(x + off, y + off);
+      else ctx.lineTo(x + off, y + off);
+    }
+    if (f && f.robots[rid]) {
+      const [x, y] = toScreen(f.robots[rid][0], f.robots[rid][1]);
+      ctx.lineTo(x + off, y + off);
+    }
+    ctx.stroke();
+  }
+  ctx.globalAlpha = 1;
 }
 
 function drawMarkers(f) {
@@ -323,6 +333,7 @@ function robotRadius() {
 function drawRobots(f) {
   const S = view.scene.states;
   const R = robotRadius();
+  const together = new Map(); // screen spot -> robots drawn there (a team moves as one)
   f.robots.forEach((r, rid) => {
     const [x, y] = toScreen(r[0], r[1]);
     const state = S[r[2]];
@@ -357,6 +368,8 @@ function drawRobots(f) {
       ctx.lineWidth = 0.8;
     }
     ctx.stroke();
+    const key = `${Math.round(x)},${Math.round(y)}`;
+    together.set(key, (together.get(key) || 0) + 1);
     if (rid === view.hover || rid === view.follow) {
       ctx.beginPath();
       ctx.arc(x, y, R + 4, 0, 2 * Math.PI);
@@ -365,6 +378,13 @@ function drawRobots(f) {
       ctx.stroke();
     }
   });
+  ctx.font = "bold 11px system-ui, sans-serif";
+  ctx.fillStyle = "#111827";
+  for (const [key, count] of together) {
+    if (count < 2) continue;
+    const [x, y] = key.split(",").map(Number);
+    ctx.fillText(`×${count}`, x + R + 2, y - R - 1);
+  }
 }
 
 function drawPlot(t) {
