@@ -14,7 +14,7 @@ from circumnav.protocol import codec, keys
 from circumnav.protocol import messages as m
 from circumnav.world.maps.model import Map
 from circumnav.world.session import RunSettings, WorldSession
-from circumnav.world.view_publisher import ViewPublisher
+from circumnav.world.service.view import ViewPublisher
 from circumnav.world.view_state import STATES, MessageLog, PathCursor, scene, snapshot
 
 TWO_SQUARES = Map(obstacles=(((0, 0), (1, 0), (1, 1), (0, 1)), ((3, 0), (4, 0), (4, 1), (3, 1))))
