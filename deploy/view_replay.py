@@ -21,7 +21,13 @@ from circumnav.deploy.replay import RecordedRun, replay_world
 from circumnav.deploy.view_server import Page
 from circumnav.protocol.errors import UserError
 from circumnav.protocol.recording import Record
-from circumnav.world.view_state import MessageLog, install_message_log, scene, snapshot
+from circumnav.world.view_state import (
+    MessageLog,
+    install_message_log,
+    robot_radius,
+    scene,
+    snapshot,
+)
 
 #: Frames computed over the run unless the caller says.
 DEFAULT_FRAMES = 600
@@ -231,7 +237,7 @@ def build_replay(
     sc = scene(
         session.env,
         len(session.core.robots),
-        radius=getattr(session.env, "robot_radius", None),
+        radius=robot_radius(session),
         title=title,
     )
     session.close()

@@ -58,6 +58,9 @@ def ensure_free(port: int) -> None:
 
     check_port(port)
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        # As the server binds: connections of a previous page lingering in TIME_WAIT do not
+        # count as "in use" (on Linux SO_REUSEADDR never lets two listeners share a port).
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             s.bind((HOST, port))
         except OSError as exc:
@@ -114,7 +117,7 @@ class ViewServer:
         """Listen; a port already in use is a one-line :class:`UserError`."""
         runner = web.AppRunner(self._app, access_log=None, handle_signals=False)
         await runner.setup()
-        site = web.TCPSite(runner, HOST, self.port, reuse_address=False)
+        site = web.TCPSite(runner, HOST, self.port, reuse_address=True)
         try:
             await site.start()
         except OSError as exc:

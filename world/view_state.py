@@ -149,6 +149,16 @@ def scene(env: Any, robots: int, *, radius: float | None = None, title: str = ""
     }
 
 
+def robot_radius(session: Any) -> float | None:
+    """The robots' radius if they are discs (the motion model's or the environment's
+    ``radius``), else ``None``: point robots."""
+    for owner in (getattr(session.core, "motion", None), session.env, session.settings):
+        r = getattr(owner, "radius", None) or getattr(owner, "robot_radius", None)
+        if isinstance(r, (int, float)) and r > 0:
+            return float(r)
+    return None
+
+
 def _has_boundary(env: Any) -> bool:
     try:
         return len(env.obstacle_vertices(BOUNDARY)) > 0

@@ -29,7 +29,13 @@ import msgpack
 
 from circumnav.protocol import keys
 from circumnav.world.service.plugin import RunContext
-from circumnav.world.view_state import PathCursor, install_message_log, scene, snapshot
+from circumnav.world.view_state import (
+    PathCursor,
+    install_message_log,
+    robot_radius,
+    scene,
+    snapshot,
+)
 
 log = logging.getLogger(__name__)
 
@@ -66,7 +72,7 @@ class ViewPublisher:
         self._scene = scene(
             session.env,
             len(session.core.robots),
-            radius=getattr(session.env, "robot_radius", None),
+            radius=robot_radius(session),
             title=title,
         )
         self._keyframe = True

@@ -6,6 +6,9 @@ the first one's edges at speed 1, so a robot half-way along the edge (0,0)->(1,0
 
 from __future__ import annotations
 
+import asyncio
+import json
+
 import msgpack
 import pytest
 
@@ -13,8 +16,8 @@ from circumnav.deploy.view_live import LiveFeed
 from circumnav.protocol import codec, keys
 from circumnav.protocol import messages as m
 from circumnav.world.maps.model import Map
-from circumnav.world.session import RunSettings, WorldSession
 from circumnav.world.service.view import ViewPublisher
+from circumnav.world.session import RunSettings, WorldSession
 from circumnav.world.view_state import STATES, MessageLog, PathCursor, scene, snapshot
 
 TWO_SQUARES = Map(obstacles=(((0, 0), (1, 0), (1, 1), (0, 1)), ((3, 0), (4, 0), (4, 1), (3, 1))))
@@ -155,3 +158,67 @@ def test_a_view_rate_must_be_positive() -> None:
     d = Driver(robots=1)
     with pytest.raises(ValueError):
         ViewPublisher(d.session, RUN, lambda k, p: None, rate=0)
+
+
+class SlowPage:
+    """A page whose socket takes each message only when the test lets it."""
+
+    def __init__(self) -> None:
+        self.got: list[dict] = []
+        self.gate = asyncio.Event()
+        self.commands: asyncio.Queue = asyncio.Queue()
+
+    async def send(self, message: dict | str) -> None:
+        await self.gate.wait()
+        self.gate.clear()
+        self.got.append(message if isinstance(message, dict) else json.loads(message))
+
+
+async def test_a_slow_page_gets_the_newest_frame_and_every_path_entry_but_not_every_frame() -> None:
+    d = Driver(robots=1)
+    frames: list[bytes] = []
+    pub = ViewPublisher(d.session, RUN, lambda key, p: frames.append(p), rate=10)
+    feed = LiveFeed(lambda: None)
+    d.cmd(0, m.FollowBoundary())
+    pub.publish()
+    feed.on_payload(pub.key, frames[-1])
+    page = SlowPage()
+    task = asyncio.create_task(feed.serve(page))  # type: ignore[arg-type]
+    await asyncio.sleep(0)
+    page.gate.set()  # the hello goes out
+    await asyncio.sleep(0.01)
+    for _ in range(5):  # five frames while the page's socket is full
+        d.cmd(0, m.FollowBoundary())
+        pub.publish()
+        feed.on_payload(pub.key, frames[-1])
+        await asyncio.sleep(0)
+    for _ in range(3):
+        page.gate.set()
+        await asyncio.sleep(0.01)
+    feed.finish()
+    for _ in range(3):
+        page.gate.set()
+        await asyncio.sleep(0.01)
+    await asyncio.wait_for(task, 1.0)
+    kinds = [g["type"] for g in page.got]
+    assert kinds[0] == "hello" and kinds[-1] == "end"
+    sent = [g for g in page.got if g["type"] == "frame"]
+    assert len(sent) < 6, "frames that came while the page was busy must be dropped"
+    assert sent[-1]["seq"] == 5, "the page gets the newest frame"
+    path: list = []
+    for _rid, _first, flat in page.got[0]["paths"]:
+        path = list(flat)
+    for f in sent:
+        for _rid, first, flat in f["paths"]:
+            del path[2 * first :]
+            path += flat
+    assert (
+        path
+        == feed.paths[0]
+        == [
+            x
+            for when, v in d.session.core.robots[0].path
+            if when <= d.session.clock.now()
+            for x in (when, v)
+        ]
+    )
