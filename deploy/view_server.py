@@ -38,6 +38,8 @@ STATIC = {
 #: Default port of ``circumnav view`` and ``circumnav run --view``.
 DEFAULT_PORT = 8765
 HOST = "127.0.0.1"
+#: Commands a page may have waiting (more are dropped).
+COMMANDS = 64
 
 
 def static_file(name: str) -> bytes:
@@ -76,8 +78,9 @@ class Page:
 
     def __init__(self, ws: web.WebSocketResponse):
         self._ws = ws
-        #: Commands from the page (decoded JSON objects), in order.
-        self.commands: asyncio.Queue[dict[str, Any]] = asyncio.Queue()
+        #: Commands from the page (decoded JSON objects), in order; bounded, so that a page
+        #: nobody reads commands from (the live view) cannot pile them up.
+        self.commands: asyncio.Queue[dict[str, Any]] = asyncio.Queue(maxsize=COMMANDS)
 
     async def send(self, message: dict[str, Any] | str) -> None:
         """Send one message (a dict, or JSON text already encoded); waits while the socket's
@@ -162,7 +165,8 @@ class ViewServer:
                 except ValueError:
                     continue  # a page can only send what its script sends; ignore the rest
                 if isinstance(command, dict):
-                    page.commands.put_nowait(command)
+                    with contextlib.suppress(asyncio.QueueFull):
+                        page.commands.put_nowait(command)
         finally:
             feeder.cancel()
             with contextlib.suppress(asyncio.CancelledError, Exception):

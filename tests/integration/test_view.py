@@ -14,6 +14,7 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -167,7 +168,7 @@ def test_a_port_in_use_is_one_line_for_view_and_for_run(tmp_path: Path, run_dir:
 
 
 async def _read(
-    url: str, until: Any, commands: list[dict[str, Any]] = (), limit: float = 60
+    url: str, until: Any, commands: Sequence[Any] = (), limit: float = 60
 ) -> list[dict[str, Any]]:
     """Connect to the page's websocket (retrying until the server is up) and collect messages
     until ``until(messages)`` says so; ``commands`` are sent after the hello."""
@@ -190,7 +191,7 @@ async def _read(
                 got.append(json.loads(msg.data))
                 if got[-1]["type"] == "hello":
                     for c in commands:
-                        await ws.send_str(json.dumps(c))
+                        await ws.send_str(c if isinstance(c, str) else json.dumps(c))
         return got
 
 
@@ -274,7 +275,14 @@ def test_the_replay_page_plays_and_seeks(run_dir: Path) -> None:
             _read(
                 f"ws://127.0.0.1:{port}/ws",
                 seeked,
-                commands=[{"cmd": "pause"}, {"cmd": "seek", "t": target}],
+                commands=[
+                    "not json",
+                    "[1, 2]",
+                    *[{"cmd": "speed", "value": "fast"}] * 20,
+                    {"cmd": "seek", "t": float("nan")},
+                    {"cmd": "pause"},
+                    {"cmd": "seek", "t": target},
+                ],
             )
         )
         asyncio.run(_check_http(port))
