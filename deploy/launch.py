@@ -211,7 +211,7 @@ async def launch_config(
     if view is not None:
         await view.start()
     try:
-        flags = ("--no-picture",) if not picture else ()
+        flags: tuple[str, ...] = ("--no-picture",) if not picture else ()
         if view is not None:
             flags += ("--view-rate", repr(view.rate))
         procs.oracle = await procs.start("oracle", "oracle", "--config", path, *flags)

@@ -344,9 +344,7 @@ def oracle_cmd(
     cfg = transport_cfg(
         mode or resolved.transport.mode, tuple(listen), tuple(connect), zenoh_config
     )
-    serve_oracle(
-        resolved, cfg=cfg, join_timeout=join_timeout, picture=picture, view_rate=view_rate
-    )
+    serve_oracle(resolved, cfg=cfg, join_timeout=join_timeout, picture=picture, view_rate=view_rate)
 
 
 def agents_cmd(
