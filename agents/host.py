@@ -1,8 +1,11 @@
 """An agent process: hosts one or more robots on one Zenoh session (``circumnav agents``).
 
-Each robot keeps its own keys, its own liveliness token and its own reliable link, so to the
-oracle it is indistinguishable from a robot alone in its process; sharing the session is what lets
-hundreds of robots fit on one machine.
+The process is one *host*, with an id ``k``: it publishes its robots' joins and commands on
+``.../host/<k>/cmd``, receives the answers on ``.../host/<k>/obs`` and holds the liveliness token
+``.../alive/host/<k>`` (:mod:`circumnav.protocol.keys`), so that access control can grant it its
+own keys and nothing else. Each robot keeps its own reliable link and its own session with the
+oracle, so to the oracle it is indistinguishable from a robot alone in its process; sharing the
+session is what lets hundreds of robots fit on one machine.
 """
 
 from __future__ import annotations
@@ -10,9 +13,8 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
-import os
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import msgpack
@@ -21,12 +23,12 @@ from circumnav.agents.link import ReliableLink, Retransmitter
 from circumnav.agents.robot import Robot
 from circumnav.agents.runtime import run_robot
 from circumnav.agents.strategies import StrategyConfig, get_strategy
-from circumnav.protocol import keys
+from circumnav.protocol import codec, keys
 from circumnav.protocol.envelope import Batcher, decode_envelope
 from circumnav.protocol.errors import DecodeError
 from circumnav.protocol.faults import STREAM_LINK_ROBOT, Fault, FaultyTransport, fault_rng
 from circumnav.protocol.gc_tuning import freeze_long_lived
-from circumnav.protocol.transport import Transport, TransportConfig, open_transport
+from circumnav.protocol.transport import Transport, TransportConfig, open_transport_waiting
 
 log = logging.getLogger(__name__)
 
@@ -41,13 +43,13 @@ class LinkFaults:
 
 
 def faulty_commands(
-    tr: Transport, run: str, host: str, stream_id: int, faults: LinkFaults
+    tr: Transport, run: str, host: int, stream_id: int, faults: LinkFaults
 ) -> FaultyTransport:
-    """``tr`` with its outgoing commands (alone or in envelopes) lost or duplicated on purpose.
+    """``tr`` with its outgoing envelopes of commands lost or duplicated on purpose.
 
     Each fault is reported to the oracle, on a key the wrapper leaves alone, for the record.
     """
-    report_key = keys.fault_report(run, host)
+    report_key = keys.host_faults(run, host)
 
     def is_command(key: str) -> bool:
         return keys.is_command_key(run, key)
@@ -75,6 +77,8 @@ class HostResult:
     failures: int
     retransmissions: int
     bad_replies: int
+    #: Robots the oracle would not let join, with its reason: ``{robot: (code, reason)}``.
+    refused: dict[int, tuple[str, str]] = field(default_factory=dict)
 
 
 async def wait_for_oracle(transport: Transport, run: str, timeout: float) -> None:
@@ -96,6 +100,7 @@ async def host_robots(
     ids: Sequence[int],
     *,
     run: str,
+    host: int,
     strategy: str,
     config: StrategyConfig,
     transport_cfg: TransportConfig | None = None,
@@ -105,10 +110,10 @@ async def host_robots(
     batch: bool = True,
     link_faults: LinkFaults | None = None,
 ) -> HostResult:
-    """Run the robots ``ids`` with ``strategy`` until each has finished.
+    """Run the robots ``ids`` with ``strategy``, as host ``host``, until each has finished.
 
-    With ``batch`` the robots' commands travel in envelopes, one per loop turn
-    (:mod:`circumnav.protocol.envelope`); each robot still has its own keys inside them.
+    With ``batch`` the robots' messages travel in envelopes, one per loop turn
+    (:mod:`circumnav.protocol.envelope`); without it, one envelope per message.
     ``link_faults`` loses or duplicates commands on purpose, to exercise the retransmissions.
     """
     fn = get_strategy(strategy)
@@ -116,36 +121,23 @@ async def host_robots(
     own = transport is None
     if transport is None:
         assert transport_cfg is not None
-        transport = open_transport(transport_cfg, asyncio.get_running_loop())
+        transport = await open_transport_waiting(transport_cfg, oracle_timeout)
     tr = transport
-    host = f"{os.getpid()}-{min(ids)}"
     if link_faults is not None and (link_faults.loss or link_faults.duplicate):
-        tr = faulty_commands(transport, run, f"agents-{host}", min(ids), link_faults)
+        tr = faulty_commands(transport, run, host, min(ids), link_faults)
     subs = []
     tokens = []
     links: dict[int, ReliableLink] = {}
-    batcher: Batcher | None = None
+    batcher = Batcher(tr.put, immediate=not batch)
+    inbox = _Inbox(links)
     try:
         await wait_for_oracle(tr, run, oracle_timeout)
-        if batch:
-            inbox = keys.host_inbox(run, host)
-            batcher = Batcher(tr.put, inbox)
-            subs.append(tr.subscribe(inbox, lambda _k, p: _on_envelope(p, links, run)))
-        oracle_inbox = keys.oracle_inbox(run)
+        subs.append(tr.subscribe(keys.host_obs(run, host), inbox.on_envelope))
+        tokens.append(tr.declare_token(keys.host_alive(run, host)))
+        cmd_key = keys.host_cmd(run, host)
         for rid in ids:
-            cmd_key = keys.robot_cmd(run, rid)
-            if batcher is not None:
-                put = (lambda k, b: lambda p: b.add(oracle_inbox, k, p))(cmd_key, batcher)
-            else:
-                put = (lambda k: lambda p: tr.put(k, p))(cmd_key)
-            link = ReliableLink(rid, put, retransmit=retransmit)
-            links[rid] = link
-            subs.append(
-                tr.subscribe(
-                    keys.robot_obs(run, rid), (lambda ln: lambda _k, p: ln.on_reply(p))(link)
-                )
-            )
-            tokens.append(tr.declare_token(keys.robot_alive(run, rid)))
+            put = (lambda k: lambda p: batcher.add(k, p))(cmd_key)
+            links[rid] = ReliableLink(rid, put, run=run, retransmit=retransmit)
         resender = asyncio.create_task(Retransmitter(links.values()).run())
         # If the oracle goes away (the run ended, stalled, or the oracle died) nobody will ever
         # answer: stop instead of retransmitting for ever.
@@ -167,17 +159,44 @@ async def host_robots(
             robots=len(ids),
             failures=sum(1 for ok in results if not ok),
             retransmissions=sum(ln.retransmissions for ln in links.values()),
-            bad_replies=sum(ln.bad_replies for ln in links.values()),
+            bad_replies=inbox.bad + sum(ln.bad_replies for ln in links.values()),
+            refused={rid: ln.refused for rid, ln in links.items() if ln.refused is not None},
         )
     finally:
-        if batcher is not None:
-            batcher.flush()  # what the robots queued last, while the transport is still open
+        batcher.flush()  # what the robots queued last, while the transport is still open
         for s in subs:
             s.undeclare()
         for t in tokens:
             t.undeclare()
         if own:
             await transport.close()
+
+
+class _Inbox:
+    """Hands each message in an envelope from the oracle to its robot's link. Never raises."""
+
+    def __init__(self, links: dict[int, ReliableLink]):
+        self._links = links
+        self.bad = 0
+
+    def on_envelope(self, _key: str, payload: bytes) -> None:
+        try:
+            items = decode_envelope(payload)
+        except DecodeError as exc:
+            self.bad += 1
+            log.warning("agents: dropped a bad envelope: %s", exc)
+            return
+        links = self._links
+        for item in items:
+            try:
+                msg: Any = codec.decode(item)
+            except DecodeError as exc:
+                self.bad += 1
+                log.warning("agents: dropped a bad message: %s", exc)
+                continue
+            link = links.get(getattr(msg, "robot", -1))
+            if link is not None:
+                link.on_message(msg)
 
 
 async def _run_team(
@@ -204,17 +223,3 @@ async def _run_team(
         raise
     finally:
         gone.cancel()
-
-
-def _on_envelope(payload: bytes, links: dict[int, ReliableLink], run: str) -> None:
-    """Hand each reply in an envelope from the oracle to its robot's link."""
-    try:
-        _, pairs = decode_envelope(payload)
-    except DecodeError as exc:
-        log.warning("agents: dropped a bad envelope: %s", exc)
-        return
-    for key, reply in pairs:
-        rid = keys.robot_of_reply_key(run, key)
-        link = links.get(rid) if rid is not None else None
-        if link is not None:
-            link.on_reply(reply)

@@ -35,6 +35,11 @@ class ActionRefused(Exception):
         super().__init__(f"{code}: {reason}")
 
 
+class NotJoined(ActionRefused):
+    """The oracle refused to let this robot join the run (``code``: ``no_robot``,
+    ``not_yours`` or ``in_session``); it never acted."""
+
+
 class Robot:
     """One robot as its strategy sees it.
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import logging
 
-from circumnav.agents.robot import ActionRefused, Robot
+from circumnav.agents.robot import ActionRefused, NotJoined, Robot
 from circumnav.agents.strategies import Strategy, StrategyConfig
 
 log = logging.getLogger(__name__)
@@ -24,6 +24,8 @@ async def run_robot(robot: Robot, strategy: Strategy, config: StrategyConfig) ->
     ok = True
     try:
         await strategy(robot, config)
+    except NotJoined:
+        return False  # never in the run: nothing to finish (the host reports why, once)
     except ActionRefused as exc:
         ok = False
         log.error("robot %d: strategy stopped on a refused action: %s", robot.id, exc)

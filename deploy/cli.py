@@ -25,9 +25,10 @@ app = typer.Typer(
 def _attach() -> None:
     # Imported here so that `circumnav --help` stays cheap and a broken optional part
     # cannot stop the others from loading.
-    from circumnav.deploy import map_cli, run_cli, sweep_cli
+    from circumnav.deploy import deploy_cli, map_cli, run_cli, sweep_cli
 
     app.add_typer(map_cli.app, name="map")
+    app.add_typer(deploy_cli.app, name="deploy")
     run_cli.register(app)
     from circumnav.deploy import replay_cli
 

@@ -5,12 +5,17 @@ mode, the oracle listening, the agents connecting, multicast scouting off). This
 the run once into ``RUN/run.yaml`` (:mod:`.run_config`), starts ``circumnav oracle --config`` and
 ``circumnav agents --config --process K`` on it, watches the oracle's status key for the progress
 bar and collects the results; the run itself is exactly what those commands do across hosts.
+
+With ``secure`` it first makes a deployment in ``RUN/deploy/`` (:mod:`.credentials`): the oracle
+is then the router with access control, every agent process a client with its own credentials,
+and the launcher itself the operator (the only party that may read the status key).
 """
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
+import dataclasses
 import json
 import os
 import signal
@@ -84,7 +89,7 @@ async def _kill_later(
         return
     report = {"fault": "kill", "process": index, "robots": list(range(ids[0], ids[1] + 1))}
     payload = msgpack.packb(report, use_bin_type=True)
-    key = keys.fault_report(run_id, "launcher")
+    key = keys.operator_faults(run_id)
     transport.put(key, payload)
     await asyncio.sleep(0.05)  # let the report leave before the robots' tokens go
     with contextlib.suppress(ProcessLookupError):
@@ -133,21 +138,38 @@ async def launch(
     timeout: float | None = None,
     picture: bool = True,
     view: Any = None,
+    secure: bool = False,
+    tls: bool = False,
 ) -> Launch:
     """Resolve ``scenario`` on ``map_path`` into ``out_dir/run.yaml`` and run it
     (:func:`launch_config`); on a fresh loopback port, with a fresh run id. ``view``: a
-    :class:`~circumnav.deploy.view_live.LiveView` to serve while the run goes."""
+    :class:`~circumnav.deploy.view_live.LiveView` to serve while the run goes. ``secure``: with
+    a deployment of its own (``out_dir/deploy``), ``tls``: over mutual TLS."""
     port = free_port()
+    proto = "tls" if tls else "tcp"
     config = resolve_run(
         scenario,
         map_path,
         run_id=f"run{port}{os.getpid() % 1000}",
-        endpoint=f"tcp/127.0.0.1:{port}",
+        endpoint=f"{proto}/127.0.0.1:{port}",
         out=out_dir,
     )
+    if secure or tls:
+        config = secure_config(config, out_dir / "deploy", tls=tls)
     return await launch_config(
         config, out_dir, on_status=on_status, env=env, timeout=timeout, picture=picture, view=view
     )
+
+
+def secure_config(config: RunConfig, folder: Path, *, tls: bool) -> RunConfig:
+    """``config`` with a deployment of its own in ``folder``: one host per agent process."""
+    from circumnav.deploy.credentials import make_deployment
+    from circumnav.deploy.plan import split_plan
+
+    plan = split_plan(config.run_id, config.transport.endpoint, list(config.agents.processes), tls)
+    make_deployment(folder, plan, force=True)
+    transport = dataclasses.replace(config.transport, deploy=str(folder.resolve()))
+    return dataclasses.replace(config, transport=transport)
 
 
 class _Processes:
@@ -302,7 +324,14 @@ async def _watch(
     if on_status is None and not kills and view is None:
         return []
     endpoint = config.transport.endpoint
-    w = _Watcher(open_transport(TransportConfig(connect=(endpoint,)), asyncio.get_running_loop()))
+    if config.transport.deploy is not None:  # the launcher is the deployment's operator
+        from circumnav.deploy.credentials import OPERATOR
+
+        operator = Path(config.transport.deploy) / f"{OPERATOR}.json5"
+        cfg = TransportConfig(mode=None, config_file=str(operator))
+    else:
+        cfg = TransportConfig(connect=(endpoint,))
+    w = _Watcher(open_transport(cfg, asyncio.get_running_loop()))
     for k, after in kills:
         ids = config.agents.processes[k]
         w.tasks.append(
@@ -318,7 +347,7 @@ async def _watch(
             except Exception:
                 pass  # a progress bar must never break a run
 
-        w.subs.append(w.transport.subscribe(keys.oracle_status(config.run_id), on_status_payload))
+        w.subs.append(w.transport.subscribe(keys.operator_status(config.run_id), on_status_payload))
     if view is not None:
         view.attach(w.transport, config.run_id)
     return [w]

@@ -65,6 +65,12 @@ def load_run(folder: str | Path) -> RecordedRun:
     if not path.exists():
         raise UserError(f"{root}: no recording.mcap in this run folder")
     meta = read_metadata(path)
+    version = meta.get("schema_version")
+    if version is not None and version != str(m.SCHEMA_VERSION):
+        raise UserError(
+            f"{path}: recorded in wire schema version {version}; this circumnav replays "
+            f"version {m.SCHEMA_VERSION} (rerun the scenario to record it again)"
+        )
     try:
         settings = RunSettings(**json.loads(meta["settings"]))
     except (KeyError, TypeError, ValueError) as exc:
@@ -127,8 +133,13 @@ def replay_world(
             oracle.on_command(record.key, record.payload)
         elif record.kind == "event":
             data = _event(record)
-            if data is not None and data.get("event") == "crashed":
+            if data is None:
+                continue
+            if data.get("event") == "crashed":
                 oracle.robot_lost(int(data["robot"]))
+            elif data.get("event") == "joined":
+                # The session the robot's recorded commands carry the nonce of.
+                oracle.admit(int(data["robot"]), int(data["nonce"]), host=data.get("host"))
     return session
 
 
@@ -419,8 +430,19 @@ def check_agent(run: RecordedRun, robot: int) -> AgentCheck:
 # ---------------------------------------------------------------------- whole-run rerun
 
 
+def unbound(payload: bytes) -> bytes:
+    """A recorded command without its run id and session nonce (both differ from run to run by
+    design), for comparing two runs' commands; anything else unchanged."""
+    try:
+        cmd = codec.decode(payload, m.Command)
+    except DecodeError:
+        return payload
+    return codec.encode(dataclasses.replace(cmd, run="", nonce=0))
+
+
 def wire_trace(records: Iterable[Record]) -> list[tuple[str, float, str, bytes]]:
-    """(kind, virtual time, key without the run id, payload) of applied commands and replies.
+    """(kind, virtual time, key without the run id, payload) of applied commands and replies;
+    commands without their run id and nonce (:func:`unbound`).
 
     Refusals of commands that were never applied (sent by a robot already out of the run) are
     left out: when they come depends on that robot's process, not on the world.
@@ -434,11 +456,12 @@ def wire_trace(records: Iterable[Record]) -> list[tuple[str, float, str, bytes]]
             with contextlib.suppress(DecodeError):
                 cmd = codec.decode(r.payload, m.Command)
                 applied.add((cmd.robot, cmd.seq))
-        else:
-            with contextlib.suppress(DecodeError):
-                reply = codec.decode(r.payload, m.Reply)
-                if (reply.robot, reply.seq) not in applied:
-                    continue
+            out.append((r.kind, r.vtime, keys.run_relative(r.key), unbound(r.payload)))
+            continue
+        with contextlib.suppress(DecodeError):
+            reply = codec.decode(r.payload, m.Reply)
+            if (reply.robot, reply.seq) not in applied:
+                continue
         out.append((r.kind, r.vtime, keys.run_relative(r.key), r.payload))
     return out
 

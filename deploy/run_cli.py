@@ -96,6 +96,10 @@ ZenohConfigOpt = Annotated[
     Path | None, typer.Option("--zenoh-config", help="Zenoh json5 config file.")
 ]
 RunIdOpt = Annotated[str | None, typer.Option("--run-id", help="Run id scoping every key.")]
+PlanOpt = Annotated[
+    Path | None,
+    typer.Option("--plan", help="Deployment plan (plan.yaml of `circumnav deploy keys`)."),
+]
 ScenarioArg = Annotated[
     Path | None, typer.Argument(help="Scenario YAML file (default: the bundled one).")
 ]
@@ -225,6 +229,11 @@ def run_cmd(
         bool, typer.Option("--open", help="With --view: open the page in a browser.")
     ] = False,
     view_rate: ViewRateOpt = None,
+    secure: Annotated[
+        bool,
+        typer.Option("--secure", help="Credentials and access control (DIR/deploy/)."),
+    ] = False,
+    tls: Annotated[bool, typer.Option("--tls", help="--secure over mutual TLS.")] = False,
 ) -> None:
     """Run the oracle and the agents as separate processes over Zenoh; write DIR/metrics.json,
     DIR/recording.mcap and DIR/final.png."""
@@ -262,7 +271,7 @@ def run_cmd(
             kill_process=kill_process,
         ),
     )
-    run_scenario(s, progress=not quiet, view=watch)
+    run_scenario(s, progress=not quiet, view=watch, secure=secure or tls, tls=tls)
 
 
 def oracle_cmd(
@@ -273,6 +282,7 @@ def oracle_cmd(
     mode: ModeOpt = None,
     zenoh_config: ZenohConfigOpt = None,
     run_id: RunIdOpt = None,
+    plan: PlanOpt = None,
     map_file: MapOpt = None,
     generate: GenOpt = None,
     obstacles: ObstOpt = None,
@@ -304,21 +314,40 @@ def oracle_cmd(
     """Start the world oracle alone (runs across hosts); agents join with `circumnav agents`.
 
     Either a scenario with flags (the run folder then gets map.json and run.yaml), or
-    --config RUN/run.yaml, the resolved run that `circumnav run` writes."""
+    --config RUN/run.yaml, the resolved run that `circumnav run` writes. With --plan (and the
+    router's --zenoh-config of `circumnav deploy keys`) each host may act only for its robots."""
     from circumnav.deploy.run_config import read_run_config
-    from circumnav.deploy.run_main import oracle_config, serve_oracle, transport_cfg
+    from circumnav.deploy.run_main import (
+        deployment_file,
+        oracle_config,
+        owners_of,
+        serve_oracle,
+        transport_cfg,
+    )
 
     _logging(verbose)
+    deployment = None
+    owners: dict[int, list[int]] | None
+    if plan is not None:
+        from circumnav.deploy.plan import read_plan
+
+        deployment = read_plan(plan)
+        if run_id is not None and run_id != deployment.run_id:
+            raise UserError(f"--run-id {run_id!r}: {plan} is for run {deployment.run_id!r}")
+        if robots is not None and robots != deployment.robots:
+            raise UserError(f"--robots {robots}: {plan} has {deployment.robots} robots")
     if config is not None:
-        _only_config("oracle", scenario, map_file, generate, robots, strategy, out, run_id)
+        _only_config("oracle", scenario, map_file, generate, robots, strategy, out, run_id, plan)
         resolved = read_run_config(config)
+        zenoh_config = zenoh_config or deployment_file(resolved, "oracle.json5")
+        owners = owners_of(resolved)
     else:
         s = build_scenario(
             scenario,
             map_file=map_file,
             generate=generate,
             obstacles=obstacles,
-            robots=robots,
+            robots=robots if deployment is None else deployment.robots,
             strategy=strategy,
             backtrack=backtrack,
             seed=seed,
@@ -337,14 +366,25 @@ def oracle_cmd(
                 fault_seed,
             ),
         )
-        endpoint = (listen or connect or ["tcp/127.0.0.1:7447"])[0]
+        if deployment is not None:
+            endpoint = deployment.endpoint
+            run_id = deployment.run_id
+        else:
+            endpoint = (listen or connect or ["tcp/127.0.0.1:7447"])[0]
         resolved = oracle_config(s, run_id=run_id or "default", endpoint=endpoint)
-    if not listen and not connect:
+        owners = deployment.owners() if deployment is not None else None
+    if zenoh_config is None and not listen and not connect:
         listen = [resolved.transport.endpoint]
-    cfg = transport_cfg(
-        mode or resolved.transport.mode, tuple(listen), tuple(connect), zenoh_config
+    default_mode = None if zenoh_config is not None else resolved.transport.mode
+    cfg = transport_cfg(mode or default_mode, tuple(listen), tuple(connect), zenoh_config)
+    serve_oracle(
+        resolved,
+        cfg=cfg,
+        join_timeout=join_timeout,
+        picture=picture,
+        view_rate=view_rate,
+        owners=owners,
     )
-    serve_oracle(resolved, cfg=cfg, join_timeout=join_timeout, picture=picture, view_rate=view_rate)
 
 
 def agents_cmd(
@@ -361,6 +401,12 @@ def agents_cmd(
     mode: ModeOpt = None,
     zenoh_config: ZenohConfigOpt = None,
     run_id: RunIdOpt = None,
+    host: Annotated[
+        int | None,
+        typer.Option(
+            "--host", help="This host's id (default: --process, the config's, min of --ids).", min=0
+        ),
+    ] = None,
     strategy: Annotated[str | None, typer.Option("--strategy")] = None,
     backtrack: Annotated[int | None, typer.Option("--backtrack", min=0)] = None,
     wait_timeout: WaitOpt = None,
@@ -370,37 +416,77 @@ def agents_cmd(
     ] = 60.0,
     no_batch: Annotated[
         bool,
-        typer.Option("--no-batch", help="One Zenoh message per command (per-robot ACLs)."),
+        typer.Option("--no-batch", help="One envelope per message, not one per loop turn."),
     ] = False,
     verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
 ) -> None:
     """Host robots in this process; they find the oracle through Zenoh.
 
     Either --config RUN/run.yaml with --process K (or --ids), or --ids with the strategy
-    flags and --run-id, for a run started elsewhere."""
-    from circumnav.deploy.run_main import host_agents, transport_cfg
+    flags and --run-id, for a run started elsewhere. With a host's --zenoh-config from
+    `circumnav deploy keys` the run id and the host id default to the file's."""
+    from circumnav.deploy.run_main import deployment_file, host_agents, transport_cfg
 
     _logging(verbose)
+    meta = _zenoh_metadata(zenoh_config)
+    if run_id is None and config is None and isinstance(meta.get("run_id"), str):
+        run_id = str(meta["run_id"])
     resolved, ids_list = _agents_setup(
         config, process, ids, run_id, strategy, backtrack, wait_timeout, param
     )
+    host_id = _host_id(host, process, meta, ids_list)
+    if zenoh_config is None and process is not None:
+        zenoh_config = deployment_file(resolved, f"host-{host_id}.json5")
+    if zenoh_config is not None:
+        meta = _zenoh_metadata(zenoh_config)
+        if meta.get("run_id", resolved.run_id) != resolved.run_id:
+            raise UserError(
+                f"{zenoh_config} is for run {meta['run_id']!r}, not {resolved.run_id!r}"
+            )
+        if meta.get("host", host_id) != host_id:
+            raise UserError(f"{zenoh_config} is host {meta['host']}'s, not host {host_id}'s")
     agents = resolved.agents
     if no_batch:
         agents = dataclasses.replace(agents, batch=False)
-    if not listen and not connect:
+    if zenoh_config is None and not listen and not connect:
         connect = [resolved.transport.endpoint]
-    cfg = transport_cfg(
-        mode or resolved.transport.mode, tuple(listen), tuple(connect), zenoh_config
-    )
+    default_mode = None if zenoh_config is not None else resolved.transport.mode
+    cfg = transport_cfg(mode or default_mode, tuple(listen), tuple(connect), zenoh_config)
     host_agents(
         ids_list,
         agents,
         run_id=resolved.run_id,
+        host=host_id,
         cfg=cfg,
         oracle_timeout=oracle_timeout,
         faults=resolved.faults,
         run_seed=resolved.world.seed,
     )
+
+
+def _zenoh_metadata(path: Path | None) -> dict[str, Any]:
+    """What ``circumnav deploy keys`` wrote into a Zenoh config about its owner (or ``{}``)."""
+    if path is None:
+        return {}
+    from circumnav.protocol.zenoh_config import config_metadata, load_config_file
+
+    load_config_file(str(path))  # a missing or broken file is a user error here
+    return config_metadata(str(path))
+
+
+def _host_id(host: int | None, process: int | None, meta: dict[str, Any], ids: list[int]) -> int:
+    """This agent process's host id: --host, else --process, else the config's, else the
+    lowest robot id it hosts."""
+    if host is not None:
+        if process is not None and host != process:
+            raise UserError(f"--host {host} with --process {process}: agent process K is host K")
+        return host
+    if process is not None:
+        return process
+    value = meta.get("host")
+    if isinstance(value, int) and not isinstance(value, bool) and value >= 0:
+        return value
+    return min(ids)
 
 
 def register(app: typer.Typer) -> None:

@@ -7,7 +7,7 @@ A scenario (file plus command-line flags, :mod:`.scenario`) says what the user a
     out: runs/grid-h1
     world:     {map: /abs/map.json, robots: 50, seed: 3, clock: virtual, ...}   # RunSettings
     agents:    {strategy: distinguishable, backtrack: 1, processes: [[0, 24], [25, 49]], ...}
-    transport: {endpoint: tcp/127.0.0.1:7447, mode: peer}
+    transport: {endpoint: tcp/127.0.0.1:7447, mode: peer, deploy: null}   # deploy: --secure
     faults:    {radio_loss: 0.05, ...}    # or null; see circumnav.deploy.faults
 
 ``circumnav run`` writes it into the run folder and starts ``circumnav oracle --config
@@ -52,6 +52,11 @@ class TransportSection:
 
     endpoint: str
     mode: str = "peer"
+    #: A folder made by ``circumnav deploy keys`` (``circumnav run --secure``): the oracle is
+    #: the router of ``oracle.json5`` with the plan of ``plan.yaml``, agent process K the client
+    #: of ``host-K.json5``, the launcher the client of ``operator.json5``. ``None``: no access
+    #: control (peers on loopback).
+    deploy: str | None = None
 
 
 @dataclass(frozen=True)

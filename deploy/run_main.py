@@ -21,10 +21,14 @@ from circumnav.protocol.transport import TransportConfig
 
 
 def transport_cfg(
-    mode: str, listen: tuple[str, ...], connect: tuple[str, ...], zenoh_config: Path | None
+    mode: str | None,
+    listen: tuple[str, ...],
+    connect: tuple[str, ...],
+    zenoh_config: Path | None,
 ) -> TransportConfig:
-    """A :class:`TransportConfig` from the command line's transport flags."""
-    if mode not in ("peer", "client", "router"):
+    """A :class:`TransportConfig` from the command line's transport flags (``mode=None``: the
+    Zenoh config file's mode)."""
+    if mode is not None and mode not in ("peer", "client", "router"):
         raise UserError(f"--mode must be peer, client or router, got {mode!r}")
     return TransportConfig(
         mode=mode,  # type: ignore[arg-type]
@@ -32,6 +36,29 @@ def transport_cfg(
         connect=connect,
         config_file=str(zenoh_config) if zenoh_config is not None else None,
     )
+
+
+def deployment_file(config: RunConfig, name: str) -> Path | None:
+    """``name`` in the run's deployment folder (``circumnav run --secure``), or ``None``."""
+    folder = config.transport.deploy
+    return Path(folder) / name if folder is not None else None
+
+
+def owners_of(config: RunConfig) -> dict[int, list[int]]:
+    """Which host owns which robots: the deployment's plan, or agent process K owns the K-th
+    range of ``agents.processes``."""
+    from circumnav.deploy.plan import read_plan, split_plan
+
+    plan_file = deployment_file(config, "plan.yaml")
+    if plan_file is not None:
+        plan = read_plan(plan_file)
+        if plan.run_id != config.run_id:
+            raise UserError(f"{plan_file} is for run {plan.run_id!r}, not {config.run_id!r}")
+        return plan.owners()
+    ranges = list(config.agents.processes)
+    if not ranges:
+        return {}
+    return split_plan(config.run_id, config.transport.endpoint, ranges).owners()
 
 
 def _out_dir(s: Scenario) -> Path:
@@ -64,9 +91,12 @@ def serve_oracle(
     join_timeout: float,
     picture: bool = True,
     view_rate: float | None = None,
+    owners: dict[int, list[int]] | None = None,
 ) -> dict[str, Any]:
     """Run the oracle process of ``config`` until the run ends (``picture``: draw final.png;
-    ``view_rate``: publish live-view frames at most that often per wall second)."""
+    ``view_rate``: publish live-view frames at most that often per wall second).
+
+    ``owners``: which host owns which robots (``None``: the first host to join a robot)."""
     from circumnav.deploy.faults import parse_fault_plan, plan_yaml
     from circumnav.protocol import keys
     from circumnav.world.maps.io import load_map
@@ -85,7 +115,17 @@ def serve_oracle(
         if plan.link_active:
             # Lost messages stall the virtual clock's barrier: re-send sooner.
             options = dataclasses.replace(options, nudge_after=0.1)
-    return event_loop.run(serve(map_, config.world, cfg, out, options, faults=plan))  # type: ignore[no-any-return]
+    settings = config.world
+    if owners:
+        robots = sorted(r for ids in owners.values() for r in ids)
+        if robots != list(range(settings.robots)):
+            raise UserError(
+                f"the plan's robots (0..{len(robots) - 1}) are not this run's "
+                f"{settings.robots} robots"
+            )
+    return event_loop.run(  # type: ignore[no-any-return]
+        serve(map_, settings, cfg, out, options, faults=plan, plan=owners or None)
+    )
 
 
 def host_agents(
@@ -93,12 +133,16 @@ def host_agents(
     agents: AgentsSection,
     *,
     run_id: str,
+    host: int,
     cfg: TransportConfig,
     oracle_timeout: float,
     faults: dict[str, Any] | None = None,
     run_seed: int = 0,
 ) -> None:
-    """Run an agent process hosting the robots ``ids`` as ``agents`` says."""
+    """Run an agent process (host ``host``) hosting the robots ``ids`` as ``agents`` says.
+
+    Robots the oracle would not let join (not this host's, not in the run, joined by another
+    process already) end the process with one line and status 2 once the others are done."""
     from circumnav.agents.host import LinkFaults, host_robots
     from circumnav.agents.strategies import StrategyConfig, get_strategy
     from circumnav.deploy.faults import parse_fault_plan
@@ -116,10 +160,11 @@ def host_agents(
     if plan is not None and plan.link_active:
         link = LinkFaults(plan.link_loss, plan.link_duplicate, plan.seed_for(run_seed))
     try:
-        event_loop.run(
+        result = event_loop.run(
             host_robots(
                 ids,
                 run=run_id,
+                host=host,
                 strategy=agents.strategy,
                 config=config,
                 transport_cfg=cfg,
@@ -133,6 +178,23 @@ def host_agents(
         raise UserError(
             f"no oracle for run {run_id!r} appeared within {oracle_timeout:.0f} s"
         ) from None
+    if result.refused:
+        robots = sorted(result.refused)
+        code, reason = result.refused[robots[0]]
+        raise UserError(
+            f"host {host}: the oracle refused robots {format_ids(robots)} ({code}: {reason})"
+        )
+
+
+def format_ids(ids: list[int]) -> str:
+    """``[0, 1, 2, 5]`` as ``0-2,5``."""
+    parts: list[str] = []
+    for i in sorted(ids):
+        if parts and parts[-1].split("-")[-1] == str(i - 1):
+            parts[-1] = f"{parts[-1].split('-')[0]}-{i}"
+        else:
+            parts.append(str(i))
+    return ",".join(parts)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -156,10 +218,16 @@ class ViewRequest:
 
 
 def run_scenario(
-    s: Scenario, *, progress: bool = True, view: ViewRequest | None = None
+    s: Scenario,
+    *,
+    progress: bool = True,
+    view: ViewRequest | None = None,
+    secure: bool = False,
+    tls: bool = False,
 ) -> dict[str, Any]:
     """``circumnav run``: resolve the map, launch the processes, show progress, print a summary;
-    with ``view``, serve the live view while the run goes."""
+    with ``view``, serve the live view while the run goes; ``secure``: with credentials and
+    access control (``RUN/deploy/``), ``tls``: and mutual TLS."""
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -191,7 +259,7 @@ def run_scenario(
         )
 
     if not progress:
-        result = asyncio.run(launch(s, map_path, out, view=live))
+        result = asyncio.run(launch(s, map_path, out, view=live, secure=secure, tls=tls))
     else:
         with Progress(
             TextColumn("[bold]{task.description}"),
@@ -217,7 +285,9 @@ def run_scenario(
                     finished=st.robots_finished,
                 )
 
-            result = asyncio.run(launch(s, map_path, out, on_status=on_status, view=live))
+            result = asyncio.run(
+                launch(s, map_path, out, on_status=on_status, view=live, secure=secure, tls=tls)
+            )
             bar.update(task, completed=result.metrics.get("obstacles_circumnavigated", 0))
     Console().print(summary_table(result.metrics, out))
     return result.metrics

@@ -91,7 +91,7 @@ async def _simulate(
     # No loss in memory: the links need no retransmitter.
     for rid in range(settings.robots):
         key = keys.robot_cmd(run, rid)
-        links[rid] = ReliableLink(rid, (lambda k: lambda p: oracle.on_command(k, p))(key))
+        links[rid] = ReliableLink(rid, (lambda k: lambda p: oracle.on_command(k, p))(key), run=run)
     t0 = time.perf_counter()
     results = await asyncio.gather(
         *(run_robot(Robot(rid, links[rid]), fn, config) for rid in range(settings.robots))

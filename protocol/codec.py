@@ -477,6 +477,9 @@ for _cls in (
     m.Command,
     m.Reply,
     m.Status,
+    m.Join,
+    m.Welcome,
+    m.JoinRefused,
 ):
     if _cls not in _DECODERS:
         _build(_cls)

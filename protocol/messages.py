@@ -14,7 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import ClassVar, Literal
 
-SCHEMA_VERSION = 1
+#: 2: commands carry their run id and session nonce; robots join with Join / Welcome first.
+SCHEMA_VERSION = 2
 
 NONNEG = {"min": 0}
 
@@ -194,18 +195,25 @@ Result = Observation | Done | Messages | Refused | Finished
 
 
 # --------------------------------------------------------------------------------------------
-# Envelopes
+# Top-level messages
 # --------------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True, slots=True)
 class Command:
-    """Robot -> oracle. ``(robot, seq)`` makes it idempotent: the oracle applies each seq once."""
+    """Robot -> oracle. ``(robot, seq)`` makes it idempotent: the oracle applies each seq once.
+
+    ``run`` and ``nonce`` bind it to one run and to the robot's session in it (the nonce the
+    oracle handed out in :class:`Welcome`): a command recorded in another run, or in an earlier
+    session, is refused.
+    """
 
     TAG: ClassVar[int] = 40
     robot: int = field(metadata=NONNEG)
     seq: int = field(metadata=NONNEG)
     action: Action
+    run: str
+    nonce: int = field(metadata=NONNEG)
 
 
 @dataclass(frozen=True, slots=True)
@@ -235,6 +243,42 @@ class Status:
     robots_finished: int = field(metadata=NONNEG)
     actions: int = field(metadata=NONNEG)
     done: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class Join:
+    """Robot -> oracle, before its first command: let me into run ``run``.
+
+    ``ticket`` is the joiner's own random number, echoed in the answer, so that two processes
+    claiming one robot each know which answer is theirs.
+    """
+
+    TAG: ClassVar[int] = 43
+    robot: int = field(metadata=NONNEG)
+    run: str
+    ticket: int = field(metadata=NONNEG)
+
+
+@dataclass(frozen=True, slots=True)
+class Welcome:
+    """Oracle -> robot: joined; every command of this session carries ``nonce``."""
+
+    TAG: ClassVar[int] = 44
+    robot: int = field(metadata=NONNEG)
+    ticket: int = field(metadata=NONNEG)
+    nonce: int = field(metadata=NONNEG)
+
+
+@dataclass(frozen=True, slots=True)
+class JoinRefused:
+    """Oracle -> would-be robot: not joined. ``code``: ``no_robot`` (not in this run),
+    ``not_yours`` (another host owns it), ``in_session`` (it has joined already)."""
+
+    TAG: ClassVar[int] = 45
+    robot: int = field(metadata=NONNEG)
+    ticket: int = field(metadata=NONNEG)
+    code: str
+    reason: str = ""
 
 
 ACTIONS: tuple[type, ...] = (

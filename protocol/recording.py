@@ -35,7 +35,7 @@ from circumnav.protocol.mcap_writer import FastWriter
 
 log = logging.getLogger(__name__)
 
-Kind = Literal["rx", "tx", "rx-dup", "tx-dup", "rx-bad", "fault", "event", "status"]
+Kind = Literal["rx", "tx", "rx-dup", "tx-dup", "rx-bad", "rx-refused", "fault", "event", "status"]
 #: What each kind of record means.
 KINDS: dict[str, str] = {
     "rx": "a command received and applied",
@@ -44,6 +44,7 @@ KINDS: dict[str, str] = {
     "tx-dup": "a cached reply sent again (answering a duplicate, or a lost reply re-sent)",
     "status": "a progress status published for operators",
     "rx-bad": "an undecodable payload received",
+    "rx-refused": "a join or command refused: another host's robot, another run or session",
     "fault": "a fault injected by the transport (payload: msgpack dict)",
     "event": "oracle bookkeeping such as a robot joining or crashing (payload: msgpack dict)",
 }

@@ -107,10 +107,11 @@ class TransportConfig:
     (empty ``listen``/``connect`` leave the file's values alone).
 
     ``lease_ms`` bounds how long a silent (hung, partitioned) peer counts as alive; ``None`` keeps
-    the value from the file or Zenoh's default.
+    the value from the file or Zenoh's default. ``mode=None`` keeps the file's mode (a router's
+    or a client's configuration made by ``circumnav deploy keys``).
     """
 
-    mode: Mode = "peer"
+    mode: Mode | None = "peer"
     listen: tuple[str, ...] = ()
     connect: tuple[str, ...] = ()
     config_file: str | None = None
@@ -130,3 +131,11 @@ def open_transport(
     from circumnav.protocol.zenoh_transport import ZenohTransport
 
     return ZenohTransport.open(cfg, loop)
+
+
+async def open_transport_waiting(cfg: TransportConfig, timeout: float) -> Transport:
+    """:func:`open_transport` on the running loop, for a process that may start before the
+    router it is a client of: see :meth:`ZenohTransport.open_waiting`."""
+    from circumnav.protocol.zenoh_transport import ZenohTransport
+
+    return await ZenohTransport.open_waiting(cfg, asyncio.get_running_loop(), timeout)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import socket
 
 import zenoh
 
@@ -41,6 +42,21 @@ def check_endpoint(endpoint: str) -> str:
     return endpoint
 
 
+def endpoint_listening(endpoint: str, timeout: float = 1.0) -> bool:
+    """True if something accepts TCP connections at a ``tcp/`` or ``tls/`` endpoint (other
+    protocols: assumed so)."""
+    locator = endpoint.split("?", 1)[0].split("#", 1)[0]
+    proto, _, address = locator.partition("/")
+    match = _HOST_PORT.match(address)
+    if proto not in ("tcp", "tls") or match is None:
+        return True
+    try:
+        with socket.create_connection((match["host"].strip("[]"), int(match["port"])), timeout):
+            return True
+    except OSError:
+        return False
+
+
 def zenoh_error_line(exc: BaseException) -> str:
     """The first line of a Zenoh error, without its Rust source location."""
     text = str(exc).strip().splitlines()
@@ -56,24 +72,51 @@ def _insert(config: zenoh.Config, key: str, value: object) -> None:
         raise UserError(f"zenoh config {key}={value!r}: {zenoh_error_line(exc)}") from None
 
 
+def load_config_file(path: str) -> zenoh.Config:
+    """A standard Zenoh json5 file; a relative ``transport/auth/usrpwd/dictionary_file`` is
+    taken relative to the file's folder (where ``circumnav deploy keys`` puts it)."""
+    if not os.path.isfile(path):
+        raise UserError(f"zenoh config file {path}: no such file")
+    try:
+        config = zenoh.Config.from_file(path)
+    except zenoh.ZError as exc:
+        raise UserError(f"zenoh config file {path}: {zenoh_error_line(exc)}") from None
+    key = "transport/auth/usrpwd/dictionary_file"
+    dictionary = json.loads(config.get_json(key))
+    if isinstance(dictionary, str) and not os.path.isabs(dictionary):
+        full = os.path.join(os.path.dirname(os.path.abspath(path)), dictionary)
+        if not os.path.isfile(full):
+            raise UserError(f"zenoh config file {path}: no credentials file {full}")
+        _insert(config, key, full)
+    return config
+
+
+def config_metadata(path: str) -> dict[str, object]:
+    """The ``metadata.circumnav`` section of a Zenoh json5 file (``{}`` if it has none): the
+    role, run id and host id ``circumnav deploy keys`` wrote there."""
+    try:
+        meta = json.loads(zenoh.Config.from_file(path).get_json("metadata"))
+    except (zenoh.ZError, ValueError):
+        return {}
+    section = meta.get("circumnav") if isinstance(meta, dict) else None
+    return section if isinstance(section, dict) else {}
+
+
+def config_mode(path: str) -> str:
+    """The ``mode`` a Zenoh json5 file sets (Zenoh's default, ``peer``, if it sets none)."""
+    mode = json.loads(load_config_file(path).get_json("mode"))
+    return mode if isinstance(mode, str) else "peer"
+
+
 def build_zenoh_config(cfg: TransportConfig) -> zenoh.Config:
     """A ``zenoh.Config`` from ``cfg``: its file (if any), then the explicit fields on top."""
-    if cfg.mode not in ("peer", "client", "router"):
+    if cfg.mode is not None and cfg.mode not in ("peer", "client", "router"):
         raise UserError(f"transport mode {cfg.mode!r} must be peer, client or router")
     for endpoint in (*cfg.listen, *cfg.connect):
         check_endpoint(endpoint)
-    if cfg.config_file is not None:
-        if not os.path.isfile(cfg.config_file):
-            raise UserError(f"zenoh config file {cfg.config_file}: no such file")
-        try:
-            config = zenoh.Config.from_file(cfg.config_file)
-        except zenoh.ZError as exc:
-            raise UserError(
-                f"zenoh config file {cfg.config_file}: {zenoh_error_line(exc)}"
-            ) from None
-    else:
-        config = zenoh.Config()
-    _insert(config, "mode", cfg.mode)
+    config = load_config_file(cfg.config_file) if cfg.config_file else zenoh.Config()
+    if cfg.mode is not None:
+        _insert(config, "mode", cfg.mode)
     if cfg.listen:
         _insert(config, "listen/endpoints", list(cfg.listen))
     if cfg.connect:

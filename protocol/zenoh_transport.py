@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import json
 import logging
+import time
 from typing import Any
 
 import zenoh
@@ -24,7 +26,11 @@ from circumnav.protocol.transport import (
     Transport,
     TransportConfig,
 )
-from circumnav.protocol.zenoh_config import build_zenoh_config, zenoh_error_line
+from circumnav.protocol.zenoh_config import (
+    build_zenoh_config,
+    endpoint_listening,
+    zenoh_error_line,
+)
 
 log = logging.getLogger(__name__)
 
@@ -96,6 +102,35 @@ class ZenohTransport(Transport):
         except zenoh.ZError as exc:  # e.g. the listen port is taken
             raise UserError(f"cannot open zenoh session: {zenoh_error_line(exc)}") from None
         return cls(session, loop)
+
+    @classmethod
+    async def open_waiting(
+        cls, cfg: TransportConfig, loop: asyncio.AbstractEventLoop, timeout: float
+    ) -> ZenohTransport:
+        """:meth:`open`, for a client that may start before its router: while nothing listens
+        at the router's endpoint, retry for up to ``timeout`` seconds. A router that listens but
+        refuses the session (credentials, certificate) is a ``UserError`` at once."""
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                return cls.open(cfg, loop)
+            except UserError as exc:
+                config = build_zenoh_config(cfg)
+                if json.loads(config.get_json("mode")) != "client":
+                    raise
+                endpoints = _connect_endpoints(config)
+                listening = [e for e in endpoints if endpoint_listening(e)]
+                if listening or not endpoints:
+                    where = listening[0] if listening else "the router"
+                    raise UserError(
+                        f"{where} refused this session: wrong password, unknown user, or a "
+                        f"missing or untrusted certificate ({exc})"
+                    ) from None
+                if time.monotonic() > deadline:
+                    raise UserError(
+                        f"no router listened at {', '.join(endpoints)} for {timeout:.0f} s"
+                    ) from None
+            await asyncio.sleep(0.5)
 
     @property
     def session(self) -> zenoh.Session:
@@ -199,3 +234,11 @@ class ZenohTransport(Transport):
         # Closing flushes and tears down links; it can take a few milliseconds, so keep it off
         # the loop thread.
         await asyncio.to_thread(self._session.close)
+
+
+def _connect_endpoints(config: zenoh.Config) -> list[str]:
+    """The endpoints a client configuration connects to (a list, or one list per mode)."""
+    raw = json.loads(config.get_json("connect/endpoints"))
+    if isinstance(raw, dict):
+        raw = raw.get("client", [])
+    return [e for e in raw if isinstance(e, str)] if isinstance(raw, list) else []

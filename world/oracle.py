@@ -9,11 +9,19 @@ Reliable request/response over a lossy link (the runtime issue): every command c
 answered by resending the cached reply (or ignored while that command is still pending); an older
 seq is ignored. Nothing that arrives -- garbage, a forged robot id, a seq from the future -- can
 crash it: bad input is counted, recorded and logged.
+
+Sessions: a robot first sends :class:`~circumnav.protocol.messages.Join`; the oracle answers with
+a random session nonce (:class:`~circumnav.protocol.messages.Welcome`), and every command must
+carry this run's id and that nonce. A command from another run (``wire.refused_run``) or another
+session (``wire.refused_session``) is refused, as is one arriving from a host that does not own
+the robot (``wire.refused_foreign``, see :mod:`circumnav.world.hosts`). Refused messages are
+recorded (``rx-refused``) and never answered.
 """
 
 from __future__ import annotations
 
 import logging
+import secrets
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -26,6 +34,7 @@ from circumnav.protocol import messages as m
 from circumnav.protocol.errors import DecodeError
 from circumnav.world.clock.base import Clock
 from circumnav.world.core import WorldCore
+from circumnav.world.hosts import HostTable
 from circumnav.world.robots import Phase
 
 log = logging.getLogger(__name__)
@@ -49,6 +58,33 @@ class WireStats:
     resent: int = 0
     stale: int = 0
     replies: int = 0
+    #: Sessions started (a robot's first Join).
+    joins: int = 0
+    #: Joins and commands for a robot that the sending host does not own.
+    refused_foreign: int = 0
+    #: Joins and commands of another run (a replay from another run's recording).
+    refused_run: int = 0
+    #: Commands without this session's nonce, and joins of a robot already in a session.
+    refused_session: int = 0
+
+
+@dataclass(frozen=True)
+class RobotSession:
+    """A robot's session: the nonce its commands carry, the joiner's ticket, its host."""
+
+    nonce: int
+    ticket: int
+    host: int | None
+
+
+def new_nonce() -> int:
+    """A random session nonce (63 bits, never 0)."""
+    return secrets.randbits(63) or 1
+
+
+#: Log lines per kind of bad or refused input before the oracle only counts them (a flood of
+#: hostile messages must not become a flood of log lines).
+LOG_FIRST = 20
 
 
 class Oracle:
@@ -63,14 +99,23 @@ class Oracle:
         send: Callable[[int, bytes], None],
         recorder: RecordSink | None = None,
         wall: Callable[[], float] = time.time,
+        hosts: HostTable | None = None,
+        send_host: Callable[[int, bytes], None] | None = None,
+        nonces: Callable[[], int] = new_nonce,
     ):
         self.core = core
         self.clock = clock
         self.run_id = run_id
         self._send = send
+        self._send_host = send_host
         self._recorder = recorder
         self._wall = wall
+        #: Who owns which robot (``None``: no hosts, as in the in-process harness).
+        self.hosts = hosts
+        self._nonces = nonces
+        self.sessions: dict[int, RobotSession] = {}
         self.stats = WireStats()
+        self._logged: dict[str, int] = {}
         self._raw: dict[int, bytes] = {}
         self.stalled = False
         self.wall_started = wall()
@@ -78,30 +123,44 @@ class Oracle:
 
     # ------------------------------------------------------------------ input
 
-    def on_command(self, key: str, payload: bytes) -> None:
-        """Handle one payload that arrived on a robot's command key. Never raises."""
+    def on_command(self, key: str, payload: bytes, host: int | None = None) -> None:
+        """Handle one payload (a Join or a Command) that arrived on ``key``, from host ``host``
+        (``None``: no hosts, as in the in-process harness and a replay). Never raises."""
         try:
-            self._on_command(key, payload)
+            self._on_message(key, payload, host)
         except Exception:  # a bug must not take the whole run down; it is logged loudly
             log.exception("oracle: unexpected error handling a message on %s", key)
             self.stats.bad += 1
 
-    def _on_command(self, key: str, payload: bytes) -> None:
-        self.stats.received += 1
-        core = self.core
+    def _on_message(self, key: str, payload: bytes, host: int | None) -> None:
         try:
-            cmd = codec.decode(payload, m.Command)
+            msg: Any = codec.decode(payload)
         except DecodeError as exc:
+            self.stats.received += 1
             self._bad(key, payload, str(exc))
             return
+        kind = type(msg)
+        if kind is m.Command:
+            self.stats.received += 1
+            self._on_command(key, payload, msg, host)  # type: ignore[arg-type]
+        elif kind is m.Join:
+            self._on_join(key, payload, msg, host)  # type: ignore[arg-type]
+        else:
+            self.stats.received += 1
+            self._bad(key, payload, f"a {kind.__name__} is not a command")
+
+    def _on_command(self, key: str, payload: bytes, cmd: m.Command, host: int | None) -> None:
+        core = self.core
         rid = cmd.robot
-        key_robot = keys.robot_of_key(key)
+        key_robot = keys.robot_of_command_key(self.run_id, key)
         if key_robot is not None and key_robot != rid:
             self._bad(key, payload, f"robot {rid} on robot {key_robot}'s key")
             return
         robot = core.robots.get(rid)
         if robot is None:
             self._bad(key, payload, f"no robot {rid} in this run")
+            return
+        if not self._bound(key, payload, cmd, host):
             return
         if cmd.seq <= robot.last_seq:
             self._duplicate(robot.id, cmd.seq, key, payload)
@@ -125,14 +184,97 @@ class Oracle:
         self.clock.submit(rid, cmd.seq, cmd.action)
         self.pump()
 
+    def _bound(self, key: str, payload: bytes, cmd: m.Command, host: int | None) -> bool:
+        """True if ``cmd`` comes from its robot's host, in this run, in the robot's session."""
+        rid = cmd.robot
+        owner = self.hosts.owner(rid) if self.hosts is not None and host is not None else None
+        if owner is not None and owner != host:
+            self._refuse("foreign", key, payload, f"host {host} sent robot {rid}'s command")
+            return False
+        if cmd.run != self.run_id:
+            self._refuse("run", key, payload, f"a command of run {cmd.run[:64]!r}")
+            return False
+        session = self.sessions.get(rid)
+        if session is None or cmd.nonce != session.nonce:
+            self._refuse("session", key, payload, f"robot {rid}'s command without its nonce")
+            return False
+        return True
+
+    def _on_join(self, key: str, payload: bytes, join: m.Join, host: int | None) -> None:
+        rid = join.robot
+        if join.run != self.run_id:
+            self._refuse("run", key, payload, f"a join to run {join.run[:64]!r}")
+            return
+        robot = self.core.robots.get(rid)
+        if robot is None:
+            self._bad(key, payload, f"no robot {rid} in this run")
+            n = len(self.core.robots)
+            self._answer_join(
+                host,
+                rid,
+                m.JoinRefused(rid, join.ticket, "no_robot", f"this run has robots 0..{n - 1}"),
+            )
+            return
+        if host is not None and self.hosts is not None and not self.hosts.claim(host, rid):
+            owner = self.hosts.owner(rid)
+            why = f"robot {rid} is host {owner}'s" if owner is not None else "not in the plan"
+            self._refuse("foreign", key, payload, f"host {host} joined {why}")
+            self._answer_join(host, rid, m.JoinRefused(rid, join.ticket, "not_yours", why))
+            return
+        session = self.sessions.get(rid)
+        if session is None:
+            self.admit(rid, self._nonces(), join.ticket, host)
+            self._answer_join(host, rid, m.Welcome(rid, join.ticket, self.sessions[rid].nonce))
+        elif session.ticket == join.ticket and robot.last_seq < 0:
+            self.stats.duplicates += 1  # a retransmitted join: its Welcome was lost
+            self._answer_join(host, rid, m.Welcome(rid, join.ticket, session.nonce))
+        else:
+            self._refuse("session", key, payload, f"robot {rid} has joined already")
+            self._answer_join(
+                host, rid, m.JoinRefused(rid, join.ticket, "in_session", "it has joined already")
+            )
+
+    def admit(self, rid: int, nonce: int, ticket: int = 0, host: int | None = None) -> None:
+        """Start robot ``rid``'s session with ``nonce`` (at a join; a replay restores the
+        recorded one)."""
+        self.sessions[rid] = RobotSession(nonce, ticket, host)
+        self.stats.joins += 1
+        robot = self.core.robots[rid]
+        extra: dict[str, Any] = {"nonce": nonce}
+        if host is not None:
+            extra["host"] = host
+        event = codec_event("joined", rid, **extra)
+        self.record("event", keys.robot_alive(self.run_id, rid), event, robot.local_time)
+
+    def _answer_join(self, host: int | None, rid: int, answer: m.Welcome | m.JoinRefused) -> None:
+        payload = codec.encode(answer)
+        if host is not None and self._send_host is not None:
+            self._send_host(host, payload)
+        elif rid in self.core.robots:  # no hosts (in process): the robot's own link
+            self._send(rid, payload)
+
     def bad_payload(self, key: str, payload: bytes, why: str) -> None:
         """Count, log and record a payload that could not be accepted (e.g. a bad envelope)."""
         self._bad(key, payload, why)
 
     def _bad(self, key: str, payload: bytes, why: str) -> None:
         self.stats.bad += 1
-        log.warning("oracle: bad message on %s: %s", key, why)
+        self._log("bad", "oracle: bad message on %s: %s", key, why)
         self.record("rx-bad", key, payload, self.clock.now())
+
+    def _refuse(self, what: str, key: str, payload: bytes, why: str) -> None:
+        counter = f"refused_{what}"
+        setattr(self.stats, counter, getattr(self.stats, counter) + 1)
+        self._log(counter, "oracle: refused a message on %s: %s", key, why)
+        self.record("rx-refused", key, payload, self.clock.now())
+
+    def _log(self, kind: str, fmt: str, *args: object) -> None:
+        n = self._logged.get(kind, 0) + 1
+        self._logged[kind] = n
+        if n <= LOG_FIRST:
+            log.warning(fmt, *args)
+        elif n == LOG_FIRST + 1 or n % 10_000 == 0:
+            log.warning("oracle: %d messages of kind %s so far (only counted now)", n, kind)
 
     def _duplicate(self, rid: int, seq: int, key: str, payload: bytes) -> None:
         robot = self.core.robots[rid]
@@ -252,13 +394,14 @@ class Oracle:
         return max((r.local_time for r in self.core.robots.values()), default=0.0)
 
 
-def codec_event(what: str, robot: int, at: float | None = None) -> bytes:
+def codec_event(what: str, robot: int, at: float | None = None, **extra: Any) -> bytes:
     """A small msgpack record of an oracle event, for the recording.
 
     ``at`` is the exact virtual time the event took effect (the record's own time is the
-    robot's, in whole nanoseconds); a realtime replay needs it.
+    robot's, in whole nanoseconds); a realtime replay needs it. ``extra``: more fields (a
+    join's nonce and host).
     """
-    data: dict[str, Any] = {"event": what, "robot": robot}
+    data: dict[str, Any] = {"event": what, "robot": robot, **extra}
     if at is not None:
         data["at"] = at
     return msgpack.packb(data, use_bin_type=True)  # type: ignore[no-any-return]

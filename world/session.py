@@ -21,6 +21,7 @@ from circumnav.world.core import WorldCore
 from circumnav.world.environment import Environment
 from circumnav.world.fault_log import FaultLog
 from circumnav.world.faults import CrashSchedule, FaultPlan, RadioFaults
+from circumnav.world.hosts import HostTable
 from circumnav.world.metrics import compute_metrics
 from circumnav.world.motion.point import PointMotion
 from circumnav.world.oracle import Oracle, RecordSink
@@ -56,6 +57,8 @@ class WorldSession:
 
     ``coverage_worker``: track coverage in a worker process (:mod:`.coverage_worker`); ``None``
     decides by the map's size (:data:`COVERAGE_WORKER_VERTICES`); ``False`` keeps it here.
+    ``hosts``: who owns which robots (the Zenoh service; ``None`` in process), and ``send_host``
+    how to answer a host that joined a robot it may not have.
     """
 
     def __init__(
@@ -67,6 +70,8 @@ class WorldSession:
         recorder: RecordSink | None = None,
         faults: FaultPlan | None = None,
         coverage_worker: bool | None = False,
+        hosts: HostTable | None = None,
+        send_host: Callable[[int, bytes], None] | None = None,
     ):
         self.settings = settings
         self.faults = faults
@@ -101,7 +106,15 @@ class WorldSession:
             scale=settings.realtime_scale,
         )
         run_id = settings.run_id or default_run_id(settings, getattr(map_, "name", "") or "")
-        self.oracle = Oracle(self.core, self.clock, run_id=run_id, send=send, recorder=recorder)
+        self.oracle = Oracle(
+            self.core,
+            self.clock,
+            run_id=run_id,
+            send=send,
+            recorder=recorder,
+            hosts=hosts,
+            send_host=send_host,
+        )
         self.fault_log: FaultLog | None = None
         if faults is not None:
             self.fault_log = FaultLog(
@@ -155,6 +168,10 @@ class WorldSession:
                 "duplicates": stats.duplicates,
                 "resent": stats.resent,
                 "replies": stats.replies,
+                "joins": stats.joins,
+                "refused_foreign": stats.refused_foreign,
+                "refused_run": stats.refused_run,
+                "refused_session": stats.refused_session,
             },
         }
         more.update(self.clock.metrics())

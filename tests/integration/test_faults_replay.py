@@ -8,6 +8,7 @@ recording message for message, faults included.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 import subprocess
@@ -111,7 +112,7 @@ def _tampered(src: Path, dst: Path, robot: int, seq: int) -> m.Action:
                 cmd = codec.decode(payload, m.Command)
                 if cmd.robot == robot and cmd.seq == seq:
                     changed = m.Observe() if not isinstance(cmd.action, m.Observe) else m.Wait(1.0)
-                    payload = codec.encode(m.Command(robot, seq, changed))
+                    payload = codec.encode(dataclasses.replace(cmd, action=changed))
             rec.record(r.kind, r.key, payload, r.vtime, r.wall)
     assert changed is not None
     return changed

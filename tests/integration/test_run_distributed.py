@@ -18,6 +18,7 @@ from pathlib import Path
 import msgpack
 import pytest
 
+from circumnav.deploy.replay import unbound
 from circumnav.protocol import codec
 from circumnav.protocol import messages as m
 from circumnav.protocol.recording import read_recording
@@ -38,12 +39,13 @@ def free_port() -> int:
 
 
 def wire_trace(run_dir: Path) -> list[tuple[str, float, str, bytes]]:
-    """(kind, virtual time, key without the run id, payload) of applied commands and replies."""
+    """(kind, virtual time, key without the run id, payload) of applied commands and replies;
+    commands without their run id and session nonce, which differ from run to run by design."""
     out = []
     for r in read_recording(run_dir / "recording.mcap"):
         if r.kind in ("rx", "tx"):
             key = "/".join(r.key.split("/")[2:])  # drop "circumnav/<run>"
-            out.append((r.kind, r.vtime, key, r.payload))
+            out.append((r.kind, r.vtime, key, unbound(r.payload) if r.kind == "rx" else r.payload))
     return out
 
 
@@ -240,24 +242,23 @@ def test_oracle_survives_garbage_on_its_keys(tmp_path: Path) -> None:
         junk = [
             b"",
             b"\xff\xfe",
-            msgpack.packb([1, 40, 0, 0, [3, -5]]),
+            msgpack.packb([2, [msgpack.packb([2, 40, 0, 0, [3, -5], "g1", 1])]]),
             msgpack.packb([9, 9, 9]),
-            msgpack.packb([1, 40, 1, 0, [1]]),
+            msgpack.packb([2, [msgpack.packb([2, 40, 1, 0, [1]])]]),
             os.urandom(3000),
         ]
         for key in (
-            "circumnav/g1/robot/0/cmd",
-            "circumnav/g1/robot/1/cmd",
-            "circumnav/g1/robot/77/cmd",
-            "circumnav/g1/oracle/inbox",
+            "circumnav/g1/host/0/cmd",
+            "circumnav/g1/host/1/cmd",
+            "circumnav/g1/host/77/cmd",
         ):
             for payload in junk:
                 session.put(key, payload)
-        # An envelope whose reply address would make the oracle publish on a robot's own key.
+        # The old envelope form, naming a reply address: nothing is ever sent where it says.
         forged = msgpack.packb(
             [1, "circumnav/g1/robot/1/obs", [["circumnav/g1/robot/0/cmd", b"x"]]]
         )
-        session.put("circumnav/g1/oracle/inbox", forged)
+        session.put("circumnav/g1/host/0/cmd", forged)
         time.sleep(0.5)
         agents = _start(
             [
@@ -276,7 +277,7 @@ def test_oracle_survives_garbage_on_its_keys(tmp_path: Path) -> None:
         # More garbage while the run goes on.
         for _ in range(20):
             for payload in junk:
-                session.put("circumnav/g1/robot/0/cmd", payload)
+                session.put("circumnav/g1/host/0/cmd", payload)
             time.sleep(0.01)
         assert oracle.wait(timeout=120) == 0
         assert agents.wait(timeout=30) == 0

@@ -1,8 +1,10 @@
-"""Robots joining and leaving: liveliness tokens, and robots that never showed up.
+"""Hosts leaving, and robots that never showed up.
 
-A robot whose process dies loses its liveliness token; the oracle then takes it out of the run,
-so that a dead process never holds the virtual clock's barrier. A robot that has not sent its
-first command within the join timeout is taken out too.
+Every agent process (host) holds one liveliness token. When it goes -- the process died, or its
+link was cut and the lease ran out -- the oracle takes every robot that host joined out of the
+run, so that a dead host never holds the virtual clock's barrier. (Zenoh merges tokens of one
+key: the token goes when the last process holding it does.) A robot that has not sent its first
+command within the join timeout is taken out too.
 """
 
 from __future__ import annotations
@@ -10,28 +12,38 @@ from __future__ import annotations
 import logging
 
 from circumnav.protocol import keys
+from circumnav.world.hosts import HostTable
 from circumnav.world.service.plugin import RunContext
 
 log = logging.getLogger(__name__)
 
 
 class Joins:
-    """Watches the robots' liveliness tokens and the join deadline."""
+    """Watches the hosts' liveliness tokens and the join deadline."""
 
-    def __init__(self, ctx: RunContext):
+    def __init__(self, ctx: RunContext, hosts: HostTable):
         self._ctx = ctx
+        self._hosts = hosts
         self._watch = ctx.transport.watch_liveliness(
-            keys.all_robots_alive(ctx.run_id), self.on_alive, history=True
+            keys.all_hosts_alive(ctx.run_id), self.on_alive, history=True
         )
-        self._checked = False
 
     def on_alive(self, key: str, alive: bool) -> None:
-        """A robot's token appeared or went away."""
-        session = self._ctx.session
-        rid = keys.robot_of_key(key)
-        if rid is None or rid not in session.core.robots or alive:
+        """A host's token appeared or went away."""
+        host = keys.host_of_alive_key(self._ctx.run_id, key)
+        if host is None or alive:
             return
-        session.oracle.robot_lost(rid)
+        oracle = self._ctx.session.oracle
+        # Only the robots it was running: a process that held this host's token without ever
+        # joining (one refused, or started twice by mistake) leaves the robots to their host.
+        sessions = oracle.sessions
+        lost = [
+            r for r in self._hosts.robots_of(host) if r in sessions and sessions[r].host == host
+        ]
+        if lost:
+            log.warning("oracle: host %d is gone; taking out its robots %s", host, lost)
+        for rid in lost:
+            oracle.robot_lost(rid)
         self._ctx.wake.set()
 
     def tick(self, now: float) -> None:

@@ -41,24 +41,37 @@ def faulty_replies(
 
 
 class FaultReports:
-    """Listens to the other processes' fault reports and accounts them in the fault log."""
+    """Listens to the other processes' fault reports and accounts them in the fault log.
+
+    Hosts report the commands their transports dropped or duplicated, each on its own key and
+    only about its own command key; only the operator (the launcher) reports a killed process,
+    whose robots are then taken out at once.
+    """
 
     def __init__(self, ctx: RunContext, log: FaultLog):
         self._ctx = ctx
         self._log = log
-        ctx.subscribe(keys.all_fault_reports(ctx.run_id), self.on_report)
+        ctx.subscribe(keys.all_host_faults(ctx.run_id), self.on_report)
+        ctx.subscribe(keys.operator_faults(ctx.run_id), self.on_report)
 
     def on_report(self, key: str, payload: bytes) -> None:
-        """A command (or envelope) a transport dropped or duplicated (``{"fault", "index",
+        """A command envelope a host's transport dropped or duplicated (``{"fault", "index",
         "payload", "key"}``), or an agent process killed (``{"fault": "kill", "process",
-        "robots"}``), whose robots are then taken out at once. Never raises."""
+        "robots"}``). Never raises."""
         oracle = self._ctx.session.oracle
+        run = self._ctx.run_id
         try:
             report = msgpack.unpackb(payload, raw=False)
+            source = keys.fault_report_source(run, key)
             if report["fault"] == "kill":
+                if source != "operator":
+                    raise ValueError(f"a kill reported by {source}, not the operator")
                 for rid in self._log.killed_process(key, payload, report):
                     oracle.robot_lost(rid)
             else:
+                host = keys.host_of_faults_key(run, key)
+                if host is None or str(report["key"]) != keys.host_cmd(run, host):
+                    raise ValueError("a host reports faults on its own command key only")
                 self._log.command_fault(payload, report)
         except Exception as exc:
             oracle.bad_payload(key, payload, f"bad fault report: {exc}")

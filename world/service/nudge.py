@@ -24,7 +24,7 @@ class Nudger:
     def tick(self, now: float) -> None:
         """Nudge if nothing moved on the wire since the last look, for long enough."""
         oracle = self._ctx.session.oracle
-        traffic = oracle.stats.received + oracle.stats.replies
+        traffic = oracle.stats.received + oracle.stats.replies + oracle.stats.joins
         if traffic != self._mark[0]:
             self._mark = (traffic, now)
             self._after = self._ctx.options.nudge_after

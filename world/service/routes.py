@@ -1,57 +1,59 @@
-"""Where the oracle's replies go, and how agent processes' envelopes of commands come in.
+"""Where the oracle's answers go, and how the hosts' envelopes come in.
 
-An agent process sends its robots' commands in envelopes to the oracle's inbox, naming its own
-inbox as the reply address (:mod:`circumnav.protocol.envelope`). Replies go back in envelopes to
-the process a robot's commands came from, or on the robot's own reply key if it sent its
-commands alone.
+Every agent process is a host ``k`` with keys of its own (:mod:`circumnav.protocol.keys`): it
+sends its robots' joins and commands in envelopes on ``host/<k>/cmd``, and the oracle answers on
+``host/<k>/obs`` of the robot's owner (:class:`~circumnav.world.hosts.HostTable`), never on an
+address a sender names. The host a message came from is the key it arrived on, which is what
+access control vouches for under ``--secure``; the oracle then checks that the host owns the
+robot (:mod:`circumnav.world.oracle`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Container
+import logging
 
 from circumnav.protocol import keys
 from circumnav.protocol.envelope import Batcher, decode_envelope
 from circumnav.protocol.errors import DecodeError
 from circumnav.protocol.transport import Transport
+from circumnav.world.hosts import HostTable
+from circumnav.world.oracle import Oracle
+
+log = logging.getLogger(__name__)
 
 
-class ReplyRoutes:
-    """Learns each robot's reply address from the envelopes; sends replies along it."""
+class HostRoutes:
+    """Sends answers to the robots' hosts in envelopes; unpacks the hosts' envelopes."""
 
-    def __init__(self, out: Transport, run_id: str):
-        self._out = out
+    def __init__(self, out: Transport, run_id: str, hosts: HostTable):
         self._run = run_id
-        self._routes: dict[int, str] = {}
-        self._batcher = Batcher(out.put, keys.oracle_inbox(run_id))
+        self.hosts = hosts
+        self._batcher = Batcher(out.put)
+        self.unrouted = 0
 
     def send(self, rid: int, payload: bytes) -> None:
-        """Send one reply payload to robot ``rid``."""
-        dest = self._routes.get(rid)
-        if dest is None:
-            self._out.put(keys.robot_obs(self._run, rid), payload)
-        else:
-            self._batcher.add(dest, keys.robot_obs(self._run, rid), payload)
+        """Send one answer to robot ``rid``, on its owner's key."""
+        host = self.hosts.owner(rid)
+        if host is None:  # cannot happen for a robot that joined; never guess an address
+            self.unrouted += 1
+            log.warning("oracle: no host owns robot %d; its reply stays here", rid)
+            return
+        self._batcher.add(keys.host_obs(self._run, host), payload)
 
-    def on_envelope(
-        self,
-        key: str,
-        payload: bytes,
-        on_command: Callable[[str, bytes], None],
-        on_bad: Callable[[str, bytes, str], None],
-        robots: Container[int],
-    ) -> None:
-        """Unpack an envelope of commands: learn the routes, hand each command on."""
+    def send_host(self, host: int, payload: bytes) -> None:
+        """Send one answer to host ``host`` (the answer to a join, which it may not own)."""
+        self._batcher.add(keys.host_obs(self._run, host), payload)
+
+    def on_envelope(self, key: str, payload: bytes, oracle: Oracle) -> None:
+        """Unpack an envelope from a host's command key; hand each message on. Never raises."""
+        host = keys.host_of_command_key(self._run, key)
+        if host is None:
+            oracle.bad_payload(key, payload, "not a host's command key")
+            return
         try:
-            reply_to, pairs = decode_envelope(payload)
+            items = decode_envelope(payload)
         except DecodeError as exc:
-            on_bad(key, payload, str(exc))
+            oracle.bad_payload(key, payload, str(exc))
             return
-        if not keys.is_host_inbox(self._run, reply_to):
-            on_bad(key, payload, f"reply address {reply_to!r} is not a host inbox")
-            return
-        for inner_key, inner in pairs:
-            rid = keys.robot_of_command_key(self._run, inner_key)
-            if rid is not None and rid in robots:
-                self._routes[rid] = reply_to
-            on_command(inner_key, inner)
+        for item in items:
+            oracle.on_command(key, item, host)

@@ -14,7 +14,7 @@ import contextlib
 import logging
 import signal
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +24,7 @@ from circumnav.protocol.gc_tuning import freeze_long_lived
 from circumnav.protocol.transport import Transport, TransportConfig, open_transport
 from circumnav.world.fault_log import FaultLog
 from circumnav.world.faults import FaultPlan
+from circumnav.world.hosts import HostTable
 from circumnav.world.service.joins import Joins
 from circumnav.world.service.link_faults import FaultReports, faulty_replies
 from circumnav.world.service.nudge import Nudger
@@ -31,7 +32,7 @@ from circumnav.world.service.options import ServiceOptions
 from circumnav.world.service.plugin import Plugin, RunContext
 from circumnav.world.service.recording import open_recorder
 from circumnav.world.service.results import write_results
-from circumnav.world.service.routes import ReplyRoutes
+from circumnav.world.service.routes import HostRoutes
 from circumnav.world.service.status import StatusPublisher
 from circumnav.world.session import RunSettings, WorldSession
 
@@ -48,6 +49,7 @@ async def serve(
     on_status: Callable[[m.Status], None] | None = None,
     transport: Transport | None = None,
     faults: FaultPlan | None = None,
+    plan: Mapping[int, Iterable[int]] | None = None,
 ) -> dict[str, Any]:
     """Run the oracle until every robot has finished or crashed; return the metrics.
 
@@ -56,6 +58,8 @@ async def serve(
 
     ``faults``: the radio faults and crashes are the world's (:mod:`circumnav.world.faults`);
     link faults are injected here on the replies, by wrapping the transport they leave on.
+    ``plan``: which host owns which robots (``{host: robot ids}``); without one a robot belongs
+    to the first host that joins it (:mod:`circumnav.world.hosts`).
     """
     options = options if options is not None else ServiceOptions()
     run = keys.check_run_id(settings.run_id)
@@ -71,7 +75,8 @@ async def serve(
         out = tr
         if faults is not None:
             out = faulty_replies(tr, faults, settings.seed, run, lambda: _fault_log(session))
-        routes = ReplyRoutes(out, run)
+        hosts = HostTable(plan)
+        routes = HostRoutes(out, run, hosts)
         session = WorldSession(
             map_,
             settings,
@@ -79,6 +84,8 @@ async def serve(
             recorder=recorder,
             faults=faults,
             coverage_worker=options.coverage_worker,
+            hosts=hosts,
+            send_host=routes.send_host,
         )
         ctx = RunContext(session, tr, run, out_dir, options, asyncio.Event(), time.monotonic())
         status = StatusPublisher(ctx, recorder, on_status)
@@ -115,22 +122,18 @@ def _fault_log(session: WorldSession | None) -> FaultLog | None:
     return session.fault_log if session is not None else None
 
 
-def _plugins(ctx: RunContext, routes: ReplyRoutes, status: StatusPublisher) -> list[Plugin]:
-    """The run's plug-ins, and the subscriptions that feed the session its commands."""
+def _plugins(ctx: RunContext, routes: HostRoutes, status: StatusPublisher) -> list[Plugin]:
+    """The run's plug-ins, and the subscription that feeds the session its commands."""
     session = ctx.session
     oracle = session.oracle
 
-    def on_cmd(key: str, payload: bytes) -> None:
-        oracle.on_command(key, payload)
+    def on_envelope(key: str, payload: bytes) -> None:
+        routes.on_envelope(key, payload, oracle)
         if oracle.done:
             ctx.wake.set()
 
-    def on_envelope(key: str, payload: bytes) -> None:
-        routes.on_envelope(key, payload, on_cmd, oracle.bad_payload, session.core.robots)
-
-    ctx.subscribe(keys.all_robot_cmds(ctx.run_id), on_cmd)
-    ctx.subscribe(keys.oracle_inbox(ctx.run_id), on_envelope)
-    plugins: list[Plugin] = [Joins(ctx), Nudger(ctx), status]
+    ctx.subscribe(keys.all_host_cmds(ctx.run_id), on_envelope)
+    plugins: list[Plugin] = [Joins(ctx, routes.hosts), Nudger(ctx), status]
     if session.fault_log is not None:
         plugins.append(FaultReports(ctx, session.fault_log))
     if ctx.options.view_rate is not None:

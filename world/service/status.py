@@ -34,7 +34,7 @@ class StatusPublisher:
         self._ctx = ctx
         self._recorder = recorder
         self._on_status = on_status
-        self._key = keys.oracle_status(ctx.run_id)
+        self._key = keys.operator_status(ctx.run_id)
         self._last = 0.0
 
     def _publish(self, status: m.Status) -> None:

@@ -16,7 +16,17 @@ from circumnav.protocol import codec
 from circumnav.protocol import messages as m
 from circumnav.protocol.errors import DecodeError
 
-TOP_LEVEL: tuple[type, ...] = (*m.ACTIONS, *m.RESULTS, m.Delivered, m.Command, m.Reply, m.Status)
+TOP_LEVEL: tuple[type, ...] = (
+    *m.ACTIONS,
+    *m.RESULTS,
+    m.Delivered,
+    m.Command,
+    m.Reply,
+    m.Status,
+    m.Join,
+    m.Welcome,
+    m.JoinRefused,
+)
 NESTED: tuple[type, ...] = (m.BitangentView, m.MarkerView)
 ALL: tuple[type, ...] = TOP_LEVEL + NESTED
 TAGS = sorted({cls.TAG for cls in ALL})  # type: ignore[attr-defined]

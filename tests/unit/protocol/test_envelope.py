@@ -9,16 +9,21 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from circumnav.protocol import keys
-from circumnav.protocol.envelope import MAX_PAIRS, Batcher, decode_envelope, encode_envelope
+from circumnav.protocol.envelope import (
+    ENVELOPE_VERSION,
+    MAX_ITEMS,
+    Batcher,
+    decode_envelope,
+    encode_envelope,
+)
 from circumnav.protocol.errors import DecodeError
 
-pairs_st = st.lists(st.tuples(st.text(max_size=30), st.binary(max_size=50)), max_size=20)
+payloads_st = st.lists(st.binary(max_size=50), max_size=20)
 
 
-@given(st.text(max_size=40), pairs_st)
-def test_round_trip(reply_to: str, pairs: list[tuple[str, bytes]]) -> None:
-    assert decode_envelope(encode_envelope(reply_to, pairs)) == (reply_to, pairs)
+@given(payloads_st)
+def test_round_trip(payloads: list[bytes]) -> None:
+    assert decode_envelope(encode_envelope(payloads)) == payloads
 
 
 @given(st.binary(max_size=300))
@@ -32,12 +37,13 @@ def test_garbage_is_a_decode_error(payload: bytes) -> None:
 @pytest.mark.parametrize(
     "obj",
     [
-        [2, "x", []],
-        [1, 5, []],
-        [1, "x", [["k"]]],
-        [1, "x", [["k", "not bytes"]]],
-        [1, "x", [[b"k", b"v"]]],
-        [1, "x", [["k", b"v"]] * (MAX_PAIRS + 1)],
+        [1, "circumnav/r/host/0/obs", [["k", b"v"]]],  # the old form, with a reply address
+        [ENVELOPE_VERSION],
+        [ENVELOPE_VERSION, b"x"],
+        [ENVELOPE_VERSION, ["not bytes"]],
+        [ENVELOPE_VERSION, [[b"k", b"v"]]],
+        [ENVELOPE_VERSION, [b"v"] * (MAX_ITEMS + 1)],
+        [ENVELOPE_VERSION, [b"v"], "extra"],
         {"a": 1},
     ],
 )
@@ -48,36 +54,32 @@ def test_malformed_envelopes_are_refused(obj: object) -> None:
 
 async def test_one_envelope_per_destination_per_turn() -> None:
     sent: list[tuple[str, bytes]] = []
-    b = Batcher(lambda d, p: sent.append((d, p)), "me")
+    b = Batcher(lambda d, p: sent.append((d, p)))
     for i in range(10):
-        b.add("A", f"k{i}", b"x")
-    b.add("B", "kb", b"y")
+        b.add("A", f"x{i}".encode())
+    b.add("B", b"y")
     assert sent == []  # nothing before the loop turns
     await asyncio.sleep(0)
     assert [d for d, _ in sent] == ["A", "B"]
-    assert decode_envelope(sent[0][1]) == ("me", [(f"k{i}", b"x") for i in range(10)])
-    b.add("A", "again", b"z")
+    assert decode_envelope(sent[0][1]) == [f"x{i}".encode() for i in range(10)]
+    b.add("A", b"z")
     await asyncio.sleep(0)
     assert len(sent) == 3 and b.envelopes == 3 and b.messages == 12
 
 
 async def test_big_turns_are_split() -> None:
     sent: list[bytes] = []
-    b = Batcher(lambda d, p: sent.append(p), "me")
-    for i in range(MAX_PAIRS + 5):
-        b.add("A", "k", bytes([i % 256]))
+    b = Batcher(lambda d, p: sent.append(p))
+    for i in range(MAX_ITEMS + 5):
+        b.add("A", bytes([i % 256]))
     await asyncio.sleep(0)
-    sizes = [len(decode_envelope(p)[1]) for p in sent]
-    assert sizes == [MAX_PAIRS, 5]
+    sizes = [len(decode_envelope(p)) for p in sent]
+    assert sizes == [MAX_ITEMS, 5]
 
 
-def test_only_host_inboxes_are_reply_addresses() -> None:
-    assert keys.is_host_inbox("r1", keys.host_inbox("r1", "123-0"))
-    for bad in [
-        keys.host_inbox("r2", "123-0"),
-        keys.robot_obs("r1", 3),
-        "circumnav/r1/host/a/b/inbox",
-        "circumnav/r1/host//inbox",
-        "circumnav/r1/host/*/inbox",
-    ]:
-        assert not keys.is_host_inbox("r1", bad), bad
+def test_immediate_batcher_sends_each_payload_alone() -> None:
+    sent: list[tuple[str, bytes]] = []
+    b = Batcher(lambda d, p: sent.append((d, p)), immediate=True)
+    b.add("A", b"1")
+    b.add("A", b"2")
+    assert [decode_envelope(p) for _, p in sent] == [[b"1"], [b"2"]]

@@ -22,12 +22,12 @@ RUN = "r"
 def recording(tmp_path: Path) -> Path:
     path = tmp_path / "run.mcap"
     with Recorder(path, {"seed": "3"}) as rec:
-        cmd = m.Command(robot=1, seq=0, action=m.TravelBitangent(rank=2))
+        cmd = m.Command(robot=1, seq=0, action=m.TravelBitangent(rank=2), run=RUN, nonce=7)
         rec.record("rx", keys.robot_cmd(RUN, 1), codec.encode(cmd), 0.0, 100.0)
         reply = m.Reply(robot=1, seq=0, time=1.5, result=m.Done())
         rec.record("tx", keys.robot_obs(RUN, 1), codec.encode(reply), 1.5, 100.5)
         rec.record("rx-bad", keys.robot_cmd(RUN, 2), b"\xc1\x00", 1.5, 100.6)
-        rec.record_event(keys.oracle_status(RUN), {"event": "crashed", "robot": 2}, 2.0, 101.0)
+        rec.record_event(keys.robot_alive(RUN, 2), {"event": "crashed", "robot": 2}, 2.0, 101.0)
         fault = Fault("drop", keys.robot_obs(RUN, 2), b"\x01", 0)
         rec.record("fault", fault.key, fault.to_payload(), 2.0, 101.1)
     return path

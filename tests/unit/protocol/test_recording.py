@@ -22,7 +22,8 @@ def sample_records(n: int) -> list[Record]:
         robot = i % 5
         if i % 2 == 0:
             kind, key = "rx", keys.robot_cmd(RUN, robot)
-            payload = codec.encode(m.Command(robot=robot, seq=i, action=m.FollowBoundary()))
+            cmd = m.Command(robot=robot, seq=i, action=m.FollowBoundary(), run=RUN, nonce=1)
+            payload = codec.encode(cmd)
         else:
             kind, key = "tx", keys.robot_obs(RUN, robot)
             payload = codec.encode(m.Reply(robot=robot, seq=i - 1, time=i * 0.25, result=m.Done()))

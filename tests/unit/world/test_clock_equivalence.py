@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 
 from circumnav.agents.robot import ActionRefused, Robot
 from circumnav.agents.strategies import StrategyConfig
+from circumnav.deploy.replay import unbound
 from circumnav.deploy.sim import simulate
 from circumnav.protocol import codec
 from circumnav.protocol import messages as m
@@ -64,7 +65,9 @@ class Collect:
         self, kind: str, key: str, payload: bytes, vtime: float, wall: float | None = None
     ) -> None:
         if kind in ("rx", "tx"):
-            self.by_robot.setdefault(key, []).append((vtime, payload))
+            # A command carries its session's nonce, which differs from run to run by design.
+            body = unbound(payload) if kind == "rx" else payload
+            self.by_robot.setdefault(key, []).append((vtime, body))
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -21,9 +21,12 @@ RUN = "t"
 
 
 class Driver:
-    """Feeds payloads to an oracle and collects what it sends back, per robot."""
+    """Feeds payloads to an oracle and collects what it sends back, per robot. Every robot
+    joins first (``join=True``), as a real one does, and its commands carry its nonce."""
 
-    def __init__(self, robots: int = 2, map_: Map = TWO_SQUARES, clock: str = "virtual"):
+    def __init__(
+        self, robots: int = 2, map_: Map = TWO_SQUARES, clock: str = "virtual", join: bool = True
+    ):
         self.sent: dict[int, list[bytes]] = {i: [] for i in range(robots)}
         self.session = WorldSession(
             map_,
@@ -32,17 +35,33 @@ class Driver:
         )
         self.oracle = self.session.oracle
         self.seq = dict.fromkeys(range(robots), -1)
+        self.nonce: dict[int, int] = {}
+        if join:
+            for rid in range(robots):
+                self.join(rid)
+
+    def join(self, rid: int, ticket: int = 1) -> m.Welcome | m.JoinRefused:
+        self.raw(rid, codec.encode(m.Join(rid, RUN, ticket)))
+        answer = codec.decode(self.sent[rid].pop())
+        assert isinstance(answer, (m.Welcome, m.JoinRefused))
+        if isinstance(answer, m.Welcome):
+            self.nonce[rid] = answer.nonce
+        return answer
 
     def raw(self, rid: int, payload: bytes, key_robot: int | None = None) -> None:
         self.oracle.on_command(
             keys.robot_cmd(RUN, rid if key_robot is None else key_robot), payload
         )
 
+    def command(self, rid: int, seq: int, action: m.Action) -> bytes:
+        """The encoded command of robot ``rid`` in its session."""
+        return codec.encode(m.Command(rid, seq, action, RUN, self.nonce[rid]))
+
     def cmd(self, rid: int, action: m.Action, seq: int | None = None) -> bytes:
         if seq is None:
             self.seq[rid] += 1
             seq = self.seq[rid]
-        payload = codec.encode(m.Command(rid, seq, action))
+        payload = self.command(rid, seq, action)
         self.raw(rid, payload)
         return payload
 
@@ -101,11 +120,13 @@ def test_garbage_never_crashes_the_oracle(payload: bytes) -> None:
 @pytest.mark.parametrize(
     "payload",
     [
-        msgpack.packb([1, 40, 0, 0, [3, -1]]),
-        msgpack.packb([1, 40, 0, 0, [6, "not bytes", None]]),
-        msgpack.packb([1, 40, 99, 0, [1]]),  # a robot that does not exist
-        msgpack.packb([1, 41, 0, 0, 0.0, [23]]),  # a Reply sent to the oracle
-        msgpack.packb([1, 40, 0, 0, [7, float("inf")]]),
+        msgpack.packb([2, 40, 0, 0, [3, -1], RUN, 1]),
+        msgpack.packb([2, 40, 0, 0, [6, "not bytes", None], RUN, 1]),
+        msgpack.packb([2, 40, 99, 0, [1], RUN, 1]),  # a robot that does not exist
+        msgpack.packb([2, 41, 0, 0, 0.0, [23]]),  # a Reply sent to the oracle
+        msgpack.packb([2, 40, 0, 0, [7, float("inf")], RUN, 1]),
+        msgpack.packb([2, 40, 0, 0, [1]]),  # no run id, no nonce
+        msgpack.packb([1, 40, 0, 0, [1]]),  # schema version 1
         msgpack.packb({"robot": 0}),
         b"\xc1" * 10,
     ],
@@ -121,7 +142,7 @@ def test_hostile_payloads_are_counted_and_survived(payload: bytes) -> None:
 
 def test_a_robot_cannot_speak_for_another() -> None:
     d = Driver(robots=2)
-    d.raw(1, codec.encode(m.Command(1, 0, m.Observe())), key_robot=0)
+    d.raw(1, d.command(1, 0, m.Observe()), key_robot=0)
     assert d.oracle.stats.bad == 1 and d.sent[1] == []
 
 

@@ -18,6 +18,7 @@ from circumnav.world.session import RunSettings, WorldSession
 
 TWO_SQUARES = Map(obstacles=(((0, 0), (1, 0), (1, 1), (0, 1)), ((3, 0), (4, 0), (4, 1), (3, 1))))
 RUN = "t"
+NONCE = 77
 
 
 class Driver:
@@ -35,6 +36,8 @@ class Driver:
         )
         self.oracle = self.session.oracle
         self.seq = dict.fromkeys(range(robots), -1)
+        for rid in range(robots):  # the sessions (joining is tested in test_oracle_wire)
+            self.oracle.admit(rid, NONCE)
 
     def record(self, kind: str, key: str, payload: bytes, vtime: float, wall=None) -> None:
         if kind == "fault":
@@ -42,7 +45,7 @@ class Driver:
 
     def cmd(self, rid: int, action: m.Action) -> None:
         self.seq[rid] += 1
-        payload = codec.encode(m.Command(rid, self.seq[rid], action))
+        payload = codec.encode(m.Command(rid, self.seq[rid], action, RUN, NONCE))
         self.oracle.on_command(keys.robot_cmd(RUN, rid), payload)
 
     def last(self, rid: int) -> m.Reply:
