@@ -21,7 +21,7 @@ import yaml
 CLI = [sys.executable, "-m", "circumnav.deploy.cli"]
 #: The strategy of the deployed test runs: the distinguishable one, each action 20 wall ms late,
 #: so that a run lasts a few seconds (the virtual clock makes it the same run all the same).
-STRATEGY = "tests.helpers.strategies:slow_distinguishable"
+STRATEGY = "bench.walkers:slow_distinguishable"
 #: The scenario every deployed test run uses unless told otherwise.
 SCENARIO = ["--generate", "grid", "--obstacles", "16", "--strategy", STRATEGY]
 SCENARIO += ["--backtrack", "1", "--seed", "4"]
