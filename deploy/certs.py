@@ -91,12 +91,20 @@ def subject_alt_name(host: str) -> x509.GeneralName:
 
 
 def issue(
-    ca: Authority, common_name: str, *, server_names: tuple[str, ...] = (), days: int = VALID_DAYS
+    ca: Authority,
+    common_name: str,
+    *,
+    server_names: tuple[str, ...] = (),
+    client: bool = False,
+    days: int = VALID_DAYS,
 ) -> Credential:
     """A certificate for ``common_name`` signed by ``ca``; with ``server_names`` (the addresses
-    clients connect to) it is a server's, otherwise a client's."""
+    clients connect to) it is a server's (and with ``client`` a client's too), otherwise a
+    client's."""
     key = ec.generate_private_key(ec.SECP256R1())
-    purpose = ExtendedKeyUsageOID.SERVER_AUTH if server_names else ExtendedKeyUsageOID.CLIENT_AUTH
+    purposes = [ExtendedKeyUsageOID.SERVER_AUTH] if server_names else []
+    if client or not server_names:
+        purposes.append(ExtendedKeyUsageOID.CLIENT_AUTH)
     builder = (
         x509.CertificateBuilder()
         .subject_name(_name(common_name))
@@ -104,7 +112,7 @@ def issue(
         .public_key(key.public_key())
         .serial_number(x509.random_serial_number())
         .add_extension(x509.BasicConstraints(ca=False, path_length=None), critical=True)
-        .add_extension(x509.ExtendedKeyUsage([purpose]), critical=False)
+        .add_extension(x509.ExtendedKeyUsage(purposes), critical=False)
     )
     if server_names:
         names = [subject_alt_name(h) for h in server_names]

@@ -7,6 +7,8 @@ For a plan (:mod:`.plan`) this writes, into one folder:
 * ``host-<k>.json5`` -- host ``k``'s client configuration: the connect endpoint, user ``host-<k>``
   and its password (and its certificate and key, with TLS);
 * ``operator.json5`` -- the same for the operator (the launcher's progress bar, a live view);
+* ``oracle-client.json5`` -- the oracle as a client, for a deployment whose router is a stock
+  ``zenohd -c oracle.json5`` rather than the oracle process itself (docs/deploy.md);
 * ``credentials.txt`` -- the dictionary, ``user:password`` per line;
 * ``plan.yaml`` -- the plan;
 * with TLS: ``ca.pem`` and a certificate per party (``oracle.pem``, ``host-<k>.pem``, ...).
@@ -42,6 +44,8 @@ from circumnav.protocol.transport import DEFAULT_KEEP_ALIVE, DEFAULT_LEASE_MS
 
 OPERATOR = "operator"
 ORACLE = "oracle"
+#: The oracle's client configuration, for a deployment whose router is a stock zenohd.
+ORACLE_CLIENT = "oracle-client.json5"
 DICTIONARY = "credentials.txt"
 CA_FILE = "ca.pem"
 #: Every file this module writes, for the check that a folder holds nothing else of ours.
@@ -112,6 +116,30 @@ def operator_rules(run: str) -> list[dict[str, Any]]:
     ]
 
 
+def oracle_client_rules(run: str) -> list[dict[str, Any]]:
+    """The oracle's rules as a client of a stock zenohd (``oracle-client.json5``): what the
+    oracle does itself when it is the router -- every host's and the operator's keys, the
+    other way round."""
+    ops = [keys.all_operator_keys(run)]
+    to_oracle = [keys.all_host_cmds(run), keys.all_host_faults(run), *ops]
+    from_oracle = [keys.all_host_replies(run), *ops]
+    hosts_alive = [keys.all_hosts_alive(run)]
+    return [
+        _rule("oracle-listen", ["declare_subscriber"], "ingress", to_oracle),
+        _rule("oracle-receive", ["put"], "egress", to_oracle),
+        _rule("oracle-send", ["put"], "ingress", from_oracle),
+        _rule("oracle-see-subscriptions", ["declare_subscriber"], "egress", from_oracle),
+        _rule("oracle-alive", ["liveliness_token"], "ingress", [keys.oracle_alive(run)]),
+        _rule(
+            "oracle-watch-hosts",
+            ["declare_liveliness_subscriber", "liveliness_query"],
+            "ingress",
+            hosts_alive,
+        ),
+        _rule("oracle-see-hosts", ["liveliness_token", "reply"], "egress", hosts_alive),
+    ]
+
+
 def _subject(name: str, tls: bool) -> dict[str, Any]:
     subject: dict[str, Any] = {"id": name, "usernames": [name]}
     if tls:  # both must match: the password and the certificate of the same party
@@ -122,13 +150,19 @@ def _subject(name: str, tls: bool) -> dict[str, Any]:
 def access_control(run: str, hosts: Iterable[int], tls: bool) -> dict[str, Any]:
     """The router's ``access_control`` section: deny by default, each party its own keys."""
     rules = [*_watch_oracle_rules(run), _oracle_subscriptions_rule(run), *operator_rules(run)]
-    subjects = [_subject(OPERATOR, tls)]
+    rules += oracle_client_rules(run)
+    subjects = [_subject(OPERATOR, tls), _subject(ORACLE, tls)]
     policies = [
         {
             "id": "operator",
             "rules": [r["id"] for r in operator_rules(run)] + ["watch-oracle", "see-oracle"],
             "subjects": [OPERATOR],
-        }
+        },
+        {  # only when the router is a stock zenohd and the oracle one of its clients
+            "id": "oracle",
+            "rules": [r["id"] for r in oracle_client_rules(run)],
+            "subjects": [ORACLE],
+        },
     ]
     for host in hosts:
         own = host_rules(run, host)
@@ -261,13 +295,13 @@ def make_deployment(folder: Path, plan: DeploymentPlan, *, force: bool = False) 
     if (folder / MARKER).exists() and not force:
         raise UserError(f"{folder} holds a deployment already (give --force to replace it)")
     names = [host_user(k) for k in sorted(plan.hosts)]
-    passwords = {name: secrets.token_urlsafe(18) for name in [OPERATOR, *names]}
+    passwords = {name: secrets.token_urlsafe(18) for name in [ORACLE, OPERATOR, *names]}
     tls: dict[str, Any] = {}
     if plan.tls:
         ca = make_authority(f"circumnav {plan.run_id}")
         (folder / CA_FILE).write_bytes(ca.certificate_pem)
         host = plan.endpoint.split("/", 1)[1].rsplit(":", 1)[0]
-        tls[ORACLE] = (ca.certificate_pem, issue(ca, ORACLE, server_names=(host,)))
+        tls[ORACLE] = (ca.certificate_pem, issue(ca, ORACLE, server_names=(host,), client=True))
         for name in [OPERATOR, *names]:
             tls[name] = (ca.certificate_pem, issue(ca, name))
         for name, (_ca, cred) in tls.items():
@@ -280,6 +314,8 @@ def make_deployment(folder: Path, plan: DeploymentPlan, *, force: bool = False) 
         plan, OPERATOR, passwords[OPERATOR], {"role": OPERATOR}, tls.get(OPERATOR)
     )
     write_secret(folder / f"{OPERATOR}.json5", _json5(operator, "the operator"))
+    oracle = client_config(plan, ORACLE, passwords[ORACLE], {"role": ORACLE}, tls.get(ORACLE))
+    write_secret(folder / ORACLE_CLIENT, _json5(oracle, "the oracle as a client of a zenohd"))
     for k in sorted(plan.hosts):
         name = host_user(k)
         cfg = client_config(plan, name, passwords[name], {"role": "host", "host": k}, tls.get(name))

@@ -79,6 +79,11 @@ def all_host_cmds(run: str) -> str:
     return f"{ROOT}/{run}/host/*/cmd"
 
 
+def all_host_replies(run: str) -> str:
+    """Key expression matching every host's reply key."""
+    return f"{ROOT}/{run}/host/*/obs"
+
+
 def all_host_faults(run: str) -> str:
     """Key expression matching every host's fault reports."""
     return f"{ROOT}/{run}/host/*/faults"

@@ -74,6 +74,13 @@ class DeployedRun:
         args += ["--out", str(self.out), "--no-picture", "--join-timeout", "60", *extra]
         self._start("oracle", args, "oracle")
 
+    def start_oracle_as_client(self) -> None:
+        """The oracle as a client of a router of the deployment's own (a stock zenohd)."""
+        args = ["oracle", "--zenoh-config", str(self.deploy / "oracle-client.json5")]
+        args += ["--plan", str(self.deploy / "plan.yaml"), *self.scenario]
+        args += ["--out", str(self.out), "--no-picture", "--join-timeout", "60"]
+        self._start("oracle", args, "oracle")
+
     def start_host(self, k: int, *, config: Path | None = None, ids: str | None = None) -> None:
         robots = self.plan["hosts"][k]["robots"]
         args = ["agents", "--zenoh-config", str(config or self.deploy / f"host-{k}.json5")]

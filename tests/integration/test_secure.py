@@ -230,3 +230,39 @@ def test_over_tls_a_missing_certificate_cannot_join(tmp_path: Path) -> None:
     finally:
         run.kill()
     assert metrics["complete"] is True and metrics["robots_crashed"] == []
+
+
+ROUTER = r"""
+import sys, time, zenoh
+# What `cd DIR && zenohd -c oracle.json5` does: no zenohd is packaged, a router opened from
+# Python with the same file enforces the same rules (docs/deploy.md).
+session = zenoh.open(zenoh.Config.from_file("oracle.json5"))
+print("listening", flush=True)
+sys.stdin.read()  # until the test closes our stdin
+session.close()
+"""
+
+
+def test_a_stock_router_with_the_same_config(tmp_path: Path) -> None:
+    port = free_port()
+    dep = tmp_path / "deploy"
+    deploy_keys(dep, hosts=2, robots=4, endpoint=f"tcp/127.0.0.1:{port}")
+    router = subprocess.Popen(
+        [sys.executable, "-c", ROUTER],
+        cwd=dep,  # the dictionary file is named relative to it
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    run = DeployedRun(dep, tmp_path / "run")
+    try:
+        assert router.stdout is not None and router.stdout.readline().strip() == "listening"
+        run.start_oracle_as_client()
+        for k in (0, 1):
+            run.start_host(k)
+        metrics = run.wait()
+    finally:
+        run.kill()
+        router.communicate(input="", timeout=30)
+    assert metrics["complete"] is True and metrics["robots_crashed"] == []
+    assert metrics["wire"]["replies"] == metrics["actions"]

@@ -100,6 +100,19 @@ def test_only_the_operator_gets_the_operator_keys() -> None:
     assert not _allowed(acl, "nobody", "ingress", "put", keys.host_cmd(RUN, 0))
 
 
+def test_the_oracle_as_a_client_of_a_stock_zenohd_may_do_what_the_router_did() -> None:
+    hosts = sorted(PLAN.hosts)
+    acl = access_control(RUN, hosts, tls=False)
+    for h in hosts:
+        assert _allowed(acl, "oracle", "egress", "put", keys.host_cmd(RUN, h))
+        assert _allowed(acl, "oracle", "ingress", "put", keys.host_obs(RUN, h))
+        assert _allowed(acl, "oracle", "egress", "liveliness_token", keys.host_alive(RUN, h))
+    assert _allowed(acl, "oracle", "ingress", "declare_subscriber", keys.all_host_cmds(RUN))
+    assert _allowed(acl, "oracle", "ingress", "put", keys.operator_status(RUN))
+    assert _allowed(acl, "oracle", "ingress", "liveliness_token", keys.oracle_alive(RUN))
+    assert not _allowed(acl, "oracle", "ingress", "put", keys.host_cmd(RUN, 0))
+
+
 def test_with_tls_a_subject_needs_both_the_name_and_the_certificate() -> None:
     acl = access_control(RUN, [0], tls=True)
     host = next(s for s in acl["subjects"] if s["id"] == host_user(0))
@@ -109,7 +122,7 @@ def test_with_tls_a_subject_needs_both_the_name_and_the_certificate() -> None:
 def test_the_files_and_their_modes(tmp_path: Path) -> None:
     d = make_deployment(tmp_path / "dep", PLAN)
     folder = d.folder
-    secret = ["credentials.txt", "oracle.json5", "operator.json5"] + [
+    secret = ["credentials.txt", "oracle.json5", "operator.json5", "oracle-client.json5"] + [
         f"host-{h}.json5" for h in PLAN.hosts
     ]
     for name in secret:
@@ -120,8 +133,8 @@ def test_the_files_and_their_modes(tmp_path: Path) -> None:
     assert router["access_control"]["enabled"] is True
     lines = (folder / "credentials.txt").read_text().splitlines()
     users = dict(line.split(":", 1) for line in lines)
-    assert set(users) == {OPERATOR, "host-0", "host-1", "host-2"}
-    assert len(set(users.values())) == 4 and all(len(p) >= 20 for p in users.values())
+    assert set(users) == {"oracle", OPERATOR, "host-0", "host-1", "host-2"}
+    assert len(set(users.values())) == 5 and all(len(p) >= 20 for p in users.values())
     for h in PLAN.hosts:
         client = _json5(d.host_config(h))
         auth = client["transport"]["auth"]["usrpwd"]
