@@ -316,31 +316,17 @@ def oracle_cmd(
     Either a scenario with flags (the run folder then gets map.json and run.yaml), or
     --config RUN/run.yaml, the resolved run that `circumnav run` writes. With --plan (and the
     router's --zenoh-config of `circumnav deploy keys`) each host may act only for its robots."""
+    from circumnav.deploy import run_main as rm
     from circumnav.deploy.run_config import read_run_config
-    from circumnav.deploy.run_main import (
-        deployment_file,
-        oracle_config,
-        owners_of,
-        serve_oracle,
-        transport_cfg,
-    )
 
     _logging(verbose)
-    deployment = None
+    deployment = _read_plan(plan, run_id, robots)
     owners: dict[int, list[int]] | None
-    if plan is not None:
-        from circumnav.deploy.plan import read_plan
-
-        deployment = read_plan(plan)
-        if run_id is not None and run_id != deployment.run_id:
-            raise UserError(f"--run-id {run_id!r}: {plan} is for run {deployment.run_id!r}")
-        if robots is not None and robots != deployment.robots:
-            raise UserError(f"--robots {robots}: {plan} has {deployment.robots} robots")
     if config is not None:
         _only_config("oracle", scenario, map_file, generate, robots, strategy, out, run_id, plan)
         resolved = read_run_config(config)
-        zenoh_config = zenoh_config or deployment_file(resolved, "oracle.json5")
-        owners = owners_of(resolved)
+        zenoh_config = zenoh_config or rm.deployment_file(resolved, "oracle.json5")
+        owners = rm.owners_of(resolved)
     else:
         s = build_scenario(
             scenario,
@@ -366,18 +352,16 @@ def oracle_cmd(
                 fault_seed,
             ),
         )
+        endpoint = (listen or connect or ["tcp/127.0.0.1:7447"])[0]
         if deployment is not None:
-            endpoint = deployment.endpoint
-            run_id = deployment.run_id
-        else:
-            endpoint = (listen or connect or ["tcp/127.0.0.1:7447"])[0]
-        resolved = oracle_config(s, run_id=run_id or "default", endpoint=endpoint)
+            endpoint, run_id = deployment.endpoint, deployment.run_id
+        resolved = rm.oracle_config(s, run_id=run_id or "default", endpoint=endpoint)
         owners = deployment.owners() if deployment is not None else None
     if zenoh_config is None and not listen and not connect:
         listen = [resolved.transport.endpoint]
     default_mode = None if zenoh_config is not None else resolved.transport.mode
-    cfg = transport_cfg(mode or default_mode, tuple(listen), tuple(connect), zenoh_config)
-    serve_oracle(
+    cfg = rm.transport_cfg(mode or default_mode, tuple(listen), tuple(connect), zenoh_config)
+    rm.serve_oracle(
         resolved,
         cfg=cfg,
         join_timeout=join_timeout,
@@ -385,6 +369,20 @@ def oracle_cmd(
         view_rate=view_rate,
         owners=owners,
     )
+
+
+def _read_plan(plan: Path | None, run_id: str | None, robots: int | None) -> Any:
+    """The oracle's deployment plan (``--plan``), checked against its flags; or ``None``."""
+    if plan is None:
+        return None
+    from circumnav.deploy.plan import read_plan
+
+    deployment = read_plan(plan)
+    if run_id is not None and run_id != deployment.run_id:
+        raise UserError(f"--run-id {run_id!r}: {plan} is for run {deployment.run_id!r}")
+    if robots is not None and robots != deployment.robots:
+        raise UserError(f"--robots {robots}: {plan} has {deployment.robots} robots")
+    return deployment
 
 
 def agents_cmd(
