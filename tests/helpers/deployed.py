@@ -19,9 +19,10 @@ from typing import Any
 import yaml
 
 CLI = [sys.executable, "-m", "circumnav.deploy.cli"]
-#: The strategy of the deployed test runs: the distinguishable one, each action 20 wall ms late,
-#: so that a run lasts a few seconds (the virtual clock makes it the same run all the same).
+#: The strategy of the deployed test runs: the distinguishable one, each action PAUSE wall
+#: seconds late, so that a run lasts several seconds (the virtual clock makes it the same run).
 STRATEGY = "bench.walkers:slow_distinguishable"
+PAUSE = 0.05
 #: The scenario every deployed test run uses unless told otherwise.
 SCENARIO = ["--generate", "grid", "--obstacles", "16", "--strategy", STRATEGY]
 SCENARIO += ["--backtrack", "1", "--seed", "4"]
@@ -53,7 +54,9 @@ class DeployedRun:
     scenario: list[str] = field(default_factory=lambda: list(SCENARIO))
     strategy: str = STRATEGY
     prefix: dict[str, list[str]] = field(default_factory=dict)  # role -> command prefix
-    agent_args: list[str] = field(default_factory=lambda: ["--wait-timeout", "60"])
+    agent_args: list[str] = field(
+        default_factory=lambda: ["--wait-timeout", "60", "--param", f"pause={PAUSE}"]
+    )
     procs: dict[str, subprocess.Popen[bytes]] = field(default_factory=dict)
 
     @property

@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 
 from circumnav.protocol import codec, keys
 from circumnav.protocol import messages as m
@@ -167,7 +168,9 @@ def test_a_compromised_host_changes_nothing(tmp_path: Path, baseline: tuple[Path
     forbidden = set(forbidden_keys(plan["run_id"]))
     assert not [r for r in records if r.kind == "rx" and MARK in r.payload]
     arrivals = [r for r in records if r.kind in ("rx-bad", "rx-refused", "rx-dup")]
-    assert arrivals and not [r for r in arrivals if r.key in forbidden]
+    assert arrivals and not [r for r in arrivals if r.key in forbidden and MARK in r.payload]
+    host0_cmd = keys.host_cmd(plan["run_id"], 0)  # host 0's own retransmissions arrive there
+    assert not [r for r in arrivals if r.key in forbidden and r.key != host0_cmd]
     own = keys.host_cmd(plan["run_id"], 1)
     refused_here = [r for r in records if r.kind == "rx-refused"]
     assert refused_here and all(r.key == own for r in refused_here)
@@ -266,3 +269,39 @@ def test_a_stock_router_with_the_same_config(tmp_path: Path) -> None:
         router.communicate(input="", timeout=30)
     assert metrics["complete"] is True and metrics["robots_crashed"] == []
     assert metrics["wire"]["replies"] == metrics["actions"]
+
+
+def test_the_issues_impostor_is_refused_at_once(tmp_path: Path) -> None:
+    """Issue 13, as a new user found it: while a run goes on (no --secure), a second agent
+    process claims robots 0-4. It used to be answered with their cached replies and hang; now
+    it is refused (they have joined already) and exits 2 with one line; the run is unharmed."""
+    out = tmp_path / "run"
+    args = ["run", "--generate", "grid", "--obstacles", "16", "--robots", "10"]
+    args += ["--strategy", "bench.walkers:slow_distinguishable", "--param", "pause=0.05"]
+    args += ["--robots-per-process", "5", "--seed", "1", "--out", str(out), "--quiet"]
+    run = subprocess.Popen([*CLI, *args], cwd=ROOT, stdout=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while (
+            not (out / "recording.mcap").exists() or (out / "recording.mcap").stat().st_size < 5000
+        ):
+            assert run.poll() is None and time.monotonic() < deadline, "the run did not start"
+            time.sleep(0.1)
+        config = yaml.safe_load((out / "run.yaml").read_text())
+        where = ["--run-id", config["run_id"], "--connect", config["transport"]["endpoint"]]
+        impostor = subprocess.run(
+            [*CLI, "agents", "--ids", "0-4", *where, "--strategy", "distinguishable"],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        assert run.wait(timeout=240) == 0
+    finally:
+        if run.poll() is None:
+            run.kill()
+    lines = impostor.stderr.strip().splitlines()
+    assert impostor.returncode == 2 and len(lines) == 1, impostor.stderr
+    assert "refused robots 0-4 (in_session" in lines[0]
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["complete"] is True and metrics["robots_crashed"] == []
+    assert metrics["wire"]["refused_session"] == 5  # its five joins, and nothing else of it

@@ -22,6 +22,7 @@ from circumnav.world.view_state import STATES, MessageLog, PathCursor, scene, sn
 
 TWO_SQUARES = Map(obstacles=(((0, 0), (1, 0), (1, 1), (0, 1)), ((3, 0), (4, 0), (4, 1), (3, 1))))
 RUN = "v"
+NONCE = 5
 
 
 class Driver:
@@ -30,10 +31,12 @@ class Driver:
             TWO_SQUARES, RunSettings(robots=robots, run_id=RUN), send=lambda _r, _p: None
         )
         self.seq = dict.fromkeys(range(robots), -1)
+        for rid in range(robots):  # the sessions (joining is tested in test_oracle_sessions)
+            self.session.oracle.admit(rid, NONCE)
 
     def cmd(self, rid: int, action: m.Action) -> None:
         self.seq[rid] += 1
-        payload = codec.encode(m.Command(rid, self.seq[rid], action))
+        payload = codec.encode(m.Command(rid, self.seq[rid], action, RUN, NONCE))
         self.session.oracle.on_command(keys.robot_cmd(RUN, rid), payload)
 
 
