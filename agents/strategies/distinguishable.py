@@ -42,6 +42,10 @@ from circumnav.protocol.messages import Observation
 
 log = logging.getLogger(__name__)
 
+#: A gathering waits for the group at least this many times as long as the round has lasted
+#: (see :meth:`Explorer.gathering_patience`; measured in docs/algorithms.md, "Waiting").
+GATHER_FACTOR = 4.0
+
 
 class Explorer:
     """One robot's state for the distinguishable strategy."""
@@ -50,10 +54,12 @@ class Explorer:
         self.robot = robot
         self.me = robot.id
         self.h = max(0, int(config.backtrack))
-        self.timeout = config.wait_timeout
-        # Fault tolerance (docs/algorithms.md, "Faults") is on when waits are bounded: acked
-        # shares, a gathering also at h = 0, a new leader when the leader never comes.
-        self.ft = config.wait_timeout is not None
+        self.floor = config.patience_floor
+        self.adaptive = config.adaptive
+        # Fault tolerance (docs/algorithms.md, "Faults"): acked shares, a gathering also at
+        # h = 0, a new leader when the leader never comes. On from the start when the run
+        # expects faults, else from this robot's first timeout (StrategyConfig).
+        self.ft = config.tolerant_from_start
         self.longest = 0.0  # the longest circumnavigation this robot has seen (virtual s)
         self.limit = int(config.params.get("max_circuit", DEFAULT_LIMIT))
         self.stack = Stack.rooted(colour)
@@ -63,16 +69,36 @@ class Explorer:
         self.round = 0
         self.travels = 0  # bitangents travelled this round: the team's shared token
         self.depth = 0  # depth of the current node in this round's tree
+        self.round_started = 0.0  # when this round left the root (virtual s)
         self._serial = 0
 
     # ---- the main loop -----------------------------------------------------------------------
 
     def patience(self) -> float | None:
-        """How long to wait for a team mate: ``wait_timeout``, but at least twice the longest
-        circumnavigation this robot has seen (a scout on a big obstacle is slow, not dead)."""
-        if self.timeout is None:
+        """How long to wait for a team mate: the floor (``StrategyConfig.patience_floor``), but
+        at least twice the longest circumnavigation this robot has seen (a scout on a big
+        obstacle is slow, not dead)."""
+        if self.floor is None:
             return None
-        return max(self.timeout, 2.0 * self.longest)
+        return max(self.floor, 2.0 * self.longest)
+
+    def gathering_patience(self, since: float) -> float | None:
+        """How long to wait at the gathering, counted from ``since`` (the last arrival heard, or
+        this robot's own): :meth:`patience`, but at least ``GATHER_FACTOR`` times as long as the
+        round had lasted by then (with the adaptive default only: a number given is the rule
+        as it was). Team mates of a round come back after trips of their own (down to depth h
+        and back), not after a circumnavigation: one that has been away for a long time is on a
+        long trip, not dead."""
+        patience = self.patience()
+        if patience is None or not self.adaptive:
+            return patience
+        return max(patience, GATHER_FACTOR * (since - self.round_started))
+
+    def timed_out(self) -> None:
+        """A wait for a team mate ran out: a fault happened, so tolerate faults from now on."""
+        if not self.ft:
+            log.warning("robot %d: a team mate is missing; fault-tolerant from now on", self.me)
+        self.ft = True
 
     async def run(self) -> None:
         team = self.group
@@ -114,14 +140,15 @@ class Explorer:
             started = self.robot.time
             msg = await hear(self.robot, from_scout, self.patience(), sent_by(scout))
             if isinstance(msg, share.Explored):
+                self.longest = max(self.longest, self.robot.time - started)
                 if self.ft:
-                    self.longest = max(self.longest, self.robot.time - started)
                     await ack(self.robot, scout, share.EXPLORED, *token)
                 self.stack.merge(msg.stack)
                 members = set(team)
                 return {r: t for r, t in msg.assignment.items() if r in members}
             # The scout did not come back in time: carry on without it, the next id scouts.
             log.warning("robot %d: scout %d did not report; carrying on without it", self.me, scout)
+            self.timed_out()
             team = team[1:]
 
     async def _scout(self, team: list[int]) -> share.Assignment:
@@ -227,12 +254,10 @@ class Explorer:
         while True:
             # Only the leader's messages matter here: the others' arrivals are not even decoded.
             want = (lambda s, _d: s in lower) if self.ft else sent_by(leader)
-            batch = await listen(self.robot, self.patience(), want)
+            batch = await listen(self.robot, self.gathering_patience(self.robot.time), want)
             if batch is None:
-                if not self.ft:
-                    log.warning("robot %d: leader %d did not come; going on alone", self.me, leader)
-                    return await self._lead([])
                 # The leader has crashed (or is very late): the lowest id here takes the lead.
+                self.timed_out()
                 gone.add(leader)
                 obs = await self.robot.observe()
                 here = sorted(
@@ -269,7 +294,7 @@ class Explorer:
         last = self.robot.time  # the last arrival heard (fault tolerance: the wait counts from it)
         while pending:
             if self.ft:
-                patience = self.patience()
+                patience = self.gathering_patience(last)
                 assert patience is not None
                 remaining = last + patience - self.robot.time
                 if remaining <= 0:
@@ -288,9 +313,11 @@ class Explorer:
                             await self.robot.send(share.encode(call), to=ask)
                         continue
             else:
-                batch = await listen(self.robot, self.timeout, lambda s, _: s in pending)
+                wait = self.gathering_patience(self.robot.time)
+                batch = await listen(self.robot, wait, lambda s, _: s in pending)
             if batch is None:
                 log.warning("robot %d: %s did not come back to the root", self.me, sorted(pending))
+                self.timed_out()
                 break
             for sender, msg in batch:
                 if isinstance(msg, share.Arrive) and msg.round == self.round and sender in pending:
@@ -317,6 +344,7 @@ class Explorer:
 
     def _new_round(self, group: list[int]) -> None:
         self.group = group
+        self.round_started = self.robot.time
         self.round += 1
         self.travels = 0
         self.depth = 0

@@ -70,9 +70,10 @@ class Scheduler:
     def __init__(self, robot: Robot, config: StrategyConfig):
         self.robot = robot
         self.me = robot.id
-        self.timeout = config.wait_timeout
-        # Fault tolerance (docs/algorithms.md, "Faults") is on when waits are bounded.
-        self.ft = config.wait_timeout is not None
+        self.floor = config.patience_floor
+        # Fault tolerance (docs/algorithms.md, "Faults"): on from the start when the run expects
+        # faults, else from this robot's first timeout (StrategyConfig).
+        self.ft = config.tolerant_from_start
         self.longest = 0.0  # the longest circumnavigation this robot has seen (virtual s)
         # Robots known to have crashed: team mates given up on, owners of starting markers that
         # stayed put. Their starting markers are no reason to abandon an obstacle.
@@ -92,14 +93,14 @@ class Scheduler:
     def hold(self) -> float:
         """Fault tolerance: how long a scout waits at a lower id's starting marker for its owner
         to come round (``wait_timeout``, at least the longest circumnavigation seen)."""
-        assert self.timeout is not None
-        return max(self.timeout, self.longest)
+        assert self.floor is not None
+        return max(self.floor, self.longest)
 
     def patience(self) -> float | None:
         """How long the team waits for its scout: room for a circumnavigation and a hold."""
-        if self.timeout is None:
+        if self.floor is None:
             return None
-        return 3.0 * self.timeout + 3.0 * self.longest
+        return 3.0 * self.floor + 3.0 * self.longest
 
     async def confirm(self, markers: list[MarkerView]) -> bool:
         """Fault tolerance: is the alarm real? A generic marker is. For a lower id's starting
@@ -165,14 +166,17 @@ class Scheduler:
                 got = await hear(self.robot, from_scout, self.patience(), sent_by(scout))
                 if got is None:
                     log.warning("robot %d: scout %d did not report; carrying on", self.me, scout)
+                    if not self.ft:
+                        log.warning("robot %d: fault-tolerant from now on", self.me)
+                    self.ft = True  # a fault happened: tolerate faults from now on
                     self.dead.add(scout)
                     team = team[1:]
                     continue
+                if isinstance(got, share.NodeReport):
+                    self.longest = max(self.longest, self.robot.time - started)
                 if self.ft:
                     kind = share.NODE if isinstance(got, share.NodeReport) else share.ABANDON
                     await ack(self.robot, scout, kind, 0, token)
-                    if isinstance(got, share.NodeReport):
-                        self.longest = max(self.longest, self.robot.time - started)
                 report = got if isinstance(got, share.NodeReport) else None
             if report is None:
                 return ABANDONED

@@ -3,12 +3,25 @@
 from __future__ import annotations
 
 import importlib
+import math
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, field
-from typing import Any, TypeVar
+from typing import Any, Final, Literal, TypeVar
 
 from circumnav.agents.robot import Robot
 from circumnav.protocol.errors import UserError
+
+#: ``wait_timeout`` value (the default): waits time out adaptively, see :class:`StrategyConfig`.
+ADAPTIVE: Final = "adaptive"
+
+#: What ``wait_timeout`` may be: a floor in virtual seconds, :data:`ADAPTIVE`, or ``None``.
+WaitTimeout = float | Literal["adaptive"] | None
+
+#: The adaptive floor: the longest wait for a team mate, in virtual seconds, before this robot
+#: has seen any circumnavigation to scale its patience by. It is one long circumnavigation of the
+#: largest map this project generates (the ``world`` map's largest continent has a perimeter of
+#: 726 at speed 1), so a scout on its first obstacle is never given up on for being slow.
+ADAPTIVE_FLOOR = 800.0
 
 
 @dataclass(frozen=True)
@@ -16,14 +29,95 @@ class StrategyConfig:
     """What every robot of a run is told before it starts (the same for all robots).
 
     ``backtrack`` is the paper's backtracking height h (Sec 3.5; 0 means none).
-    ``wait_timeout`` bounds, in virtual seconds, how long a robot waits for team mates at a
-    rendezvous before it carries on alone (fault tolerance; ``None`` waits forever).
     ``params`` holds strategy-specific settings from the scenario file.
+
+    **Waiting for team mates** (``wait_timeout``; ``docs/algorithms.md``, "Waiting" and
+    "Faults"). Every wait for a team mate -- for a scout's report, for the group at a gathering,
+    for the gathering's leader -- lasts at most the robot's *patience*: the floor, or twice the
+    longest circumnavigation the robot has seen so far (as scout or team mate), whichever is
+    longer; at a gathering (Sec 3.5), with ``ADAPTIVE``, also at least ``GATHER_FACTOR`` times as
+    long as the round had lasted (team mates come back from trips of their own). A robot whose
+    patience runs out carries on without the missing mate.
+
+    * ``ADAPTIVE`` (the default): the floor is :data:`ADAPTIVE_FLOOR`. The robot runs the
+      paper's protocol exactly until a wait of its own times out -- evidence that a message was
+      lost or a mate crashed -- and from then on the fault-tolerant protocol (acknowledged
+      shares, a gathering also at h = 0, a new leader when the leader never comes). A fault-free
+      run is therefore the paper's run, message for message, unless a scout takes longer than
+      its team's patience (the golden runs of ``tests/golden`` pin this).
+    * a number: the floor, in virtual seconds, no round-trip term, and the fault-tolerant
+      protocol from the start (the rule as it was before the default became adaptive).
+    * ``None``: wait forever and never switch (the paper's protocol, nothing else). A run with
+      a crash or a lost message may then stall; the oracle ends it and says so.
+
+    ``tolerant`` switches the fault-tolerant protocol on from the start also with ``ADAPTIVE``:
+    the launcher sets it when the run injects faults (a team deployed on a lossy radio is
+    configured for it; and a crash that nobody waits for, at h = 0, leaves no evidence).
     """
 
     backtrack: int = 0
-    wait_timeout: float | None = None
+    wait_timeout: WaitTimeout = ADAPTIVE
+    tolerant: bool = False
     params: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def patience_floor(self) -> float | None:
+        """The floor of every wait for a team mate (virtual s); ``None``: waits are unbounded."""
+        if self.wait_timeout is None:
+            return None
+        if self.wait_timeout == ADAPTIVE:
+            return ADAPTIVE_FLOOR
+        return float(self.wait_timeout)
+
+    @property
+    def adaptive(self) -> bool:
+        """Whether patience also grows with the round trips seen (the default, see above)."""
+        return self.wait_timeout == ADAPTIVE
+
+    @property
+    def tolerant_from_start(self) -> bool:
+        """Whether the fault-tolerant protocol is on before any evidence of a fault."""
+        if self.wait_timeout is None:
+            return False
+        return self.tolerant or self.wait_timeout != ADAPTIVE
+
+
+def parse_wait_timeout(text: str | float | None) -> WaitTimeout:
+    """``--wait-timeout`` / the scenario's ``wait_timeout``: a positive number of virtual
+    seconds, ``adaptive`` (also ``null``/unset: the default) or ``none`` (wait forever).
+
+    Raises :class:`UserError` naming the value otherwise.
+    """
+    if text is None:
+        return ADAPTIVE
+    if isinstance(text, bool):
+        raise UserError(f"wait_timeout must be a positive number, adaptive or none, got {text!r}")
+    if isinstance(text, int | float):
+        value = float(text)
+    else:
+        word = text.strip().lower()
+        if word == ADAPTIVE:
+            return ADAPTIVE
+        if word in ("none", "forever", "inf"):
+            return None
+        try:
+            value = float(word)
+        except ValueError:
+            raise UserError(
+                f"wait_timeout must be a positive number, adaptive or none, got {text!r}"
+            ) from None
+    if not (value > 0 and math.isfinite(value)):
+        raise UserError(f"wait_timeout must be a positive number, adaptive or none, got {text!r}")
+    return value
+
+
+def format_wait_timeout(value: WaitTimeout) -> str:
+    """The command-line spelling of ``value`` (inverse of :func:`parse_wait_timeout`)."""
+    if value is None:
+        return "none"
+    if value == ADAPTIVE:
+        return ADAPTIVE
+    return repr(float(value))
 
 
 Strategy = Callable[[Robot, StrategyConfig], Awaitable[None]]
