@@ -387,6 +387,7 @@ def check_agent(run: RecordedRun, robot: int) -> AgentCheck:
 
     from circumnav.agents.robot import Robot
     from circumnav.agents.strategies import StrategyConfig, get_strategy
+    from circumnav.agents.strategies.registry import parse_wait_timeout
 
     if robot not in range(run.settings.robots):
         raise UserError(f"--agent: no robot {robot} in this run (0..{run.settings.robots - 1})")
@@ -396,8 +397,11 @@ def check_agent(run: RecordedRun, robot: int) -> AgentCheck:
     if (run.folder / RUN_FILE).exists():
         config = strategy_config(read_run_config(run.folder / RUN_FILE))
     else:  # a run started by hand (`circumnav oracle`): the recorded settings
+        wait = run.settings.wait_timeout  # None: waiting forever (also in older recordings)
         config = StrategyConfig(
-            backtrack=run.settings.backtrack, wait_timeout=run.settings.wait_timeout
+            backtrack=run.settings.backtrack,
+            wait_timeout=None if wait in (None, "none") else parse_wait_timeout(wait),
+            tolerant=run.settings.tolerant,
         )
     divergence = None
     quiet = logging.getLogger("circumnav.agents")

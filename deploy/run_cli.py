@@ -39,7 +39,11 @@ PerProcOpt = Annotated[
     typer.Option("--robots-per-process", help="Robots hosted by one agent process.", min=1),
 ]
 WaitOpt = Annotated[
-    float | None, typer.Option("--wait-timeout", help="Longest wait for team mates (virtual s).")
+    str | None,
+    typer.Option(
+        "--wait-timeout",
+        help="Waits for team mates: adaptive (default), a floor in virtual s, or none (forever).",
+    ),
 ]
 OutOpt = Annotated[Path | None, typer.Option("--out", help="Run folder.")]
 # Fault injection (see circumnav.deploy.faults).
@@ -364,6 +368,10 @@ def agents_cmd(
     strategy: Annotated[str | None, typer.Option("--strategy")] = None,
     backtrack: Annotated[int | None, typer.Option("--backtrack", min=0)] = None,
     wait_timeout: WaitOpt = None,
+    tolerant: Annotated[
+        bool | None,
+        typer.Option("--tolerant", help="Fault-tolerant protocol from the start (no --config)."),
+    ] = None,
     param: ParamOpt = None,
     oracle_timeout: Annotated[
         float, typer.Option("--oracle-timeout", help="Wall s to wait for the oracle.")
@@ -382,7 +390,7 @@ def agents_cmd(
 
     _logging(verbose)
     resolved, ids_list = _agents_setup(
-        config, process, ids, run_id, strategy, backtrack, wait_timeout, param
+        config, process, ids, run_id, strategy, backtrack, wait_timeout, param, tolerant
     )
     agents = resolved.agents
     if no_batch:
@@ -410,6 +418,14 @@ def register(app: typer.Typer) -> None:
     app.command("agents")(agents_cmd)
 
 
+def _wait_spelling(text: str | None) -> float | str:
+    """``--wait-timeout`` as run.yaml spells it (a bad value is one line, exit 2)."""
+    from circumnav.agents.strategies.registry import parse_wait_timeout
+
+    parsed = parse_wait_timeout(text)
+    return "none" if parsed is None else parsed
+
+
 def _only_config(command: str, *flags: Any) -> None:
     if any(f is not None for f in flags):
         raise UserError(f"{command}: --config holds the whole run; give it without run settings")
@@ -422,8 +438,9 @@ def _agents_setup(
     run_id: str | None,
     strategy: str | None,
     backtrack: int | None,
-    wait_timeout: float | None,
+    wait_timeout: str | None,
     param: list[str] | None,
+    tolerant: bool | None = None,
 ) -> tuple[Any, list[int]]:
     """The run configuration an agent process works from, and the robots it hosts."""
     from circumnav.deploy.run_config import (
@@ -436,7 +453,7 @@ def _agents_setup(
     from circumnav.world.settings import RunSettings
 
     if config is not None:
-        _only_config("agents", run_id, strategy, backtrack, wait_timeout, param)
+        _only_config("agents", run_id, strategy, backtrack, wait_timeout, param, tolerant)
         resolved = read_run_config(config)
         if (process is None) == (ids is None):
             raise UserError("agents: with --config give --process K or --ids, one of them")
@@ -449,7 +466,8 @@ def _agents_setup(
     agents = AgentsSection(
         strategy=name,
         backtrack=backtrack or 0,
-        wait_timeout=wait_timeout,
+        wait_timeout=_wait_spelling(wait_timeout),
+        tolerant=bool(tolerant),
         strategy_params=parse_params(param),
     )
     resolved = RunConfig(

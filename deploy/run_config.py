@@ -36,7 +36,10 @@ class AgentsSection:
 
     strategy: str
     backtrack: int = 0
-    wait_timeout: float | None = None
+    #: ``adaptive`` (default), ``none`` (wait forever) or virtual seconds: StrategyConfig's.
+    wait_timeout: float | str | None = "adaptive"
+    #: The fault-tolerant protocol from the start: the run injects faults (StrategyConfig).
+    tolerant: bool = False
     strategy_params: dict[str, Any] = field(default_factory=dict)
     #: Inclusive robot-id ranges, one per agent process.
     processes: tuple[tuple[int, int], ...] = ()
@@ -184,12 +187,14 @@ def resolve_run(
         speed=s.speed,
         sensor_range=s.sensor_range,
         wait_timeout=s.wait_timeout,
+        tolerant=plan is not None and plan.active,
         run_id=run_id,
     )
     agents = AgentsSection(
         strategy=s.strategy,
         backtrack=s.backtrack,
         wait_timeout=s.wait_timeout,
+        tolerant=plan is not None and plan.active,  # the run injects faults: expect them
         strategy_params=dict(s.strategy_params),
         processes=ranges,
         retransmit=retransmit,
@@ -207,9 +212,17 @@ def resolve_run(
 
 def strategy_config(config: RunConfig) -> Any:
     """The :class:`~circumnav.agents.strategies.StrategyConfig` every robot of ``config`` gets."""
-    from circumnav.agents.strategies import StrategyConfig
+    return agents_strategy_config(config.agents)
 
-    a = config.agents
+
+def agents_strategy_config(a: AgentsSection) -> Any:
+    """The :class:`~circumnav.agents.strategies.StrategyConfig` of an agents section."""
+    from circumnav.agents.strategies import StrategyConfig
+    from circumnav.agents.strategies.registry import parse_wait_timeout
+
     return StrategyConfig(
-        backtrack=a.backtrack, wait_timeout=a.wait_timeout, params=dict(a.strategy_params)
+        backtrack=a.backtrack,
+        wait_timeout=parse_wait_timeout(a.wait_timeout),
+        tolerant=a.tolerant,
+        params=dict(a.strategy_params),
     )

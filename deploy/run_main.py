@@ -100,17 +100,14 @@ def host_agents(
 ) -> None:
     """Run an agent process hosting the robots ``ids`` as ``agents`` says."""
     from circumnav.agents.host import LinkFaults, host_robots
-    from circumnav.agents.strategies import StrategyConfig, get_strategy
+    from circumnav.agents.strategies import get_strategy
     from circumnav.deploy.faults import parse_fault_plan
+    from circumnav.deploy.run_config import agents_strategy_config
     from circumnav.protocol import keys
 
     keys.check_run_id(run_id)
     get_strategy(agents.strategy)  # a bad name is a user error before anything starts
-    config = StrategyConfig(
-        backtrack=agents.backtrack,
-        wait_timeout=agents.wait_timeout,
-        params=dict(agents.strategy_params),
-    )
+    config = agents_strategy_config(agents)
     plan = parse_fault_plan(faults) if faults is not None else None
     link = None
     if plan is not None and plan.link_active:

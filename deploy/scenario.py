@@ -11,6 +11,7 @@ Example::
     realtime_scale: 1.0
     robots_per_process: 50    # default: 50, but at most cores + 1 agent processes
     out: runs/grid36
+    wait_timeout: adaptive    # the default; a number (virtual s) or none (wait forever)
     faults: {radio_loss: 0.05, crash: [3@40]}   # see circumnav.deploy.faults
     strategy_params: {}       # strategy-specific settings (StrategyConfig.params)
 
@@ -67,7 +68,9 @@ class Scenario:
     out: str | None = None
     speed: float = 1.0
     sensor_range: float | None = None
-    wait_timeout: float | None = None
+    #: ``"adaptive"`` (default), a number of virtual seconds, or ``"none"`` (wait forever); see
+    #: :class:`circumnav.agents.strategies.StrategyConfig`. ``null`` in a file is the default.
+    wait_timeout: float | str | None = "adaptive"
     name: str = "scenario"
     faults: dict[str, Any] | None = None
     #: Strategy-specific settings, handed to every robot as ``StrategyConfig.params``.
@@ -118,7 +121,7 @@ def check(s: Scenario, *, source: str) -> Scenario:
     _num(d, "realtime_scale", source, positive=True)
     _num(d, "speed", source, positive=True)
     _num(d, "sensor_range", source, positive=True, optional=True)
-    _num(d, "wait_timeout", source, positive=True, optional=True)
+    s = replace(s, wait_timeout=_wait_timeout(s.wait_timeout, source))
     if s.clock not in ("virtual", "realtime"):
         raise ScenarioError(f"{source}: clock must be 'virtual' or 'realtime', got {s.clock!r}")
     if not isinstance(s.strategy, str) or not s.strategy:
@@ -131,6 +134,25 @@ def check(s: Scenario, *, source: str) -> Scenario:
 
         parse_fault_plan(s.faults, f"{source}: faults")
     return s
+
+
+def _wait_timeout(value: Any, source: str) -> float | str:
+    """The scenario's spelling of ``wait_timeout``: ``"adaptive"``, ``"none"`` or a number."""
+    from circumnav.agents.strategies.registry import parse_wait_timeout
+    from circumnav.protocol.errors import UserError
+
+    try:
+        parsed = parse_wait_timeout(value)
+    except UserError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None
+    return "none" if parsed is None else parsed
+
+
+def strategy_wait_timeout(s: Scenario) -> Any:
+    """``s.wait_timeout`` as :class:`StrategyConfig` takes it (``"none"`` is ``None``)."""
+    from circumnav.agents.strategies.registry import parse_wait_timeout
+
+    return parse_wait_timeout(s.wait_timeout)
 
 
 def load_scenario(path: str | Path) -> Scenario:

@@ -15,6 +15,7 @@ from circumnav.agents.link import ReliableLink
 from circumnav.agents.robot import Robot
 from circumnav.agents.runtime import run_robot
 from circumnav.agents.strategies import Strategy, StrategyConfig, get_strategy
+from circumnav.agents.strategies.registry import ADAPTIVE, WaitTimeout
 from circumnav.protocol import keys
 from circumnav.world.clock.lookahead import UniformBound
 from circumnav.world.faults import FaultPlan
@@ -34,19 +35,25 @@ def simulate(
     backtrack: int = 0,
     seed: int = 0,
     distinguishable: bool | None = None,
-    wait_timeout: float | None = None,
+    wait_timeout: WaitTimeout = ADAPTIVE,
     recorder: Any = None,
     clock: str = "virtual",
     lookahead: float | None = None,
     run_id: str = "sim",
     faults: FaultPlan | None = None,
     params: dict[str, Any] | None = None,
+    tolerant: bool | None = None,
 ) -> dict[str, Any]:
     """Run ``strategy`` (a name or a coroutine function) with ``robots`` robots on ``map_`` in
     this process; return the metrics. ``lookahead`` overrides the virtual clock's (tests).
     ``faults``: the radio faults and crashes of a fault plan (link faults and killed processes
     need real processes: see :mod:`circumnav.deploy.launch`). ``params``: the strategy's
-    parameters (``StrategyConfig.params``, a scenario's ``strategy_params``)."""
+    parameters (``StrategyConfig.params``, a scenario's ``strategy_params``). A plan that
+    injects anything also tells the robots to expect faults (``StrategyConfig.tolerant``), as
+    ``circumnav run`` does; ``tolerant`` overrides that (tests of robots that must find out
+    about faults themselves)."""
+    if tolerant is None:
+        tolerant = faults is not None and faults.active
     name = strategy if isinstance(strategy, str) else getattr(strategy, "__name__", "custom")
     settings = RunSettings(
         robots=robots,
@@ -57,12 +64,13 @@ def simulate(
         if distinguishable is None
         else distinguishable,
         wait_timeout=wait_timeout,
+        tolerant=tolerant,
         clock=clock,
         run_id=run_id,
     )
     fn = get_strategy(strategy) if isinstance(strategy, str) else strategy
     config = StrategyConfig(
-        backtrack=backtrack, wait_timeout=wait_timeout, params=dict(params or {})
+        backtrack=backtrack, wait_timeout=wait_timeout, tolerant=tolerant, params=dict(params or {})
     )
     return asyncio.run(_simulate(map_, settings, fn, config, recorder, lookahead, faults))
 

@@ -21,7 +21,12 @@ class RunSettings:
     realtime_scale: float = 1.0
     speed: float = 1.0
     sensor_range: float | None = None
-    wait_timeout: float | None = None
+    #: ``"adaptive"`` (the default), ``"none"`` (wait forever) or virtual seconds: the robots'
+    #: ``StrategyConfig.wait_timeout``, recorded with the run (``None`` in recordings made
+    #: before the default became adaptive meant waiting forever).
+    wait_timeout: float | str | None = "adaptive"
+    #: The robots run the fault-tolerant protocol from the start (the run injects faults).
+    tolerant: bool = False
     run_id: str = ""
 
     def as_dict(self) -> dict[str, Any]:

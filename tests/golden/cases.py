@@ -41,7 +41,9 @@ class Case:
     robots: int
     backtrack: int = 0
     seed: int = 0
-    wait_timeout: float | None = None
+    #: The default (``adaptive``): the fault-free cases prove that bounded, adaptive waits leave
+    #: a fault-free run exactly as the paper's protocol with unbounded waits made it.
+    wait_timeout: float | str | None = "adaptive"
     faults: dict[str, Any] | None = field(default=None)
     slow: bool = False
 

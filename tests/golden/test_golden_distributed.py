@@ -41,8 +41,7 @@ def _args(case: Case, out: Path) -> list[str]:
         "--robots-per-process",
         str(max(1, (case.robots + 1) // 2)),  # two agent processes: replies cross processes
     ]
-    if case.wait_timeout is not None:
-        args += ["--wait-timeout", str(case.wait_timeout)]
+    args += ["--wait-timeout", "none" if case.wait_timeout is None else str(case.wait_timeout)]
     if case.faults is not None:
         plan = out.parent / f"{case.name}-faults.yaml"
         plan.write_text(yaml.safe_dump(case.faults))

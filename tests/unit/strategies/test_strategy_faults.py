@@ -91,3 +91,56 @@ def test_crashed_scouts_marker_does_not_block_others() -> None:
     m = _run("grid", 9, "indistinguishable", 4, 0, 0, plan)
     _complete(m)
     assert m["robots_crashed"]
+
+
+# ---- the default: adaptive waits, and fault tolerance from the first evidence of a fault ------
+
+
+def _default(kind, obstacles, strategy, robots, h, seed, plan):
+    """A run with the default ``wait_timeout`` whose robots are *not* told to expect faults: they
+    run the paper's protocol until a wait of their own times out."""
+    map_ = generators.generate(kind, obstacles=obstacles, seed=seed)
+    return sim.simulate(map_, strategy, robots, backtrack=h, seed=seed, faults=plan, tolerant=False)
+
+
+@pytest.mark.parametrize("kind,obstacles", MAPS)
+@pytest.mark.parametrize("seed", [0, 1])
+def test_default_survives_a_crash_found_at_the_gathering(kind, obstacles, seed) -> None:
+    robots, h = 7, 1
+    ref = _default(kind, obstacles, "distinguishable", robots, h, seed, None)
+    _complete(ref)
+    plan = faults.FaultPlan(crashes=_crashes(robots, seed, ref["execution_time"]))
+    m = _default(kind, obstacles, "distinguishable", robots, h, seed, plan)
+    _complete(m)
+    assert m["robots_crashed"]
+
+
+@pytest.mark.parametrize("kind,obstacles", MAPS)
+@pytest.mark.parametrize("h", [0, 1])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_default_survives_radio_loss(kind, obstacles, h, seed) -> None:
+    # At h = 0 the paper's robots finish when they know of nothing left; a robot that has
+    # timed out on a lost share goes back to gather instead (the tolerant protocol), which is
+    # what finds the obstacles the lost share would have assigned.
+    plan = faults.FaultPlan(radio_loss=0.2)
+    m = _default(kind, obstacles, "distinguishable", 10, h, seed, plan)
+    _complete(m)
+    assert m["faults"]["radio"]["lost"] > 0
+
+
+@pytest.mark.parametrize("kind,obstacles", MAPS)
+@pytest.mark.parametrize("seed", [0, 1])
+def test_default_survives_a_crashed_scout_indistinguishable(kind, obstacles, seed) -> None:
+    plan = faults.FaultPlan(crashes=((0, 1.0),))  # the first scout, mid-circuit
+    m = _default(kind, obstacles, "indistinguishable", 5, 0, seed, plan)
+    _complete(m)
+
+
+def test_waiting_forever_stalls_on_a_crash() -> None:
+    """``wait_timeout=None`` is the paper's protocol alone: the team of a crashed scout waits
+    for ever, and the oracle ends the run as stalled (``circumnav run`` then exits 3)."""
+    map_ = generators.generate("grid", obstacles=9, seed=0)
+    m = sim.simulate(
+        map_, "distinguishable", 4, wait_timeout=None, faults=faults.FaultPlan(crashes=((0, 1.0),))
+    )
+    assert m["stalled"] and not m["complete"]
