@@ -16,6 +16,17 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+#: Strategies that have no backtracking height (Sec 3.5 is the distinguishable strategy's).
+_NO_BACKTRACK = ("indistinguishable", "circumnavigate")
+
+
+def _uses_backtrack(metrics: dict[str, Any]) -> bool:
+    # A distinguishable run on a map without colours runs Sec 4, which has no h either.
+    if metrics.get("strategy") in _NO_BACKTRACK:
+        return False
+    return metrics.get("distinguishable", True) is not False
+
+
 def summary_table(metrics: dict[str, Any], out_dir: Path | None = None) -> Table:
     """A two-column table of the run's headline measures."""
     title = "circumnav run" + (f" -> {out_dir}" if out_dir is not None else "")
@@ -28,7 +39,7 @@ def summary_table(metrics: dict[str, Any], out_dir: Path | None = None) -> Table
         ("complete", metrics.get("complete")),
         ("strategy", metrics.get("strategy")),
         ("robots", metrics.get("robots")),
-        ("backtrack h", metrics.get("backtrack")),
+        ("backtrack h", metrics.get("backtrack") if _uses_backtrack(metrics) else None),
         ("seed", metrics.get("seed")),
         (
             "obstacles circumnavigated",
