@@ -1,7 +1,9 @@
 """The ``circumnav`` console script: the project's one entry point.
 
 Sub-commands live in their own modules and are attached here. Every :class:`UserError` that
-escapes a command is printed as one line on stderr with exit status 2 and no traceback.
+escapes a command is printed as one line on stderr with exit status 2 and no traceback; an
+:class:`Incomplete` run (``circumnav run``, see :mod:`circumnav.deploy.outcome`) exits 3 with
+one line, an interrupted one 130.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ import sys
 
 import typer
 
-from circumnav.protocol.errors import Interrupted, UserError
+from circumnav.protocol.errors import Incomplete, Interrupted, UserError
 
 app = typer.Typer(
     name="circumnav",
@@ -59,6 +61,9 @@ def main(argv: list[str] | None = None) -> None:
     except Interrupted as exc:
         print(f"circumnav: interrupted; {exc}", file=sys.stderr)
         sys.exit(130)
+    except Incomplete as exc:
+        print(f"circumnav: {exc}", file=sys.stderr)
+        sys.exit(3)
     except KeyboardInterrupt:
         print("circumnav: interrupted", file=sys.stderr)
         sys.exit(130)

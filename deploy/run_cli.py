@@ -266,7 +266,7 @@ def run_cmd(
             kill_process=kill_process,
         ),
     )
-    run_scenario(s, progress=not quiet, view=watch)
+    run_scenario(s, progress=not quiet, view=watch, judge=True)
 
 
 def oracle_cmd(
@@ -303,6 +303,14 @@ def oracle_cmd(
         bool, typer.Option("--picture/--no-picture", help="Draw final.png at the end.")
     ] = True,
     view_rate: ViewRateOpt = None,
+    watchdog: Annotated[
+        float,
+        typer.Option(
+            "--watchdog",
+            envvar="CIRCUMNAV_WATCHDOG",
+            help="End the run after this many wall s without progress (0: never).",
+        ),
+    ] = 30.0,
     verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
 ) -> None:
     """Start the world oracle alone (runs across hosts); agents join with `circumnav agents`.
@@ -348,7 +356,14 @@ def oracle_cmd(
     cfg = transport_cfg(
         mode or resolved.transport.mode, tuple(listen), tuple(connect), zenoh_config
     )
-    serve_oracle(resolved, cfg=cfg, join_timeout=join_timeout, picture=picture, view_rate=view_rate)
+    serve_oracle(
+        resolved,
+        cfg=cfg,
+        join_timeout=join_timeout,
+        picture=picture,
+        view_rate=view_rate,
+        watchdog=watchdog if watchdog > 0 else None,
+    )
 
 
 def agents_cmd(
@@ -413,7 +428,11 @@ def agents_cmd(
 
 def register(app: typer.Typer) -> None:
     """Attach the three commands to the main app."""
-    app.command("run")(run_cmd)
+    app.command(
+        "run",
+        epilog="Exit status: 0 complete, 3 ended incomplete (one line says why), "
+        "2 bad input, 130 interrupted.",
+    )(run_cmd)
     app.command("oracle")(oracle_cmd)
     app.command("agents")(agents_cmd)
 

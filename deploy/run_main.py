@@ -16,7 +16,7 @@ from circumnav.deploy.run_config import (
 from circumnav.deploy.scenario import Scenario, resolve_map
 from circumnav.protocol import event_loop
 from circumnav.protocol import messages as m
-from circumnav.protocol.errors import UserError
+from circumnav.protocol.errors import Incomplete, UserError
 from circumnav.protocol.transport import TransportConfig
 
 
@@ -64,6 +64,7 @@ def serve_oracle(
     join_timeout: float,
     picture: bool = True,
     view_rate: float | None = None,
+    watchdog: float | None = 30.0,
 ) -> dict[str, Any]:
     """Run the oracle process of ``config`` until the run ends (``picture``: draw final.png;
     ``view_rate``: publish live-view frames at most that often per wall second)."""
@@ -78,7 +79,9 @@ def serve_oracle(
     plan = parse_fault_plan(config.faults) if config.faults is not None else None
     if view_rate is not None and not view_rate > 0:
         raise UserError(f"--view-rate must be positive, got {view_rate}")
-    options = ServiceOptions(join_timeout=join_timeout, picture=picture, view_rate=view_rate)
+    options = ServiceOptions(
+        join_timeout=join_timeout, picture=picture, view_rate=view_rate, watchdog=watchdog
+    )
     if plan is not None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "faults.yaml").write_text(plan_yaml(plan))
@@ -153,10 +156,13 @@ class ViewRequest:
 
 
 def run_scenario(
-    s: Scenario, *, progress: bool = True, view: ViewRequest | None = None
+    s: Scenario, *, progress: bool = True, view: ViewRequest | None = None, judge: bool = False
 ) -> dict[str, Any]:
     """``circumnav run``: resolve the map, launch the processes, show progress, print a summary;
-    with ``view``, serve the live view while the run goes."""
+    with ``view``, serve the live view while the run goes.
+
+    ``judge``: raise :class:`~circumnav.protocol.errors.Incomplete` (exit status 3, one line
+    saying why) when the run did not complete (:mod:`circumnav.deploy.outcome`)."""
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -217,4 +223,11 @@ def run_scenario(
             result = asyncio.run(launch(s, map_path, out, on_status=on_status, view=live))
             bar.update(task, completed=result.metrics.get("obstacles_circumnavigated", 0))
     Console().print(summary_table(result.metrics, out))
+    if judge:
+        from circumnav.deploy.outcome import INCOMPLETE, incomplete_line
+        from circumnav.deploy.outcome import judge as judge_run
+
+        outcome = judge_run(result.metrics)
+        if outcome.status == INCOMPLETE:
+            raise Incomplete(incomplete_line(outcome, out / "metrics.json"))
     return result.metrics

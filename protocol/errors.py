@@ -26,6 +26,14 @@ class Interrupted(CircumnavError):
     """
 
 
+class Incomplete(CircumnavError):
+    """A run ended without completing (stalled, no robot left, no progress, a time limit).
+
+    The message says why and where the metrics are; the command line prints it as one line and
+    exits with status 3.
+    """
+
+
 class MapError(UserError):
     """A map file or map description is invalid.
 

@@ -73,6 +73,10 @@ class Oracle:
         self.stats = WireStats()
         self._raw: dict[int, bytes] = {}
         self.stalled = False
+        #: Why the run ended before it was complete, for ``metrics.json`` (``None``: it did not).
+        self.ended: dict[str, Any] | None = None
+        #: Per robot: how often its latest reply was re-sent since its last new command.
+        self.resends: dict[int, int] = {}
         self.wall_started = wall()
         clock.on_apply = self._record_applied
 
@@ -120,6 +124,7 @@ class Oracle:
             return
         robot.last_seq = cmd.seq
         robot.cached_reply = None
+        self.resends.pop(rid, None)
         robot.joined = True
         self._raw[rid] = payload
         self.clock.submit(rid, cmd.seq, cmd.action)
@@ -140,6 +145,7 @@ class Oracle:
         if seq == robot.last_seq and robot.cached_reply is not None:
             self.stats.duplicates += 1
             self.stats.resent += 1
+            self.resends[rid] = self.resends.get(rid, 0) + 1
             self._send(rid, robot.cached_reply)
             self.record(
                 "tx-dup", keys.robot_obs(self.run_id, rid), robot.cached_reply, robot.local_time
@@ -179,6 +185,7 @@ class Oracle:
                     "tx-dup", keys.robot_obs(self.run_id, rid), robot.cached_reply, robot.local_time
                 )
                 self.stats.resent += 1
+                self.resends[rid] = self.resends.get(rid, 0) + 1
                 n += 1
         return n
 
@@ -213,6 +220,8 @@ class Oracle:
         if clock.stalled() and not self.stalled:
             log.warning("oracle: every live robot waits forever; the run is stalled")
             self.stalled = True
+            waiting = [r for r in self.core.live_robots if self.core.robots[r].pending is not None]
+            self.ended = {"how": "stalled", "time": clock.now(), "waiting": waiting}
             # Tell the waiting robots, so that their processes end instead of waiting for ever.
             for rid in self.core.live_robots:
                 pending = self.core.robots[rid].pending
@@ -228,8 +237,9 @@ class Oracle:
 
     @property
     def done(self) -> bool:
-        """No robot can act any more: all finished or crashed, or the run is stalled."""
-        return self.stalled or self.core.n_live == 0
+        """No robot can act any more: all finished or crashed, the run is stalled, or it was
+        ended early (:attr:`ended`: the watchdog, a time limit)."""
+        return self.stalled or self.ended is not None or self.core.n_live == 0
 
     def status(self) -> m.Status:
         """The operator's view of the run, for progress bars and live views."""

@@ -158,6 +158,8 @@ class WorldSession:
             },
         }
         more.update(self.clock.metrics())
+        if self.oracle.ended is not None:
+            more["ended"] = self.oracle.ended
         if self.fault_log is not None:
             more["faults"] = self.fault_log.as_dict()
         if extra:

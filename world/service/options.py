@@ -30,6 +30,9 @@ class ServiceOptions:
     #: Publish live-view frames at most this many times per wall second (``None``: no view;
     #: :mod:`circumnav.world.service.view`).
     view_rate: float | None = None
+    #: Wall seconds without any progress after which the run is ended (``None``: never);
+    #: see :mod:`circumnav.world.service.watchdog`.
+    watchdog: float | None = 30.0
 
 
 #: Teams at least this big get a recorder process when the caller leaves it open: below it the

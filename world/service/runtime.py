@@ -33,6 +33,7 @@ from circumnav.world.service.recording import open_recorder
 from circumnav.world.service.results import write_results
 from circumnav.world.service.routes import ReplyRoutes
 from circumnav.world.service.status import StatusPublisher
+from circumnav.world.service.watchdog import Watchdog
 from circumnav.world.session import RunSettings, WorldSession
 
 log = logging.getLogger(__name__)
@@ -130,7 +131,7 @@ def _plugins(ctx: RunContext, routes: ReplyRoutes, status: StatusPublisher) -> l
 
     ctx.subscribe(keys.all_robot_cmds(ctx.run_id), on_cmd)
     ctx.subscribe(keys.oracle_inbox(ctx.run_id), on_envelope)
-    plugins: list[Plugin] = [Joins(ctx), Nudger(ctx), status]
+    plugins: list[Plugin] = [Joins(ctx), Nudger(ctx), status, Watchdog(ctx)]
     if session.fault_log is not None:
         plugins.append(FaultReports(ctx, session.fault_log))
     if ctx.options.view_rate is not None:
@@ -177,6 +178,8 @@ async def _loop(ctx: RunContext, plugins: list[Plugin]) -> bool:
             now = time.monotonic()
             if options.wall_limit is not None and now - ctx.started > options.wall_limit:
                 log.error("oracle: wall-time limit of %.0f s reached; stopping", options.wall_limit)
+                why = f"the wall-time limit of {options.wall_limit:.0f} s was reached"
+                oracle.ended = {"how": "wall_limit", "why": why}
                 return False
             for p in plugins:
                 p.tick(now)
