@@ -35,6 +35,69 @@ class ActionRefused(Exception):
         super().__init__(f"{code}: {reason}")
 
 
+#: The msgpack extension code of a fragment of a large message.
+FRAGMENT = 17
+#: Fragments per message at most (a message of up to 64 MiB).
+MAX_FRAGMENTS = 64
+#: Messages a listener puts together at once at most (older incomplete ones are dropped).
+MAX_PARTIAL = 16
+
+
+class Fragments:
+    """Splits large messages into fragments, and puts heard fragments together again.
+
+    A fragment is a msgpack extension value (code :data:`FRAGMENT`) holding
+    ``[serial, index, count, bytes]``; ``(sender, serial)`` names the message.
+    """
+
+    def __init__(self) -> None:
+        self._serial = 0
+        self._partial: dict[tuple[int, int], dict[int, bytes]] = {}
+
+    def split(self, payload: bytes) -> list[bytes]:
+        """``payload`` as fragments, each well within ``MAX_MESSAGE``."""
+        size = m.MAX_MESSAGE - 64
+        count = -(-len(payload) // size)
+        if count > MAX_FRAGMENTS:
+            raise ActionRefused("too_large", f"a message of {len(payload)} bytes is too large")
+        self._serial += 1
+        return [
+            msgpack.packb(
+                msgpack.ExtType(
+                    FRAGMENT,
+                    msgpack.packb([self._serial, i, count, payload[i * size : (i + 1) * size]]),
+                ),
+                use_bin_type=True,
+            )
+            for i in range(count)
+        ]
+
+    def add(self, sender: int, ext: msgpack.ExtType) -> bytes | None:
+        """Keep a heard fragment; the whole message once its last fragment is here.
+
+        Raises ``ValueError`` on anything that is not a well-formed fragment."""
+        if ext.code != FRAGMENT:
+            raise ValueError(f"unknown extension {ext.code}")
+        serial, index, count, piece = msgpack.unpackb(ext.data, raw=False)
+        if not (
+            type(serial) is int
+            and type(index) is int
+            and type(count) is int
+            and isinstance(piece, bytes)
+            and 0 <= index < count <= MAX_FRAGMENTS
+        ):
+            raise ValueError("malformed fragment")
+        key = (sender, serial)
+        got = self._partial.setdefault(key, {})
+        got[index] = piece
+        if len(got) < count:
+            while len(self._partial) > MAX_PARTIAL:
+                del self._partial[next(iter(self._partial))]
+            return None
+        del self._partial[key]
+        return b"".join(got[i] for i in range(count))
+
+
 class Robot:
     """One robot as its strategy sees it.
 
@@ -50,6 +113,7 @@ class Robot:
         self.distance = 0.0
         self.actions = 0
         self.finished = False
+        self.fragments = Fragments()
 
     async def _do(self, action: m.Action) -> m.Result:
         reply = await self._link.request(action)
@@ -115,31 +179,49 @@ class Robot:
 
     async def send(self, data: Any, to: Sequence[int] | None = None) -> None:
         """Send ``data`` (any msgpack-able value) to the robots that can hear it now."""
-        payload = msgpack.packb(data, use_bin_type=True)
-        await self._do(m.Send(payload, tuple(to) if to is not None else None))
+        await self.send_raw(msgpack.packb(data, use_bin_type=True), to)
 
     async def send_raw(self, payload: bytes, to: Sequence[int] | None = None) -> None:
-        """Send pre-encoded bytes."""
-        await self._do(m.Send(payload, tuple(to) if to is not None else None))
+        """Send pre-encoded bytes; more than :data:`~circumnav.protocol.messages.MAX_MESSAGE`
+        go as fragments, all in the same instant, that the listeners put together again."""
+        addressees = tuple(to) if to is not None else None
+        pieces = self.fragments.split(payload) if len(payload) > m.MAX_MESSAGE else [payload]
+        for piece in pieces:
+            await self._do(m.Send(piece, addressees))
 
     async def wait(self, timeout: float | None = None) -> list[tuple[int, Any]]:
         """Wait for messages (or ``timeout`` virtual seconds); returns ``(sender, data)`` pairs.
 
         A message whose data cannot be decoded is dropped with a log line: a bad message never
-        crashes a robot.
+        crashes a robot. Fragments of a large message are kept until the whole message is here;
+        a wait that brought only fragments goes on waiting (within ``timeout``).
         """
-        result = await self._do(m.Wait(timeout))
-        if not isinstance(result, m.Messages):
-            raise ActionRefused("protocol", f"expected messages, got {type(result).__name__}")
-        out: list[tuple[int, Any]] = []
-        for d in result.messages:
-            try:
-                out.append((d.sender, msgpack.unpackb(d.data, raw=False, strict_map_key=False)))
-            except Exception as exc:  # hostile or corrupted payload from another robot
-                log.warning(
-                    "robot %d: dropped undecodable message from %d: %s", self.id, d.sender, exc
-                )
-        return out
+        start = self.time
+        while True:
+            remaining = None if timeout is None else max(0.0, start + timeout - self.time)
+            result = await self._do(m.Wait(remaining))
+            if not isinstance(result, m.Messages):
+                raise ActionRefused("protocol", f"expected messages, got {type(result).__name__}")
+            out: list[tuple[int, Any]] = []
+            partial = False
+            for d in result.messages:
+                try:
+                    data = msgpack.unpackb(d.data, raw=False, strict_map_key=False)
+                    if isinstance(data, msgpack.ExtType):
+                        whole = self.fragments.add(d.sender, data)
+                        if whole is None:
+                            partial = True
+                            continue
+                        data = msgpack.unpackb(whole, raw=False, strict_map_key=False)
+                    out.append((d.sender, data))
+                except Exception as exc:  # hostile or corrupted payload from another robot
+                    log.warning(
+                        "robot %d: dropped undecodable message from %d: %s", self.id, d.sender, exc
+                    )
+            if out or not partial or result.timed_out:
+                return out
+            if timeout is not None and self.time >= start + timeout:
+                return out
 
     async def finish(self) -> None:
         """Stop for good. Further actions are refused by the oracle."""
