@@ -20,6 +20,7 @@ from typing import Any, Literal, TypeVar, Union, get_args, get_origin, get_type_
 import msgpack
 
 from circumnav.protocol import messages as m
+from circumnav.protocol.blobs import SHARE_MIN, with_shared
 from circumnav.protocol.errors import DecodeError
 
 T = TypeVar("T")
@@ -487,6 +488,17 @@ def encode(msg: Any) -> bytes:
     body = _ENCODERS[type(msg)](msg)
     body.insert(0, m.SCHEMA_VERSION)
     return msgpack.packb(body, use_bin_type=True)  # type: ignore[no-any-return]
+
+
+def encode_reply(reply: m.Reply) -> bytes:
+    """:func:`encode` of a reply; the message data it carries are shared parts of the result
+    (:class:`~circumnav.protocol.blobs.SharedBytes`), so that an envelope of replies carries
+    each message said to many listeners once."""
+    payload = encode(reply)
+    result = reply.result
+    if isinstance(result, m.Messages) and len(payload) >= SHARE_MIN:
+        return with_shared(payload, [d.data for d in result.messages])
+    return payload
 
 
 def decode(payload: bytes | bytearray | memoryview, expect: type[T] | None = None) -> T:

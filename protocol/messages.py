@@ -16,6 +16,15 @@ from typing import ClassVar, Literal
 
 SCHEMA_VERSION = 1
 
+#: The largest ``Send.data`` the oracle accepts (bytes); a bigger one is refused (``too_large``).
+#: A robot splits anything larger into fragments of this size (:mod:`circumnav.agents.robot`).
+MAX_MESSAGE = 1024 * 1024
+#: The most message data one :class:`Messages` reply carries (bytes; at least one message).
+#: What does not fit stays in the robot's inbox and comes with its next wait, at the same
+#: virtual time, so every reply stays far below the codec's payload limit however many robots
+#: speak to one listener at once.
+MAX_MESSAGES_DATA = 1024 * 1024
+
 NONNEG = {"min": 0}
 
 MarkerKind = Literal["start", "generic"]
@@ -167,7 +176,11 @@ class Delivered:
 
 @dataclass(frozen=True, slots=True)
 class Messages:
-    """The answer to :class:`Wait`: what arrived (possibly nothing, if it timed out)."""
+    """The answer to :class:`Wait`: what arrived (possibly nothing, if it timed out).
+
+    At most :data:`MAX_MESSAGES_DATA` bytes of data (but always at least one message): the
+    rest of what arrived comes with the next wait.
+    """
 
     TAG: ClassVar[int] = 25
     messages: tuple[Delivered, ...]

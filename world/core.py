@@ -46,6 +46,16 @@ class Counters:
     refusals: dict[str, int] = field(default_factory=dict)
 
 
+def _fitting(inbox: list[m.Delivered]) -> int:
+    """How many of ``inbox`` one reply carries: at most ``MAX_MESSAGES_DATA`` bytes, at least 1."""
+    total = 0
+    for i, d in enumerate(inbox):
+        total += len(d.data)
+        if total > m.MAX_MESSAGES_DATA and i:
+            return i
+    return len(inbox)
+
+
 class WorldCore:
     """The oracle's model of the run: the environment plus every robot's true state."""
 
@@ -186,6 +196,10 @@ class WorldCore:
             self._pick(robot, action.kind, action.owner, v)
             p.result = m.Done()
         elif isinstance(action, m.Send):
+            if len(action.data) > m.MAX_MESSAGE:
+                raise Refusal(
+                    "too_large", f"{len(action.data)} bytes of data; at most {m.MAX_MESSAGE}"
+                )
             self._send(robot, action, t)
             p.result = m.Done()
         elif isinstance(action, m.Wait):
@@ -281,8 +295,9 @@ class WorldCore:
         if result is None:
             if isinstance(p.action, m.Wait):
                 inbox = self.radio.arrange(self, robot.id, robot.inbox, p.due)
-                result = m.Messages(tuple(inbox), timed_out=not inbox)
-                robot.inbox.clear()
+                n = _fitting(inbox)
+                result = m.Messages(tuple(inbox[:n]), timed_out=not inbox)
+                robot.inbox = inbox[n:]  # the rest comes with the next wait, at this time
             else:
                 result = self.observation(robot, traveled=p.length)
         robot.local_time = p.due

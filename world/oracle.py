@@ -30,6 +30,9 @@ from circumnav.world.robots import Phase
 
 log = logging.getLogger(__name__)
 
+#: The largest reply the oracle sends: what a robot's codec accepts (``codec.MAX_PAYLOAD``).
+MAX_REPLY = codec.MAX_PAYLOAD
+
 
 class RecordSink(Protocol):
     """Where the oracle writes its recording (see :mod:`circumnav.protocol.recording`)."""
@@ -49,6 +52,8 @@ class WireStats:
     resent: int = 0
     stale: int = 0
     replies: int = 0
+    #: Replies over the payload cap, answered with a refusal instead (``wire.oversize``).
+    oversize: int = 0
 
 
 class Oracle:
@@ -212,7 +217,9 @@ class Oracle:
         robots = self.core.robots
         while replies := clock.step():
             for reply in replies:
-                payload = codec.encode(reply)
+                payload = codec.encode_reply(reply)
+                if len(payload) > MAX_REPLY:
+                    payload = self._oversize(reply, len(payload))
                 robots[reply.robot].cached_reply = payload
                 self.stats.replies += 1
                 self.record("tx", keys.robot_obs(self.run_id, reply.robot), payload, reply.time)
@@ -227,6 +234,16 @@ class Oracle:
                 pending = self.core.robots[rid].pending
                 if pending is not None:
                     self._answer_now(rid, pending.seq, m.Refused("stalled", "the run stalled"))
+
+    def _oversize(self, reply: m.Reply, size: int) -> bytes:
+        """A reply over the payload cap would never be accepted, and re-sending it would go on
+        for ever: the robot gets a refusal instead, and the run counts it (``wire.oversize``)."""
+        self.stats.oversize += 1
+        why = f"the reply to seq {reply.seq} would be {size} bytes, over {MAX_REPLY}"
+        log.error("oracle: robot %d: %s; refused instead", reply.robot, why)
+        return codec.encode(
+            m.Reply(reply.robot, reply.seq, reply.time, m.Refused("too_large", why))
+        )
 
     def record(self, kind: str, key: str, payload: bytes, vtime: float) -> None:
         """Write one record of ``kind`` into the run's recording (if it has one)."""

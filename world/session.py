@@ -158,6 +158,8 @@ class WorldSession:
             },
         }
         more.update(self.clock.metrics())
+        if stats.oversize:
+            more["wire"]["oversize"] = stats.oversize
         if self.oracle.ended is not None:
             more["ended"] = self.oracle.ended
         if self.fault_log is not None:

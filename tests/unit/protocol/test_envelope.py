@@ -81,3 +81,73 @@ def test_only_host_inboxes_are_reply_addresses() -> None:
         "circumnav/r1/host/*/inbox",
     ]:
         assert not keys.is_host_inbox("r1", bad), bad
+
+
+# ---- shared parts: one message to many listeners, once per envelope ----------------------------
+
+
+def _shared_replies(data: bytes, listeners: int) -> list[tuple[str, bytes]]:
+    from circumnav.protocol import codec
+    from circumnav.protocol import messages as msg
+
+    delivered = msg.Delivered(7, data)  # one object, as the oracle delivers it to everyone
+    return [
+        (f"k{r}", codec.encode_reply(msg.Reply(r, 3, 1.5, msg.Messages((delivered,)))))
+        for r in range(listeners)
+    ]
+
+
+def test_a_message_to_many_listeners_is_carried_once() -> None:
+    data = bytes(range(256)) * 200  # 51 kB
+    pairs = _shared_replies(data, 333)
+    envelope = encode_envelope("me", pairs)
+    assert len(envelope) < 2 * len(data)  # not 333 copies
+    assert decode_envelope(envelope) == ("me", [(k, bytes(p)) for k, p in pairs])
+
+
+@given(
+    st.lists(st.binary(min_size=1000, max_size=3000), min_size=1, max_size=4),
+    st.lists(st.tuples(st.integers(0, 3), st.binary(max_size=40)), max_size=12),
+)
+def test_shared_round_trip(pieces: list[bytes], layout: list[tuple[int, bytes]]) -> None:
+    from circumnav.protocol.blobs import with_shared
+
+    pairs = []
+    for i, (which, head) in enumerate(layout):
+        piece = pieces[which % len(pieces)]
+        payload = head + piece + head
+        pairs.append((f"k{i}", with_shared(payload, [piece])))
+    assert decode_envelope(encode_envelope("me", pairs)) == (
+        "me",
+        [(k, bytes(p)) for k, p in pairs],
+    )
+
+
+@pytest.mark.parametrize(
+    "obj",
+    [
+        [2, "x", [["k", [0]]], []],  # a part that is not there
+        [2, "x", [["k", [b"a", 1.5]]], [b"b"]],  # a part that is neither bytes nor an index
+        [2, "x", [["k", [0] * 300]], [b"x" * 20_000]],  # one entry put together too big
+        [2, "x", [["k", [0] * 200]] * 100, [b"x" * 20_000]],  # all of them too big
+        [2, "x", [["k", b"v"]], [5]],
+    ],
+)
+def test_malformed_shared_envelopes_are_refused(obj: object) -> None:
+    with pytest.raises(DecodeError):
+        decode_envelope(msgpack.packb(obj, use_bin_type=True))
+
+
+async def test_a_turn_is_split_by_bytes_too() -> None:
+    from circumnav.protocol.envelope import MAX_ENVELOPE, SPLIT_AT
+
+    sent: list[bytes] = []
+    b = Batcher(lambda d, p: sent.append(p), "me")
+    big = b"z" * (1024 * 1024)
+    for i in range(20):  # 20 MiB to one destination in one turn: over the cap as one envelope
+        b.add("A", f"k{i}", big)
+    await asyncio.sleep(0)
+    assert len(sent) >= 5
+    assert all(len(p) <= SPLIT_AT + len(big) < MAX_ENVELOPE for p in sent)
+    got = [pair for p in sent for pair in decode_envelope(p)[1]]
+    assert got == [(f"k{i}", big) for i in range(20)]
