@@ -63,6 +63,8 @@ class Explorer:
         self.longest = 0.0  # the longest circumnavigation this robot has seen (virtual s)
         self.limit = int(config.params.get("max_circuit", DEFAULT_LIMIT))
         self.stack = Stack.rooted(colour)
+        # Sec 3.5: what the group knew when the round began; arrivals say only what is new.
+        self.base = self.stack.snapshot()
         self.pos = Position(ROOT, 0)
         # Sec 3.5: the robots that left the root with this one, who it waits for at the gathering.
         self.group = sorted(team)
@@ -245,7 +247,7 @@ class Explorer:
             # answer it. (Telling the whole group woke every waiting robot for every arrival:
             # n^2/2 deliveries of a stack, most of them to robots still away and so dropped.)
             to = others if leader == self.me else [leader]
-            await self.robot.send(share.encode(share.Arrive(self.round, self.stack)), to=to)
+            await self.robot.send(share.encode(self._arrival()), to=to)
         if leader == self.me:
             return await self._lead(others)
         # With fault tolerance any lower id of the group may have taken the lead (see below).
@@ -267,8 +269,7 @@ class Explorer:
                 leader = here[0]
                 if leader == self.me:
                     if len(here) > 1:
-                        ask = share.Arrive(self.round, self.stack)
-                        await self.robot.send(share.encode(ask), to=here[1:])
+                        await self.robot.send(share.encode(self._arrival()), to=here[1:])
                     return await self._lead(here[1:])
                 continue
             for sender, msg in batch:
@@ -277,8 +278,7 @@ class Explorer:
                 if isinstance(msg, share.Arrive) and msg.round == self.round:
                     # The leader came after us and did not hear our arrival: tell it again.
                     leader = sender
-                    reply = share.Arrive(self.round, self.stack)
-                    await self.robot.send(share.encode(reply), to=[leader])
+                    await self.robot.send(share.encode(self._arrival()), to=[leader])
                 elif isinstance(msg, share.Go) and msg.round == self.round:
                     if self.ft:
                         await ack(self.robot, sender, share.GO, self.round, 0)
@@ -286,6 +286,7 @@ class Explorer:
                         return await self._lead([])
                     self.stack = msg.stack
                     self._new_round(sorted(msg.group))
+                    self.base = self.stack.snapshot()
                     return msg.assignment
 
     async def _lead(self, expected: list[int]) -> share.Assignment:
@@ -309,8 +310,7 @@ class Explorer:
                         obs = await self.robot.observe()
                         ask = sorted(pending & set(obs.robots))
                         if ask:
-                            call = share.Arrive(self.round, self.stack)
-                            await self.robot.send(share.encode(call), to=ask)
+                            await self.robot.send(share.encode(self._arrival()), to=ask)
                         continue
             else:
                 wait = self.gathering_patience(self.robot.time)
@@ -333,6 +333,7 @@ class Explorer:
         old_round = self.round
         self._new_round(sorted(here))
         assignment = self._assign(self.group, ROOT)
+        self.base = self.stack.snapshot()  # what the Go below tells the group
         if len(self.group) > 1:
             go = share.Go(old_round, self.stack, assignment, self.group)
             to = [r for r in self.group if r != self.me]
@@ -341,6 +342,10 @@ class Explorer:
             else:
                 await self.robot.send(share.encode(go), to=to)
         return assignment
+
+    def _arrival(self) -> share.Arrive:
+        """This robot's arrival at the gathering: what it learnt since the round began."""
+        return share.Arrive(self.round, self.stack.since(self.base))
 
     def _new_round(self, group: list[int]) -> None:
         self.group = group

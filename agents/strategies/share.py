@@ -39,7 +39,8 @@ class Explored:
 
 @dataclass(frozen=True)
 class Arrive:
-    """A robot reached the gathering at the root and tells what it knows."""
+    """A robot reached the gathering at the root and tells what it learnt this round: its
+    stack since the round began (:meth:`Stack.since`; the group shares the rest)."""
 
     round: int
     stack: Stack
@@ -164,7 +165,7 @@ def _decode(data: Any) -> Message | None:
         assignment = _assignment(data[4], stack)
         return None if assignment is None else Explored(data[1], data[2], stack, assignment)
     if tag == ARRIVE and len(data) == 3 and type(data[1]) is int:
-        stack = Stack.decode(data[2])
+        stack = Stack.decode(data[2], partial=True)
         return None if stack is None else Arrive(data[1], stack)
     if tag == GO and len(data) == 5 and type(data[1]) is int and _is_ints(data[4]):
         stack = Stack.decode(data[2])

@@ -24,6 +24,17 @@ from circumnav.agents.strategies.route import ROOT, Node, NodeId, ancestors, nea
 _NODE_INTS = 9
 
 
+@dataclass(frozen=True)
+class Base:
+    """What a stack held when a round began (:meth:`Stack.snapshot`): the common knowledge of
+    the robots that left the root together, against which each of them reports what is new."""
+
+    nodes: dict[NodeId, tuple[int, int]]  # id -> (back, size)
+    order: int  # how many colours ``order`` had (it only grows)
+    explored: frozenset[int]
+    assigned: frozenset[int]
+
+
 @dataclass
 class Stack:
     """A robot's ``D_i``: discovery order, the explored and assigned sets, and the routes."""
@@ -119,6 +130,28 @@ class Stack:
                 keep.update(ancestors(self.nodes, nid))
         self.nodes = {k: v for k, v in self.nodes.items() if k in keep}
 
+    def snapshot(self) -> Base:
+        """The :class:`Base` of this stack now (a round begins)."""
+        return Base(
+            {nid: (n.back, n.size) for nid, n in self.nodes.items()},
+            len(self.order),
+            frozenset(self.explored),
+            frozenset(self.assigned),
+        )
+
+    def since(self, base: Base) -> Stack:
+        """What this stack knows beyond ``base``: the nodes added or filled in since, the
+        colours discovered, explored and assigned since. A partial stack (its new nodes hang
+        from nodes of ``base``): for a robot that holds ``base``, merging it is the same as
+        merging this whole stack (:meth:`merge` only adds and fills in), and it is small."""
+        out = Stack()
+        known = base.nodes
+        out.nodes = {nid: n for nid, n in self.nodes.items() if known.get(nid) != (n.back, n.size)}
+        out.order = self.order[base.order :]
+        out.explored = self.explored - base.explored
+        out.assigned = self.assigned - base.assigned
+        return out
+
     def _drop_orphans(self) -> None:
         # A node whose chain does not reach the root cannot be walked to; never keep one.
         good = _chained(self.nodes)
@@ -141,8 +174,11 @@ class Stack:
         ]
 
     @classmethod
-    def decode(cls, data: Any) -> Stack | None:
+    def decode(cls, data: Any, *, partial: bool = False) -> Stack | None:
         """The stack encoded by :meth:`encode`, or ``None`` if ``data`` is not a valid one.
+
+        ``partial``: a stack from :meth:`since`, whose nodes may hang from nodes the receiver
+        holds (no root needed; :meth:`merge` drops whatever does not reach the receiver's root).
 
         Linear in the size of ``data``: every hearer of a shared stack validates it, so this is
         on the hot path of a large run (see ``docs/algorithms.md``, "Cost of listening").
@@ -164,11 +200,11 @@ class Stack:
             if (parent is None) != (nid == ROOT) or nid in nodes:
                 return None
             nodes[nid] = Node(nid, parent, offset, rank, colour, back, size)
-        if ROOT not in nodes or len(_chained(nodes)) != len(nodes):
+        if not partial and (ROOT not in nodes or len(_chained(nodes)) != len(nodes)):
             return None
         colours: set[int] = set()
         for n in nodes.values():
-            if n.parent is not None:
+            if n.parent is not None and n.parent in nodes:
                 psize = nodes[n.parent].size
                 if psize and n.offset >= psize:
                     return None
@@ -178,7 +214,7 @@ class Stack:
         s.order = list(dict.fromkeys(order))
         s.explored = set(explored)
         s.assigned = set(assigned) - s.explored
-        if not colours <= set(s.order):
+        if not partial and not colours <= set(s.order):
             return None
         return s
 

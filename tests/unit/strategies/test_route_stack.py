@@ -190,3 +190,54 @@ def test_decode_of_a_deep_tree_is_linear() -> None:
     assert d is not None and len(d.nodes) == 20_001
     s.nodes[(1, 5)].parent = (1, 20_000)  # a cycle deep down
     assert Stack.decode(s.encode()) is None
+
+
+# ---- deltas: what a robot learnt since the round began ----------------------------------------
+
+
+def _grow(stack: Stack, rng: Any, creator: int, steps: int) -> None:
+    """Random growth as in a round: new children, filled-in backs and sizes, explored colours."""
+    serial = 0
+    for _ in range(steps):
+        nodes = list(stack.nodes.values())
+        kind = rng.randrange(4)
+        if kind == 0 or len(nodes) < 2:
+            parent = rng.choice(nodes)
+            serial += 1
+            colour = rng.randrange(30)
+            stack.push(
+                Node((creator, serial), parent.id, rng.randrange(5), rng.randrange(4), colour)
+            )
+        elif kind == 1:
+            n = rng.choice(nodes)
+            if n.back < 0:
+                n.back = rng.randrange(4)
+        elif kind == 2:
+            n = rng.choice(nodes)
+            if n.size <= 0:
+                stack.mark_explored(n.id, rng.randrange(5, 9))
+        else:
+            stack.assigned.add(rng.choice(stack.order))
+
+
+@given(st.integers(0, 10**6), st.integers(0, 12), st.integers(0, 12), st.integers(0, 12))
+def test_merging_a_delta_is_merging_the_whole_stack(seed: int, a: int, b: int, c: int) -> None:
+    import random
+
+    rng = random.Random(seed)
+    base = Stack.rooted(100)
+    _grow(base, rng, 1, a)
+    snapshot = base.snapshot()
+    member = Stack.decode(base.encode())
+    leader = Stack.decode(base.encode())
+    assert member is not None and leader is not None
+    _grow(member, rng, 2, b)
+    _grow(leader, rng, 3, c)
+    whole = Stack.decode(leader.encode())
+    assert whole is not None
+    whole.merge(member)
+    delta = Stack.decode(member.since(snapshot).encode(), partial=True)
+    assert delta is not None
+    leader.merge(delta)
+    assert leader.encode() == whole.encode()
+    assert len(member.since(snapshot).encode()[0]) <= len(member.encode()[0])
