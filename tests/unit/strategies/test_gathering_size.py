@@ -1,10 +1,11 @@
 """What robots share at a gathering (Sec 3.5) grows linearly, not as robots x obstacles.
 
-Every robot arriving at the root says what it learnt this round (a stack delta), and the
-leader's split carries the merged, pruned stack once. Over random abstract worlds, for every
-gathering, the arrivals together and the split each stay under ``BYTES`` per obstacle and robot;
-with whole stacks in the arrivals (the way it was) the arrivals alone grow as robots x obstacles
-and break the bound (``test_whole_stacks_would_break_the_bound``).
+Every robot arriving at the root says what it learnt this round (a stack delta): what its
+lineage found in at most h explorations. The leader's split carries the merged, pruned stack
+once. Over random abstract worlds, for every gathering, the split stays under ``BYTES`` x
+(obstacles + robots) and the arrivals together under ``BYTES`` x (obstacles + h x robots); with
+whole stacks in the arrivals (the way it was) they grow as robots x obstacles and break the
+bound (``test_whole_stacks_would_break_the_bound``).
 """
 
 from __future__ import annotations
@@ -50,9 +51,11 @@ def _gatherings(obstacles: int, robots: int, h: int, seed: int) -> dict[tuple[in
 
 def _check(obstacles: int, robots: int, h: int, seed: int) -> None:
     sizes = _gatherings(obstacles, robots, h, seed)
-    bound = BYTES * (obstacles + robots)
     for (tag, rnd), total in sizes.items():
-        what = "arrivals" if tag == share.ARRIVE else "split"
+        if tag == share.ARRIVE:
+            what, bound = "arrivals", BYTES * (obstacles + h * robots)
+        else:
+            what, bound = "split", BYTES * (obstacles + robots)
         assert total <= bound, f"round {rnd}: {what} {total} B > {bound} B"
 
 
@@ -65,6 +68,7 @@ def _check(obstacles: int, robots: int, h: int, seed: int) -> None:
 )
 @example(60, 60, 1, 0)
 @example(30, 60, 1, 1)
+@example(28, 31, 2, 33)
 def test_gathering_messages_stay_linear(obstacles: int, robots: int, h: int, seed: int) -> None:
     _check(obstacles, robots, h, seed)
 
