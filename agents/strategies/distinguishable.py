@@ -68,6 +68,7 @@ class Explorer:
         self.pos = Position(ROOT, 0)
         # Sec 3.5: the robots that left the root with this one, who it waits for at the gathering.
         self.group = sorted(team)
+        self.team = self.group
         self.round = 0
         self.travels = 0  # bitangents travelled this round: the team's shared token
         self.depth = 0  # depth of the current node in this round's tree
@@ -105,6 +106,7 @@ class Explorer:
     async def run(self) -> None:
         team = self.group
         while True:
+            self.team = team  # who this robot moves with (they gather together, Sec 3.5)
             assignment = await self.explore(team)
             target = assignment.get(self.me)
             if target is None:
@@ -278,7 +280,8 @@ class Explorer:
                 if isinstance(msg, share.Arrive) and msg.round == self.round:
                     # The leader came after us and did not hear our arrival: tell it again.
                     leader = sender
-                    await self.robot.send(share.encode(self._arrival()), to=[leader])
+                    reply = self._arrival(own=msg.same == share.TELL_OWN)
+                    await self.robot.send(share.encode(reply), to=[leader])
                 elif isinstance(msg, share.Go) and msg.round == self.round:
                     if self.ft:
                         await ack(self.robot, sender, share.GO, self.round, 0)
@@ -290,8 +293,41 @@ class Explorer:
                     return msg.assignment
 
     async def _lead(self, expected: list[int]) -> share.Assignment:
-        pending = set(expected)
         here = [self.me]
+        # Merged summaries: team mates who came back together say "same as" their lowest; the
+        # deltas heard (and our own) by digest, and who referred to one not heard.
+        known = {share.digest(self.stack.since(self.base))}
+        referred: dict[int, int] = {}
+        await self._hear_group(set(expected), here, known, referred)
+        ask = sorted(r for r, d in referred.items() if d not in known)
+        if ask:
+            log.info("robot %d: asking %s for their own news", self.me, ask)
+            call = share.Arrive(self.round, Stack(), share.TELL_OWN)
+            await self.robot.send(share.encode(call), to=ask)
+            await self._hear_group(set(ask), [], known, {})
+        # Everything assigned in the last round was explored by the robots now here, or by one
+        # that is missing: in both cases it is safe (complete) to assign it afresh -- and a robot
+        # missing because it crashed has its obstacles taken over here.
+        self.stack.assigned.clear()
+        self.stack.prune(ROOT)
+        old_round = self.round
+        self._new_round(sorted(here))
+        assignment = self._assign(self.group, ROOT)
+        self.base = self.stack.snapshot()  # what the Go below tells the group
+        if len(self.group) > 1:
+            go = share.Go(old_round, self.stack, assignment, self.group)
+            to = [r for r in self.group if r != self.me]
+            if self.ft:
+                await self._say(go, to, (share.GO, old_round, 0))
+            else:
+                await self.robot.send(share.encode(go), to=to)
+        return assignment
+
+    async def _hear_group(
+        self, pending: set[int], here: list[int], known: set[int], referred: dict[int, int]
+    ) -> None:
+        """Hear the arrivals of ``pending`` (merging each delta), until all came or patience
+        ran out; add them to ``here``."""
         last = self.robot.time  # the last arrival heard (fault tolerance: the wait counts from it)
         while pending:
             if self.ft:
@@ -321,31 +357,29 @@ class Explorer:
                 break
             for sender, msg in batch:
                 if isinstance(msg, share.Arrive) and msg.round == self.round and sender in pending:
-                    self.stack.merge(msg.stack)
+                    if msg.same < 0:
+                        self.stack.merge(msg.stack)
+                        known.add(share.digest(msg.stack))
+                    else:
+                        referred[sender] = msg.digest
                     pending.discard(sender)
                     here.append(sender)
                     last = self.robot.time
-        # Everything assigned in the last round was explored by the robots now here, or by one
-        # that is missing: in both cases it is safe (complete) to assign it afresh -- and a robot
-        # missing because it crashed has its obstacles taken over here.
-        self.stack.assigned.clear()
-        self.stack.prune(ROOT)
-        old_round = self.round
-        self._new_round(sorted(here))
-        assignment = self._assign(self.group, ROOT)
-        self.base = self.stack.snapshot()  # what the Go below tells the group
-        if len(self.group) > 1:
-            go = share.Go(old_round, self.stack, assignment, self.group)
-            to = [r for r in self.group if r != self.me]
-            if self.ft:
-                await self._say(go, to, (share.GO, old_round, 0))
-            else:
-                await self.robot.send(share.encode(go), to=to)
-        return assignment
 
-    def _arrival(self) -> share.Arrive:
-        """This robot's arrival at the gathering: what it learnt since the round began."""
-        return share.Arrive(self.round, self.stack.since(self.base))
+    def _arrival(self, *, own: bool = False) -> share.Arrive:
+        """This robot's arrival at the gathering: what it learnt since the round began.
+
+        A team that comes back together learnt the same (its members merged the same reports):
+        only the lowest of them present tells it, the others refer to it (a merged summary),
+        unless ``own`` is asked for or faults are tolerated (a referred-to robot may be gone)."""
+        delta = self.stack.since(self.base)
+        if not own and not self.ft:
+            obs = self.robot.observation
+            present = set(obs.robots) if obs is not None else set()
+            speaker = min(r for r in self.team if r == self.me or r in present)
+            if speaker != self.me:
+                return share.Arrive(self.round, Stack(), speaker, share.digest(delta))
+        return share.Arrive(self.round, delta)
 
     def _new_round(self, group: list[int]) -> None:
         self.group = group

@@ -11,8 +11,11 @@ parse: a bad message from another robot never crashes a strategy.
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 from typing import Any
+
+import msgpack
 
 from circumnav.agents.strategies.route import NodeId
 from circumnav.agents.strategies.stack import Stack
@@ -37,13 +40,27 @@ class Explored:
     assignment: Assignment
 
 
+#: ``Arrive.same`` of a robot that tells its own delta.
+OWN = -1
+#: ``Arrive.same`` of a leader's call that asks for every robot's own delta.
+TELL_OWN = -2
+
+
 @dataclass(frozen=True)
 class Arrive:
     """A robot reached the gathering at the root and tells what it learnt this round: its
-    stack since the round began (:meth:`Stack.since`; the group shares the rest)."""
+    stack since the round began (:meth:`Stack.since`; the group shares the rest).
+
+    A *merged summary*: team mates who come back together learnt the same, so only the lowest
+    of them tells it; the others say ``same`` = that robot, with the ``digest`` of their own
+    delta (:func:`digest`) and an empty stack. ``same`` is :data:`OWN` for a robot's own delta;
+    a leader's call with :data:`TELL_OWN` asks everyone for their own.
+    """
 
     round: int
     stack: Stack
+    same: int = OWN
+    digest: int = 0
 
 
 @dataclass(frozen=True)
@@ -87,6 +104,12 @@ class Ack:
 Message = Explored | Arrive | Go | NodeReport | Abandon | Ack
 
 
+def digest(stack: Stack) -> int:
+    """A 63-bit fingerprint of ``stack``'s wire form (for :class:`Arrive` summaries)."""
+    raw = msgpack.packb(stack.encode(), use_bin_type=True)
+    return int.from_bytes(hashlib.blake2b(raw, digest_size=8).digest(), "big") >> 1
+
+
 def _flat_assignment(a: Assignment) -> list[int]:
     out: list[int] = []
     for r in sorted(a):
@@ -105,7 +128,9 @@ def encode(msg: Message) -> list[Any]:
             _flat_assignment(msg.assignment),
         ]
     if isinstance(msg, Arrive):
-        return [ARRIVE, msg.round, msg.stack.encode()]
+        if msg.same == OWN and not msg.digest:
+            return [ARRIVE, msg.round, msg.stack.encode()]
+        return [ARRIVE, msg.round, msg.stack.encode(), msg.same, msg.digest]
     if isinstance(msg, Go):
         return [
             GO,
@@ -164,9 +189,12 @@ def _decode(data: Any) -> Message | None:
             return None
         assignment = _assignment(data[4], stack)
         return None if assignment is None else Explored(data[1], data[2], stack, assignment)
-    if tag == ARRIVE and len(data) == 3 and type(data[1]) is int:
+    if tag == ARRIVE and len(data) in (3, 5) and type(data[1]) is int:
+        same, dig = (data[3], data[4]) if len(data) == 5 else (OWN, 0)
+        if type(same) is not int or type(dig) is not int or same < TELL_OWN:
+            return None
         stack = Stack.decode(data[2], partial=True)
-        return None if stack is None else Arrive(data[1], stack)
+        return None if stack is None else Arrive(data[1], stack, same, dig)
     if tag == GO and len(data) == 5 and type(data[1]) is int and _is_ints(data[4]):
         stack = Stack.decode(data[2])
         if stack is None:

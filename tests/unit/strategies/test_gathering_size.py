@@ -1,9 +1,10 @@
 """What robots share at a gathering (Sec 3.5) grows linearly, not as robots x obstacles.
 
-Every robot arriving at the root says what it learnt this round (a stack delta): what its
-lineage found in at most h explorations. The leader's split carries the merged, pruned stack
-once. Over random abstract worlds, for every gathering, the split stays under ``BYTES`` x
-(obstacles + robots) and the arrivals together under ``BYTES`` x (obstacles + h x robots); with
+Every robot arriving at the root says what it learnt this round (a stack delta), and only once
+per team that comes back together (a merged summary: the others refer to it). The leader's
+split carries the merged, pruned stack once. Over random abstract worlds, for every gathering,
+the arrivals together and the split each stay under ``BYTES`` x (obstacles + robots) plus a
+constant ``SLACK``; with
 whole stacks in the arrivals (the way it was) they grow as robots x obstacles and break the
 bound (``test_whole_stacks_would_break_the_bound``).
 """
@@ -25,7 +26,9 @@ from circumnav.agents.strategies import share
 
 #: Bytes per (obstacle + robot): a node is 9 small ints (about 12 bytes), a robot's arrival a
 #: few dozen bytes plus what it discovered, an assignment entry 3 ints.
-BYTES = 200
+BYTES = 100
+#: What a few messages cost whatever the sizes (headers, a round's first deltas on a tiny world).
+SLACK = 2048
 
 
 def _gatherings(obstacles: int, robots: int, h: int, seed: int) -> dict[tuple[int, int], int]:
@@ -45,7 +48,7 @@ def _gatherings(obstacles: int, robots: int, h: int, seed: int) -> dict[tuple[in
 
     world = random_world(random.Random(seed), obstacles)
     result = asyncio.run(run_world(world, robots, spy, backtrack=h))
-    assert all(result.finished.values()) and not result.hung
+    assert all(result.finished.values()) and not result.hung, result.errors
     return sizes
 
 
@@ -53,13 +56,13 @@ def _check(obstacles: int, robots: int, h: int, seed: int) -> None:
     sizes = _gatherings(obstacles, robots, h, seed)
     for (tag, rnd), total in sizes.items():
         if tag == share.ARRIVE:
-            what, bound = "arrivals", BYTES * (obstacles + h * robots)
+            what, bound = "arrivals", BYTES * (obstacles + robots) + SLACK
         else:
-            what, bound = "split", BYTES * (obstacles + robots)
+            what, bound = "split", BYTES * (obstacles + robots) + SLACK
         assert total <= bound, f"round {rnd}: {what} {total} B > {bound} B"
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(
     st.integers(3, 60),
     st.integers(2, 60),
@@ -69,13 +72,16 @@ def _check(obstacles: int, robots: int, h: int, seed: int) -> None:
 @example(60, 60, 1, 0)
 @example(30, 60, 1, 1)
 @example(28, 31, 2, 33)
+@example(10, 8, 2, 950)
 def test_gathering_messages_stay_linear(obstacles: int, robots: int, h: int, seed: int) -> None:
     _check(obstacles, robots, h, seed)
 
 
 def test_whole_stacks_would_break_the_bound(monkeypatch: Any) -> None:
     """The bound can fail: arrivals carrying whole stacks exceed it on a 60 x 60 world."""
-    monkeypatch.setattr(d.Explorer, "_arrival", lambda self: share.Arrive(self.round, self.stack))
+    monkeypatch.setattr(
+        d.Explorer, "_arrival", lambda self, own=False: share.Arrive(self.round, self.stack)
+    )
     sizes = _gatherings(60, 60, 1, 0)
     worst = max(v for (tag, _), v in sizes.items() if tag == share.ARRIVE)
     assert worst > BYTES * 120
