@@ -11,13 +11,15 @@ import asyncio
 import time
 from typing import Any
 
+import numpy as np
+
 from circumnav.agents.link import ReliableLink
 from circumnav.agents.robot import Robot
 from circumnav.agents.runtime import run_robot
 from circumnav.agents.strategies import Strategy, StrategyConfig, get_strategy
 from circumnav.agents.strategies.registry import ADAPTIVE, WaitTimeout
 from circumnav.protocol import keys
-from circumnav.world.clock.lookahead import UniformBound
+from circumnav.world.clock.lookahead import StraightLineBound, UniformBound
 from circumnav.world.faults import FaultPlan
 from circumnav.world.session import RunSettings, WorldSession
 
@@ -38,7 +40,7 @@ def simulate(
     wait_timeout: WaitTimeout = ADAPTIVE,
     recorder: Any = None,
     clock: str = "virtual",
-    lookahead: float | None = None,
+    lookahead: float | str | None = None,
     run_id: str = "sim",
     faults: FaultPlan | None = None,
     params: dict[str, Any] | None = None,
@@ -81,7 +83,7 @@ async def _simulate(
     fn: Strategy,
     config: StrategyConfig,
     recorder: Any,
-    lookahead: float | None,
+    lookahead: float | str | None,
     faults: FaultPlan | None = None,
 ) -> dict[str, Any]:
     links: dict[int, ReliableLink] = {}
@@ -93,8 +95,12 @@ async def _simulate(
         faults=faults,
     )
     oracle = session.oracle
-    if lookahead is not None:
-        session.clock.bound = UniformBound(max(0.0, lookahead))
+    if lookahead == "straight":  # the bound of maps too big for a distance matrix (tests)
+        env = session.env
+        xy = np.array([env.position(v) for v in range(env.n_vertices)], dtype=np.float64)
+        session.clock.bound = StraightLineBound(xy, settings.speed)
+    elif lookahead is not None:
+        session.clock.bound = UniformBound(max(0.0, float(lookahead)))
     run = oracle.run_id
     # No loss in memory: the links need no retransmitter.
     for rid in range(settings.robots):

@@ -6,8 +6,9 @@ shortest travel time over the actions robots have: boundary steps (directed, cou
 and bitangents (both ways). So an event at ``(t, v)`` can be released together with the earlier
 ones when every other pending event ``(t_x, v_x)`` with ``t_x < t`` has ``t_x + d(v_x, v) > t``.
 This is conservative parallel discrete-event simulation with a lookahead per pair of vertices;
-the uniform lookahead (the shortest edge) is its special case and the fallback for maps too big
-for a distance matrix.
+on maps too big for a distance matrix the straight-line distance stands in for the shortest
+path (every path is at least that long), and the uniform lookahead (the shortest edge) is the
+special case for what has no places.
 
 The bound is not assumed here: the motion model declares how soon moving can carry influence from
 one place to another (:meth:`~circumnav.world.motion.base.MotionModel.influence_bound`), and the
@@ -158,10 +159,48 @@ class UniformBound:
 TIES_ONLY = UniformBound(0.0)
 
 
-def point_bound(env: Environment, speed: float) -> PairwiseBound | UniformBound:
+class _StraightLine:
+    """Indexed like a distance matrix (``d[np.ix_(rows, cols)]``): straight-line travel times,
+    computed for just the pairs asked for."""
+
+    def __init__(self, xy: NDArray[np.float64], speed: float):
+        # A hair short, so that float error can only make the clock more careful.
+        scale = (1.0 - 1e-9) / speed
+        self.x = xy[:, 0] * scale
+        self.y = xy[:, 1] * scale
+
+    def __getitem__(self, ix: tuple[NDArray[np.int64], NDArray[np.int64]]) -> NDArray[np.float64]:
+        rows, cols = ix
+        return np.hypot(self.x[rows] - self.x[cols], self.y[rows] - self.y[cols])
+
+
+class StraightLineBound:
+    """Influence travels from vertex ``u`` to ``v`` in no less than their straight-line
+    distance over the speed: a lower bound of every path between them (boundary edges and
+    bitangents are straight segments), so as safe as the exact matrix, a little less tight, and
+    it needs no ``n^2`` memory or all-pairs Dijkstra (62 s for the 4,096 vertices of a 32 x 32
+    lattice on this machine). The bound of maps over :data:`MAX_VERTICES` vertices."""
+
+    def __init__(self, xy: NDArray[np.float64], speed: float):
+        self._dist = _StraightLine(np.asarray(xy, dtype=np.float64), speed)
+
+    def horizon(self, t0: float) -> float:
+        return float("inf")
+
+    def releasable(
+        self, times: NDArray[np.float64], places: NDArray[np.int64]
+    ) -> NDArray[np.bool_]:
+        return releasable(times, places, self._dist)  # type: ignore[arg-type]
+
+
+def point_bound(env: Environment, speed: float) -> PairwiseBound | StraightLineBound | UniformBound:
     """The bound of robots that move only along boundary edges and bitangents at ``speed``: the
-    shortest travel times between vertices, or the shortest edge on maps too big for a matrix."""
+    shortest travel times between vertices, or the straight-line ones on maps too big for a
+    matrix."""
     dist = travel_times(env, speed)
     if dist is not None:
         return PairwiseBound(dist)
-    return UniformBound(max(0.0, env.min_edge_length() / speed))
+    if env.n_vertices == 0:
+        return UniformBound(0.0)
+    xy = np.array([env.position(v) for v in range(env.n_vertices)], dtype=np.float64)
+    return StraightLineBound(xy, speed)

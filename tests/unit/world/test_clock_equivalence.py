@@ -71,14 +71,18 @@ class Collect:
 @given(seed=st.integers(0, 10_000), robots=st.integers(1, 7), size=st.integers(1, 3))
 def test_batched_release_equals_one_instant_at_a_time(seed: int, robots: int, size: int) -> None:
     world = lattice(size)
-    # Per-pair travel-time lookahead (the default), the uniform shortest-edge lookahead, and none.
-    fast, uniform, slow = Collect(), Collect(), Collect()
+    # Per-pair travel-time lookahead (the default), straight-line distances (the bound of maps
+    # too big for a matrix), the uniform shortest-edge lookahead, and none.
+    fast, line, uniform, slow = Collect(), Collect(), Collect(), Collect()
     a = simulate(world, chatty(40, seed), robots, seed=seed, recorder=fast)
+    s = simulate(world, chatty(40, seed), robots, seed=seed, recorder=line, lookahead="straight")
     u = simulate(world, chatty(40, seed), robots, seed=seed, recorder=uniform, lookahead=1.0)
     b = simulate(world, chatty(40, seed), robots, seed=seed, recorder=slow, lookahead=0.0)
-    assert fast.by_robot == slow.by_robot == uniform.by_robot
+    assert fast.by_robot == slow.by_robot == uniform.by_robot == line.by_robot
     assert a["cumulative_distance"] == b["cumulative_distance"] == u["cumulative_distance"]
-    assert a["messages"] == b["messages"] == u["messages"]
+    assert a["cumulative_distance"] == s["cumulative_distance"]
+    assert a["messages"] == b["messages"] == u["messages"] == s["messages"]
+    assert a["batches"] <= s["batches"] <= b["batches"]
     assert a["batches"] <= u["batches"] <= b["batches"]
 
 
@@ -88,6 +92,9 @@ def test_batching_actually_batches() -> None:
     a = simulate(world, chatty(60, 1), 12, seed=1)
     b = simulate(world, chatty(60, 1), 12, seed=1, lookahead=0.0)
     assert a["batches"] < b["batches"] * 0.8
+    s = simulate(world, chatty(60, 1), 12, seed=1, lookahead="straight")
+    u = simulate(world, chatty(60, 1), 12, seed=1, lookahead=1.0)
+    assert s["batches"] < u["batches"]  # straight lines release more at once than the edge
 
 
 def test_same_seed_same_recording() -> None:
