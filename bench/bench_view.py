@@ -71,7 +71,7 @@ def one_run(args: argparse.Namespace, view: bool) -> dict[str, float]:
     _, err = proc.communicate()
     stop.set()
     watcher.join()
-    if proc.returncode != 0:
+    if proc.returncode not in (0, 3):  # walkers: incomplete (3) by design
         sys.exit(f"run failed ({proc.returncode}): {err.strip()[-400:]}")
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     total = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)

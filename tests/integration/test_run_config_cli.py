@@ -42,7 +42,9 @@ def test_agents_run_what_run_yaml_says(tmp_path: Path) -> None:
         str(out),
         "--quiet",
     )
-    assert proc.returncode == 0, proc.stderr[-2000:]
+    # Four steps leave obstacles unexplored: the run ends incomplete, by design (status 3).
+    assert proc.returncode == 3, proc.stderr[-2000:]
+    assert "run incomplete: every robot finished" in proc.stderr
     config = yaml.safe_load((out / "run.yaml").read_text())
     assert set(config) == {"run_id", "out", "world", "agents", "transport", "faults"}
     assert config["agents"]["strategy_params"] == {"steps": 4}

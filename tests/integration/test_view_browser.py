@@ -191,6 +191,10 @@ def test_the_live_page_follows_the_run(browser: Any, tmp_path: Path) -> None:
             "realtime",
             "--realtime-scale",
             "15",
+            # Short patience: a realtime run under load can miss a rendezvous (or lose an agent
+            # process's link); the default's 800 virtual s would be 53 wall s per wait here.
+            "--wait-timeout",
+            "30",
             "--view",
             "--out",
             str(out),
