@@ -3,8 +3,9 @@
 Every robot arriving at the root says what it learnt this round (a stack delta), and only once
 per team that comes back together (a merged summary: the others refer to it). The leader's
 split carries the merged, pruned stack once. Over random abstract worlds, for every gathering,
-the arrivals together and the split each stay under ``BYTES`` x (obstacles + robots) plus a
-constant ``SLACK``; with
+the split stays under ``BYTES`` x (obstacles + robots) plus a constant ``SLACK``, the arrivals
+together under ``BYTES`` x (h x obstacles + robots) plus ``SLACK`` (a team's news is what it
+found in up to h explorations); with
 whole stacks in the arrivals (the way it was) they grow as robots x obstacles and break the
 bound (``test_whole_stacks_would_break_the_bound``).
 """
@@ -56,7 +57,8 @@ def _check(obstacles: int, robots: int, h: int, seed: int) -> None:
     sizes = _gatherings(obstacles, robots, h, seed)
     for (tag, rnd), total in sizes.items():
         if tag == share.ARRIVE:
-            what, bound = "arrivals", BYTES * (obstacles + robots) + SLACK
+            # A team's news is what it found in up to h explorations.
+            what, bound = "arrivals", BYTES * (h * obstacles + robots) + SLACK
         else:
             what, bound = "split", BYTES * (obstacles + robots) + SLACK
         assert total <= bound, f"round {rnd}: {what} {total} B > {bound} B"
@@ -73,6 +75,7 @@ def _check(obstacles: int, robots: int, h: int, seed: int) -> None:
 @example(30, 60, 1, 1)
 @example(28, 31, 2, 33)
 @example(10, 8, 2, 950)
+@example(37, 30, 2, 0)
 def test_gathering_messages_stay_linear(obstacles: int, robots: int, h: int, seed: int) -> None:
     _check(obstacles, robots, h, seed)
 
