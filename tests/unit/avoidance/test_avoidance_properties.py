@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Point, Polygon
 from vo_reference import (
@@ -190,8 +190,12 @@ def _transform(s: Situation, m: np.ndarray, perm: np.random.Generator | None = N
 @settings(max_examples=150, deadline=None)
 @given(seeds, st.floats(-math.pi, math.pi), st.booleans())
 def test_the_frame_does_not_matter(seed: int, angle: float, reflect: bool) -> None:
-    """Equivariant under rotations and reflections of my axes, and under the listing order."""
+    """Equivariant under rotations and reflections of my axes, and under the listing order.
+
+    A stalled robot's detour turns to its right (the deterministic symmetry breaking), and a
+    mirror turns right into left: detoured scenes are equivariant under rotations only."""
     s = random_scene(seed)
+    assume(not (reflect and decide(s).detoured))
     c, sn = math.cos(angle), math.sin(angle)
     m = np.array([[c, -sn], [sn, c]]) @ (np.diag([1.0, -1.0]) if reflect else np.eye(2))
     moved = _transform(s, m, np.random.default_rng(seed))
