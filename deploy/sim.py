@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import asyncio
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -45,6 +46,7 @@ def simulate(
     faults: FaultPlan | None = None,
     params: dict[str, Any] | None = None,
     tolerant: bool | None = None,
+    inspect: Callable[[WorldSession], None] | None = None,
 ) -> dict[str, Any]:
     """Run ``strategy`` (a name or a coroutine function) with ``robots`` robots on ``map_`` in
     this process; return the metrics. ``lookahead`` overrides the virtual clock's (tests).
@@ -53,7 +55,8 @@ def simulate(
     parameters (``StrategyConfig.params``, a scenario's ``strategy_params``). A plan that
     injects anything also tells the robots to expect faults (``StrategyConfig.tolerant``), as
     ``circumnav run`` does; ``tolerant`` overrides that (tests of robots that must find out
-    about faults themselves)."""
+    about faults themselves). ``inspect`` is called with the finished session, so that tests
+    can read the oracle's truth (paths, markers, counters)."""
     if tolerant is None:
         tolerant = faults is not None and faults.active
     name = strategy if isinstance(strategy, str) else getattr(strategy, "__name__", "custom")
@@ -74,7 +77,9 @@ def simulate(
     config = StrategyConfig(
         backtrack=backtrack, wait_timeout=wait_timeout, tolerant=tolerant, params=dict(params or {})
     )
-    return asyncio.run(_simulate(map_, settings, fn, config, recorder, lookahead, faults))
+    return asyncio.run(
+        _simulate(map_, settings, fn, config, recorder, lookahead, faults, inspect)
+    )
 
 
 async def _simulate(
@@ -85,6 +90,7 @@ async def _simulate(
     recorder: Any,
     lookahead: float | str | None,
     faults: FaultPlan | None = None,
+    inspect: Callable[[WorldSession], None] | None = None,
 ) -> dict[str, Any]:
     links: dict[int, ReliableLink] = {}
     session = WorldSession(
@@ -112,4 +118,6 @@ async def _simulate(
     )
     metrics = session.metrics(wall_seconds=time.perf_counter() - t0)
     metrics["strategy_failures"] = sum(1 for ok in results if not ok)
+    if inspect is not None:
+        inspect(session)
     return metrics

@@ -186,6 +186,8 @@ class WorldSession:
 
 
 def _coverage_tracker(env: Environment, sensor_range: float | None, worker: bool) -> Any:
+    if not hasattr(env, "layout"):
+        return None  # an abstract environment (a graph, in tests) has no area to cover
     try:
         from circumnav.world.geometry.coverage import CoverageTracker
     except ImportError:

@@ -1,17 +1,28 @@
-"""Sec 3 on abstract worlds: the tree of Fig 3 / Table 1, backtracking, and completeness."""
+"""Sec 3 on abstract worlds: the tree of Fig 3 / Table 1, backtracking, and completeness.
+
+The worlds are graphs (:mod:`tests.support.graph_world`); the rules are the real oracle's. The
+robots of Table 1 are r1..r6, so those runs use ids 1..6 (robot 0 finishes at once).
+"""
 
 from __future__ import annotations
 
 import random
 
 import pytest
-from graph_world import Exploration, GraphWorld, RunResult, random_world, run_world
 
 from circumnav.agents.strategies.distinguishable import distinguishable
+from tests.support.graph_world import (
+    Exploration,
+    GraphEnvironment,
+    RunResult,
+    explore,
+    random_world,
+)
 
 
-def fig2_world() -> GraphWorld:
-    """The visibility structure of Fig 2: obstacle ``i`` here is ``O_{i+1}``, colour ``i+1``.
+def fig2_world() -> GraphEnvironment:
+    """The visibility structure of Fig 2: obstacle ``i`` here is ``O_{i+1}`` (its colour is the
+    oracle's seeded permutation, as in every run).
 
     From the start vertex of O1 the robots see O2 and O4; going round O1 they find O5, O7 (and
     O2 again, which only counts once). O2 and O4 reveal O3 then O6, O5 reveals O3, O7 reveals
@@ -31,7 +42,7 @@ def fig2_world() -> GraphWorld:
         ((6, 1), (5, 2)),  # O7-O6
         ((2, 3), (5, 3)),  # O3-O6
     ]
-    return GraphWorld([6, 4, 5, 4, 4, 5, 4], edges)
+    return GraphEnvironment([6, 4, 5, 4, 4, 5, 4], edges)
 
 
 def nodes(result: RunResult) -> list[tuple[str, tuple[int, ...]]]:
@@ -48,16 +59,18 @@ def by_robot(explorations: list[Exploration]) -> dict[int, list[str]]:
     return out
 
 
-def assert_sound(result: RunResult, world: GraphWorld) -> None:
+def assert_sound(result: RunResult, world: GraphEnvironment) -> None:
     assert not result.hung, "a robot waited forever"
     assert not result.errors, result.errors
+    assert result.metrics["strategy_failures"] == 0
     assert all(result.finished.values())
     assert result.explored() == world.reachable()
+    assert result.metrics["complete"]
 
 
-async def test_table1_tree_without_backtracking() -> None:
+def test_table1_tree_without_backtracking() -> None:
     world = fig2_world()
-    result = await run_world(world, 6, distinguishable)
+    result = explore(world, range(1, 7), distinguishable)
     assert_sound(result, world)
     got = nodes(result)
     # n1..n5 of Table 1, exactly.
@@ -92,9 +105,9 @@ async def test_table1_tree_without_backtracking() -> None:
     assert sum(o == "O3" for o, _ in got) == 4
 
 
-async def test_table1_backtracking_height_2_prunes_n12_n13() -> None:
+def test_table1_backtracking_height_2_prunes_n12_n13() -> None:
     world = fig2_world()
-    result = await run_world(world, 6, distinguishable, backtrack=2)
+    result = explore(world, range(1, 7), distinguishable, backtrack=2)
     assert_sound(result, world)
     got = nodes(result)
     assert got[:5] == [
@@ -110,9 +123,9 @@ async def test_table1_backtracking_height_2_prunes_n12_n13() -> None:
     assert len(got) == 11  # n12 and n13 are not part of the tree
 
 
-async def test_backtracking_height_1_explores_each_obstacle_once() -> None:
+def test_backtracking_height_1_explores_each_obstacle_once() -> None:
     world = fig2_world()
-    result = await run_world(world, 6, distinguishable, backtrack=1)
+    result = explore(world, range(1, 7), distinguishable, backtrack=1)
     assert_sound(result, world)
     got = nodes(result)
     assert sorted(o for o, _ in got) == ["O1", "O2", "O3", "O4", "O5", "O6", "O7"]
@@ -120,9 +133,9 @@ async def test_backtracking_height_1_explores_each_obstacle_once() -> None:
     assert sorted(t for o, t in got if o in ("O3", "O6")) == [(1, 3, 5), (2, 4, 6)]
 
 
-async def test_single_robot_explores_every_obstacle_once() -> None:
+def test_single_robot_explores_every_obstacle_once() -> None:
     world = fig2_world()
-    result = await run_world(world, 1, distinguishable)
+    result = explore(world, 1, distinguishable)
     assert_sound(result, world)
     assert len(result.explorations) == 7
     assert not result.message_sizes  # nobody to talk to
@@ -131,32 +144,31 @@ async def test_single_robot_explores_every_obstacle_once() -> None:
 @pytest.mark.parametrize("seed", range(12))
 @pytest.mark.parametrize("robots", [1, 2, 3, 5, 8])
 @pytest.mark.parametrize("backtrack", [0, 1, 3])
-async def test_random_worlds_complete(seed: int, robots: int, backtrack: int) -> None:
+def test_random_worlds_complete(seed: int, robots: int, backtrack: int) -> None:
     rng = random.Random(seed)
     world = random_world(rng, rng.randint(2, 12))
     ids = sorted(rng.sample(range(0, 50), robots))  # ids need not be 1..n
-    result = await run_world(world, ids, distinguishable, backtrack=backtrack)
+    result = explore(world, ids, distinguishable, backtrack=backtrack, seed=seed)
     assert_sound(result, world)
     # Bounded messages: a shared stack grows with the obstacles, not with time.
     m = len(world.sizes)
     assert max(result.message_sizes, default=0) <= 64 + 48 * m  # ~39 bytes per obstacle seen
 
 
-async def test_deterministic() -> None:
+def test_deterministic() -> None:
     world = random_world(random.Random(7), 9)
-    a = await run_world(world, 4, distinguishable, backtrack=1)
-    b = await run_world(world, 4, distinguishable, backtrack=1)
+    a = explore(world, 4, distinguishable, backtrack=1)
+    b = explore(world, 4, distinguishable, backtrack=1)
     assert nodes(a) == nodes(b) and a.time == b.time and a.distance == b.distance
 
 
-async def test_colourless_world_falls_back_to_sec4() -> None:
+def test_colourless_world_falls_back_to_sec4() -> None:
     world = fig2_world()
-    world.distinguishable = False
-    result = await run_world(world, 3, distinguishable)
+    result = explore(world, 3, distinguishable, distinguishable=False)
     assert_sound(result, world)
 
 
-async def test_lost_scout_team_carries_on_with_wait_timeout() -> None:
+def test_lost_scout_team_carries_on_with_wait_timeout() -> None:
     """A scout that never comes back: with a wait_timeout the team goes on without it."""
     world = fig2_world()
 
@@ -164,6 +176,6 @@ async def test_lost_scout_team_carries_on_with_wait_timeout() -> None:
         await robot.finish()
 
     strategies = {1: vanishing, **dict.fromkeys(range(2, 5), distinguishable)}
-    result = await run_world(world, 4, strategies, wait_timeout=50.0)
+    result = explore(world, range(1, 5), strategies, wait_timeout=50.0)
     assert not result.hung and not result.errors
     assert result.explored() == world.reachable()

@@ -6,13 +6,13 @@ import random
 from typing import Any
 
 import pytest
-from graph_world import random_world, run_world
 
 from circumnav.agents.robot import Robot
 from circumnav.agents.strategies import share
 from circumnav.agents.strategies.distinguishable import distinguishable
 from circumnav.agents.strategies.indistinguishable import indistinguishable
 from circumnav.agents.strategies.registry import StrategyConfig
+from tests.support.graph_world import explore, random_world
 
 JUNK: list[Any] = [
     None,
@@ -39,9 +39,12 @@ async def heckler(robot: Robot, config: StrategyConfig) -> None:
 
 @pytest.mark.parametrize("strategy", [distinguishable, indistinguishable])
 @pytest.mark.parametrize("seed", range(4))
-async def test_junk_from_a_team_mate(strategy: Any, seed: int) -> None:
-    world = random_world(random.Random(seed), 6, distinguishable=strategy is distinguishable)
+def test_junk_from_a_team_mate(strategy: Any, seed: int) -> None:
+    world = random_world(random.Random(seed), 6)
     strategies = {0: heckler, **dict.fromkeys(range(1, 4), strategy)}
-    result = await run_world(world, [0, 1, 2, 3], strategies, wait_timeout=500.0)
+    result = explore(
+        world, 4, strategies, wait_timeout=500.0, distinguishable=strategy is distinguishable
+    )
     assert not result.hung and not result.errors, result.errors
+    assert result.metrics["strategy_failures"] == 0
     assert result.explored() == world.reachable()
