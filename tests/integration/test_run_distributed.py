@@ -95,7 +95,12 @@ def test_run_leaves_metrics_recording_and_picture(tmp_path: Path) -> None:
     assert metrics["obstacles_circumnavigated"] == metrics["obstacles"] == 9
     assert metrics["coverage"] == pytest.approx(1.0, abs=1e-6)
     assert len(metrics["robot_distance"]) == 4
-    assert metrics["cumulative_distance"] >= metrics["lower_bounds"]["perimeters"] - 1e-9
+    assert metrics["cumulative_distance"] >= metrics["lower_bounds"]["total"] - 1e-9
+    t_all = metrics["time_all_obstacles_circumnavigated"]
+    d_all = metrics["distance_all_obstacles_circumnavigated"]
+    assert 0 < t_all <= metrics["execution_time"]
+    assert metrics["lower_bounds"]["perimeters"] - 1e-9 <= d_all  # no boundary: obstacles only
+    assert d_all <= metrics["cumulative_distance"] + 1e-9
     assert set(metrics["messages"]) >= {"sent", "delivered", "dropped"}
     assert (out / "final.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     trace = wire_trace(out)

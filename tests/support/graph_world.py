@@ -26,11 +26,11 @@ from typing import Any
 from circumnav.agents.robot import Robot
 from circumnav.agents.strategies.registry import StrategyConfig
 from circumnav.deploy.sim import simulate
-from circumnav.protocol import codec
 from circumnav.protocol import messages as m
 from circumnav.world.environment import Bitangent
 from circumnav.world.robots import Phase
 from circumnav.world.session import WorldSession
+from tests.support.recording import ListRecorder
 
 Label = tuple[int, int]  # (obstacle, index along its cycle)
 StrategyFn = Callable[[Robot, StrategyConfig], Awaitable[None]]
@@ -200,35 +200,6 @@ def random_world(rng: random.Random, obstacles: int) -> GraphEnvironment:
 
 
 # --- running strategies on the real oracle -------------------------------------------------------
-
-
-class ListRecorder:
-    """A recording kept in memory: ``(kind, key, payload, vtime)`` of everything the oracle
-    records (the same calls a :class:`circumnav.protocol.recording.Recorder` gets)."""
-
-    def __init__(self) -> None:
-        self.records: list[tuple[str, str, bytes, float]] = []
-
-    def record(
-        self, kind: str, key: str, payload: bytes, vtime: float, wall: float | None = None
-    ) -> None:
-        self.records.append((kind, key, bytes(payload), vtime))
-
-    def exchanges(self) -> dict[int, list[tuple[m.Action, m.Reply]]]:
-        """Every applied command of each robot with its reply, in seq order (from rx and tx)."""
-        commands: dict[int, dict[int, m.Action]] = defaultdict(dict)
-        replies: dict[int, dict[int, m.Reply]] = defaultdict(dict)
-        for kind, _key, payload, _t in self.records:
-            if kind == "rx":
-                cmd = codec.decode(payload, m.Command)
-                commands[cmd.robot][cmd.seq] = cmd.action
-            elif kind == "tx":
-                reply = codec.decode(payload, m.Reply)
-                replies[reply.robot].setdefault(reply.seq, reply)
-        return {
-            rid: [(cmds[s], replies[rid][s]) for s in sorted(cmds) if s in replies[rid]]
-            for rid, cmds in commands.items()
-        }
 
 
 @dataclass

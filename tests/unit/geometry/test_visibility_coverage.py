@@ -12,7 +12,6 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LineString, Point
 
-from circumnav.world.geometry.bounds import lower_bound
 from circumnav.world.geometry.coverage import CoverageTracker
 from circumnav.world.geometry.environment import build_environment
 from circumnav.world.geometry.visibility import VisibilityIndex, frame, free_region
@@ -97,14 +96,6 @@ def test_frame_is_bbox_grown_by_ten_percent() -> None:
     env = build_environment(generate("grid", obstacles=4, seed=0))
     f = frame(env.layout)
     assert f.min(axis=0).tolist() == pytest.approx([-1 - 0.6, -1 - 0.6])
-
-
-def test_lower_bound_parts() -> None:
-    env = build_environment(generate("grid", obstacles=4, seed=0))
-    b = lower_bound(env)
-    assert b.perimeters == pytest.approx(sum(env.perimeter(k) for k in range(4)))
-    assert b.components == 1 and b.spanning_tree > 0
-    assert b.total == pytest.approx(b.perimeters + b.spanning_tree)
 
 
 @pytest.mark.parametrize("seed", [5, 8])

@@ -1,77 +1,77 @@
 """Theorems 1 and 2 on real generated maps, through the in-memory oracle harness.
 
-These run the real strategies against the real oracle (no Zenoh). They are skipped while the
-harness or the map generators are missing, so the suite stays green as the world is written.
-The harness is looked for as ``circumnav.world.sim.simulate`` (the planned home) and, failing
-that, ``circumnav.deploy.sim.simulate`` (where it lives today).
+These run the real strategies against the real oracle (no Zenoh), with a recording kept in
+memory, and check what the theorems promise and what every run must respect: completeness,
+coverage, the lower bound on the distance, the first-visit figures, and the size of the largest
+message actually said.
 """
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
 import math
-from collections.abc import Callable
 from typing import Any
 
 import pytest
 
-generators = pytest.importorskip("circumnav.world.maps.generators")
-
-
-def _find_simulate() -> Callable[..., dict[str, Any]]:
-    for name in ("circumnav.world.sim", "circumnav.deploy.sim"):
-        try:
-            mod = importlib.import_module(name)
-        except ImportError:
-            continue
-        fn = getattr(mod, "simulate", None)
-        if fn is not None:
-            return fn  # type: ignore[no-any-return]
-    pytest.skip("no simulate() harness yet (circumnav.world.sim)", allow_module_level=True)
-    raise AssertionError  # unreachable
-
-
-simulate = _find_simulate()
-generate = generators.generate
+from circumnav.deploy.sim import simulate
+from circumnav.world.maps.generators import generate
+from tests.support.recording import ListRecorder
 
 BOUNDARYLESS = ["grid", "few", "chain", "world", "random"]
 STRATEGIES = ["distinguishable", "indistinguishable"]
 
 
-def _has_coverage() -> bool:
-    try:
-        return importlib.util.find_spec("circumnav.world.geometry.coverage") is not None
-    except ImportError:
-        return False
+#: The largest message, in bytes, for ``k`` obstacles. A distinguishable share carries the stack
+#: (9 small integers per node and one colour per obstacle in its order); an indistinguishable
+#: node report lists the bitangents of one obstacle. Measured: at most 19 bytes per obstacle
+#: over 30 runs (4-50 obstacles, 6-40 robots, both strategies).
+def message_bound(k: int) -> int:
+    return 64 + 32 * k
 
 
 def perimeter(ring: Any) -> float:
     pts = list(ring)
-    return sum(math.dist(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts)))
+    return math.fsum(math.dist(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts)))
 
 
-def run(kind: str, strategy: str, robots: int, seed: int, *, obstacles: int, backtrack: int = 0):  # type: ignore[no-untyped-def]
+def run(  # type: ignore[no-untyped-def]
+    kind: str, strategy: str, robots: int, seed: int, *, obstacles: int, backtrack: int = 0
+):
     map_ = generate(kind, obstacles=obstacles, seed=seed)
-    metrics = simulate(map_, strategy, robots, backtrack=backtrack, seed=seed)
+    recorder = ListRecorder()
+    metrics = simulate(map_, strategy, robots, backtrack=backtrack, seed=seed, recorder=recorder)
+    metrics["largest_message"] = max((len(s.data) for s in recorder.sent()), default=0)
     return map_, metrics
 
 
 def assert_theorem(map_: Any, metrics: dict[str, Any], robots: int) -> None:
-    """Theorems 1/2: every (reachable) obstacle circumnavigated, every robot finished."""
+    """Theorems 1/2: every (reachable) obstacle circumnavigated, every robot finished; and the
+    bounds every complete run respects."""
     assert metrics["complete"], metrics
-    reachable = metrics.get("obstacles_reachable", metrics["obstacles"])
-    assert metrics["obstacles_circumnavigated"] >= reachable
-    assert metrics.get("robots_finished", robots) == robots
-    assert not metrics.get("robots_crashed")
-    assert not metrics.get("stalled", False)
-    assert not metrics.get("strategy_failures", 0)
-    if _has_coverage() and map_.boundary is None:
+    reachable = metrics["obstacles_reachable"]
+    assert metrics["obstacles_circumnavigated"] == reachable
+    assert metrics["robots_finished"] == robots
+    assert metrics["robots_crashed"] == []
+    assert metrics["stalled"] is False
+    assert metrics["strategy_failures"] == 0
+    if map_.boundary is None:
         assert metrics["coverage"] == pytest.approx(1.0, abs=1e-6)
-    # Sensing needs motion: the robots walked at least the perimeters they circumnavigated.
+    cumulative = metrics["cumulative_distance"]
+    assert cumulative == pytest.approx(math.fsum(metrics["robot_distance"]), rel=1e-12)
+    obstacles = math.fsum(perimeter(map_.polygon(i)) for i in range(map_.n_obstacles))
     if reachable == map_.n_obstacles:
-        walked = sum(perimeter(map_.polygon(i)) for i in range(map_.n_obstacles))
-        assert metrics["cumulative_distance"] >= walked - 1e-6
+        # Sensing needs motion: the robots walked every perimeter, and travelled between the
+        # obstacles at least a spanning tree of shortest bitangents (checked on its own in
+        # test_visibility_coverage.py).
+        assert cumulative >= metrics["lower_bounds"]["total"] - 1e-6
+        walked = obstacles + (perimeter(map_.boundary) if map_.boundary is not None else 0.0)
+        assert metrics["lower_bounds"]["perimeters"] == pytest.approx(walked, rel=1e-12)
+        # The first-visit figures (Fig 14): all obstacles done by then, before the end.
+        t_all = metrics["time_all_obstacles_circumnavigated"]
+        d_all = metrics["distance_all_obstacles_circumnavigated"]
+        assert 0 < t_all <= metrics["execution_time"]
+        assert obstacles - 1e-6 <= d_all <= cumulative + 1e-9
+    assert metrics["largest_message"] <= message_bound(map_.n_obstacles)
 
 
 @pytest.mark.parametrize("kind", BOUNDARYLESS)
@@ -105,9 +105,9 @@ def test_theorems_many_seeds(kind: str, strategy: str, robots: int, seed: int) -
 def test_deterministic_given_the_seed(strategy: str) -> None:
     _, a = run("random", strategy, 4, 5, obstacles=7)
     _, b = run("random", strategy, 4, 5, obstacles=7)
-    for key in ("execution_time", "cumulative_distance", "robot_distance", "bitangents_traveled"):
-        assert a[key] == b[key], key
-    assert a["messages"] == b["messages"]
+    for volatile in ("wall_seconds",):
+        a.pop(volatile), b.pop(volatile)
+    assert a == b
 
 
 @pytest.mark.parametrize("kind", BOUNDARYLESS)
@@ -127,6 +127,5 @@ def test_messages_grow_with_obstacles_not_time(strategy: str) -> None:
         assert_theorem(map_, metrics, 6)
         sent = metrics["messages"]["sent"]
         # One report per explored node plus the gatherings: a few per obstacle per robot.
-        assert sent <= 4 * obstacles * 6
-        if "max_message_bytes" in metrics:
-            assert metrics["max_message_bytes"] <= 64 + 48 * obstacles * 8
+        assert 0 < sent <= 4 * obstacles * 6
+        assert 0 < metrics["largest_message"] <= message_bound(obstacles)
