@@ -13,20 +13,28 @@ from circumnav.agents.strategies import Strategy, StrategyConfig
 
 log = logging.getLogger(__name__)
 
+#: The refusal code of every command of a robot the oracle has crashed (a scheduled crash, or
+#: its process declared lost).
+CRASHED = "crashed"
+
 
 async def run_robot(robot: Robot, strategy: Strategy, config: StrategyConfig) -> bool:
     """Drive ``robot`` with ``strategy`` and make sure it finishes; False if the strategy failed.
 
     A strategy that returns without finishing is finished for it. One that raises is logged and
     finished too: a robot that silently stopped acting would hold the virtual clock's barrier
-    forever.
+    forever. A robot the oracle crashed learns it from a refusal; that stops its strategy but is
+    not counted as the strategy's failure.
     """
     ok = True
     try:
         await strategy(robot, config)
     except ActionRefused as exc:
-        ok = False
-        log.error("robot %d: strategy stopped on a refused action: %s", robot.id, exc)
+        if exc.code == CRASHED:  # the world took the robot out: no fault of the strategy's
+            log.info("robot %d: crashed, out of the run: %s", robot.id, exc.reason)
+        else:
+            ok = False
+            log.error("robot %d: strategy stopped on a refused action: %s", robot.id, exc)
     except Exception:
         ok = False
         log.exception("robot %d: strategy failed", robot.id)

@@ -18,8 +18,8 @@ from typing import NamedTuple
 
 import pytest
 
-generators = pytest.importorskip("circumnav.world.maps.generators")
-sim = pytest.importorskip("circumnav.deploy.sim")
+from circumnav.deploy import sim
+from circumnav.world.maps import generators
 
 
 class P(NamedTuple):
@@ -61,6 +61,7 @@ def test_same_runs_as_recorded(p: P) -> None:
     map_ = generators.generate(p.kind, obstacles=p.obstacles, seed=p.seed)
     m = sim.simulate(map_, p.strategy, p.robots, backtrack=p.backtrack, seed=p.seed)
     assert m["complete"]
+    assert m["strategy_failures"] == 0
     msgs = m["messages"]
     got = P(
         p.kind,

@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-generators = pytest.importorskip("circumnav.world.maps.generators")
-sim = pytest.importorskip("circumnav.deploy.sim")
-faults = pytest.importorskip("circumnav.world.faults")
+from circumnav.deploy import sim
+from circumnav.world import faults
+from circumnav.world.maps import generators
 
 WAIT = 60.0
 MAPS = [("grid", 9), ("random", 12)]
@@ -38,7 +38,10 @@ def _crashes(robots: int, seed: int, horizon: float, scout: bool = False):
 
 def _complete(m: dict) -> None:
     assert m["obstacles_circumnavigated"] == m["obstacles"]
-    assert not m["stalled"]
+    assert m["stalled"] is False
+    assert m["complete"] is True
+    # A crashed robot's strategy stops on a "crashed" refusal: that is not a failure.
+    assert m["strategy_failures"] == 0
 
 
 @pytest.mark.parametrize("kind,obstacles", MAPS)
@@ -51,7 +54,7 @@ def test_distinguishable_survives_crashes(kind, obstacles, robots, h, seed) -> N
     plan = faults.FaultPlan(crashes=_crashes(robots, seed, ref["execution_time"]))
     m = _run(kind, obstacles, "distinguishable", robots, h, seed, plan)
     _complete(m)
-    assert len(m["robots_crashed"]) == len(plan.crashes)
+    assert m["robots_crashed"] == sorted(r for r, _ in plan.crashes)
 
 
 @pytest.mark.parametrize("kind,obstacles", MAPS)
@@ -60,6 +63,7 @@ def test_distinguishable_survives_crashes(kind, obstacles, robots, h, seed) -> N
 @pytest.mark.parametrize("seed", [0, 1])
 def test_distinguishable_recovers_lost_shares(kind, obstacles, robots, h, seed) -> None:
     ref = _run(kind, obstacles, "distinguishable", robots, h, seed)
+    _complete(ref)
     m = _run(kind, obstacles, "distinguishable", robots, h, seed, faults.FaultPlan(radio_loss=0.2))
     _complete(m)
     assert m["faults"]["radio"]["lost"] > 0
@@ -74,7 +78,9 @@ def test_distinguishable_recovers_lost_shares(kind, obstacles, robots, h, seed) 
 def test_indistinguishable_survives_scout_crash(kind, obstacles, robots, seed) -> None:
     ref = _run(kind, obstacles, "indistinguishable", robots, 0, seed)
     plan = faults.FaultPlan(crashes=_crashes(robots, seed, ref["execution_time"], scout=True))
-    _complete(_run(kind, obstacles, "indistinguishable", robots, 0, seed, plan))
+    m = _run(kind, obstacles, "indistinguishable", robots, 0, seed, plan)
+    _complete(m)
+    assert m["robots_crashed"] == [0]
 
 
 @pytest.mark.parametrize("kind,obstacles", MAPS)
@@ -82,7 +88,13 @@ def test_indistinguishable_survives_scout_crash(kind, obstacles, robots, seed) -
 def test_indistinguishable_survives_crashes_and_loss(kind, obstacles, robots) -> None:
     ref = _run(kind, obstacles, "indistinguishable", robots, 0, 0)
     plan = faults.FaultPlan(radio_loss=0.2, crashes=_crashes(robots, 0, ref["execution_time"]))
-    _complete(_run(kind, obstacles, "indistinguishable", robots, 0, 0, plan))
+    m = _run(kind, obstacles, "indistinguishable", robots, 0, 0, plan)
+    _complete(m)
+    # A robot that finished before its crash time is not crashed.
+    carried_out = sorted(c["robot"] for c in m["faults"]["crashed"])
+    assert m["robots_crashed"] == carried_out
+    assert set(carried_out) <= {r for r, _ in plan.crashes}
+    assert m["faults"]["radio"]["lost"] > 0
 
 
 def test_crashed_scouts_marker_does_not_block_others() -> None:

@@ -84,6 +84,8 @@ def test_batched_release_equals_one_instant_at_a_time(seed: int, robots: int, si
     assert a["messages"] == b["messages"] == u["messages"] == s["messages"]
     assert a["batches"] <= s["batches"] <= b["batches"]
     assert a["batches"] <= u["batches"] <= b["batches"]
+    # chatty() catches refusals itself: anything that escapes it is a failure.
+    assert a["strategy_failures"] == u["strategy_failures"] == b["strategy_failures"] == 0
 
 
 def test_batching_actually_batches() -> None:
@@ -91,6 +93,7 @@ def test_batching_actually_batches() -> None:
     world = lattice(3)
     a = simulate(world, chatty(60, 1), 12, seed=1)
     b = simulate(world, chatty(60, 1), 12, seed=1, lookahead=0.0)
+    assert a["strategy_failures"] == b["strategy_failures"] == 0
     assert a["batches"] < b["batches"] * 0.8
     s = simulate(world, chatty(60, 1), 12, seed=1, lookahead="straight")
     u = simulate(world, chatty(60, 1), 12, seed=1, lookahead=1.0)
@@ -102,7 +105,7 @@ def test_same_seed_same_recording() -> None:
     runs = []
     for _ in range(2):
         c = Collect()
-        simulate(world, chatty(50, 3), 5, seed=3, recorder=c)
+        assert simulate(world, chatty(50, 3), 5, seed=3, recorder=c)["strategy_failures"] == 0
         runs.append(c.by_robot)
     assert runs[0] == runs[1]
 
@@ -118,7 +121,7 @@ def test_replies_carry_no_coordinates_or_vertex_ids() -> None:
     coords = {c for o in world.obstacles for p in o for c in p}
     c = Collect()
     robots = 6
-    simulate(world, chatty(60, 5), robots, seed=5, recorder=c)
+    assert simulate(world, chatty(60, 5), robots, seed=5, recorder=c)["strategy_failures"] == 0
     n_obstacles = len(world.obstacles)
     for key, entries in c.by_robot.items():
         if not key.endswith("/obs"):

@@ -15,6 +15,7 @@ from circumnav.world.faults import FaultPlan
 from circumnav.world.maps.generators import generate
 from circumnav.world.maps.model import Map
 from circumnav.world.session import RunSettings, WorldSession
+from tests.support.recording import ListRecorder
 
 TWO_SQUARES = Map(obstacles=(((0, 0), (1, 0), (1, 1), (0, 1)), ((3, 0), (4, 0), (4, 1), (3, 1))))
 RUN = "t"
@@ -146,23 +147,26 @@ def test_survivors_waiting_forever_are_a_stall(clock: str) -> None:
 def test_seeded_faults_are_deterministic() -> None:
     mp = generate("grid", obstacles=9, seed=0)
     plan = FaultPlan(radio_loss=0.3, radio_duplicate=0.3, radio_delay=0.5, radio_reorder=0.5)
-    runs = [
-        simulate(mp, "indistinguishable", 5, seed=4, faults=plan, wait_timeout=40) for _ in "ab"
-    ]
-    for r in runs:
-        r.pop("wall_seconds")
-    assert runs[0] == runs[1]
-    radio = runs[0]["faults"]["radio"]
-    assert radio["transmissions"] > 0
-    other = simulate(
-        mp,
-        "indistinguishable",
-        5,
-        seed=4,
-        faults=FaultPlan(**{**plan.__dict__, "seed": 99}),
-        wait_timeout=40,
-    )
+
+    def run(p: FaultPlan) -> tuple[dict, list[tuple[float, dict]]]:
+        rec = ListRecorder()
+        metrics = simulate(
+            mp, "indistinguishable", 5, seed=4, faults=p, wait_timeout=40, recorder=rec
+        )
+        metrics.pop("wall_seconds")
+        faults = [(t, msgpack.unpackb(pl)) for kind, _, pl, t in rec.records if kind == "fault"]
+        return metrics, faults
+
+    (a, fa), (b, fb) = run(plan), run(plan)
+    assert a == b and fa == fb  # the same seed: the same draws, fault for fault
+    radio = a["faults"]["radio"]
+    assert radio["transmissions"] > 0 and len(fa) > 10
+    # Another fault seed (the run seed unchanged): other draws, so other faults on the wire.
+    other, fo = run(FaultPlan(**{**plan.__dict__, "seed": 99}))
     assert other["faults"]["plan"]["seed"] == 99
+    assert other["faults"]["radio"]["transmissions"] > 0
+    assert fo != fa
+    assert other["faults"]["radio"] != radio
 
 
 def test_plan_from_yaml_mapping_and_flags() -> None:
