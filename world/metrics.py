@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+from bisect import bisect_right
 from collections import deque
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -52,6 +53,51 @@ def distance_by(core: WorldCore, t: float) -> float:
             elif dep < t:
                 total += length * (t - dep) / (arr - dep)
     return total
+
+
+def head_on_collisions(core: WorldCore) -> int:
+    """Meetings of two robots between vertices: the pairs of moves that travelled one segment in
+    opposite directions during overlapping times (open intervals).
+
+    Two point robots moving along the same segment towards each other, at constant speed, must
+    pass through one another somewhere strictly inside it, which a physical team could not do.
+    Boundary edges are walked one way only (counter-clockwise), so only bitangents produce such
+    meetings. Robots standing at one vertex (the paper's rendezvous), a team travelling a
+    bitangent together, or one robot arriving at a vertex as another leaves it do not count.
+    Robots crossing on two different bitangents are not counted either: with point robots it needs
+    the same instant at the crossing point (see docs/algorithms.md, "Collisions").
+
+    Read from each robot's arrivals (``RobotState.path``) and moves (``RobotState.moves``): move
+    ``k`` goes from ``path[k]`` to ``path[k + 1]``. O(M log M) for M moves.
+    """
+    by_segment: dict[tuple[int, int], tuple[list[tuple[float, float]], list[tuple[float, float]]]]
+    by_segment = {}
+    for robot in core.robots.values():
+        path = robot.path
+        for k, (dep, arr, _length) in enumerate(robot.moves):
+            u, w = path[k][1], path[k + 1][1]
+            both = by_segment.setdefault((min(u, w), max(u, w)), ([], []))
+            both[0 if u < w else 1].append((dep, arr))
+    return sum(_overlapping(a, b) for a, b in by_segment.values() if a and b)
+
+
+def _overlapping(a: list[tuple[float, float]], b: list[tuple[float, float]]) -> int:
+    """Pairs ``(x, y)``, ``x`` in ``a`` and ``y`` in ``b``, whose open time intervals overlap:
+    all pairs but those where one ends before (or as) the other starts.
+
+    "As" allows a few ulps: a move's departure is recorded as its arrival minus its duration,
+    which can land an ulp before the instant the robot really left (for instance the instant
+    another robot, or itself, arrived there).
+    """
+    a_end = sorted(arr for _, arr in a)
+    b_end = sorted(arr for _, arr in b)
+    b_first = sum(bisect_right(b_end, dep + _slack(dep)) for dep, _ in a)
+    a_first = sum(bisect_right(a_end, dep + _slack(dep)) for dep, _ in b)
+    return len(a) * len(b) - b_first - a_first
+
+
+def _slack(t: float) -> float:
+    return 1e-9 * max(1.0, abs(t))
 
 
 def compute_metrics(
@@ -107,7 +153,7 @@ def compute_metrics(
         "bitangents": count_bitangents(env),
         "bitangents_traveled": len(core.bitangents_traveled),
         "messages": msg,
-        "collisions": 0,
+        "collisions": head_on_collisions(core),
         "actions": counters.actions,
         "refused": counters.refused,
         "refusals": dict(counters.refusals),
