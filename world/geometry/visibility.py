@@ -26,6 +26,7 @@ FRAME_MARGIN = 0.10
 DISC_QUAD_SEGMENTS = 64
 _NEAR_EDGES = 48  # edges of the first pass, whose hits bound the true ones from above
 _ANGLE_MARGIN = 1e-9  # radians; far above arctan2's rounding
+_COLLINEAR = 1e-12  # sine of the angle below which a point counts as on a ray (rounding: ~1e-16)
 _TWO_PI = 2.0 * np.pi
 
 
@@ -272,9 +273,17 @@ class VisibilityIndex:
         dx: NDArray[np.float64],
         dy: NDArray[np.float64],
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Hit distance of each ray-edge pair just cw and just ccw of the ray (inf: none)."""
+        """Hit distance of each ray-edge pair just cw and just ccw of the ray (inf: none).
+
+        An endpoint whose side of the ray is below the cross product's rounding counts as on
+        the ray: a collinear edge (a U's mouth in line with the tops of its arms, once rotated)
+        would otherwise stop the ray on whichever side the rounding put it.
+        """
         sp = dx * py - dy * px
         sq = dx * qy - dy * qx
+        dd = np.hypot(dx, dy)
+        sp = np.where(np.abs(sp) <= _COLLINEAR * dd * np.hypot(px, py), 0.0, sp)
+        sq = np.where(np.abs(sq) <= _COLLINEAR * dd * np.hypot(qx, qy), 0.0, sq)
         ex, ey = qx - px, qy - py
         denom = dx * ey - dy * ex
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):

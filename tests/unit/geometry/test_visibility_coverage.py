@@ -13,9 +13,11 @@ from hypothesis import strategies as st
 from shapely.geometry import LineString, Point
 
 from circumnav.world.geometry.coverage import CoverageTracker
-from circumnav.world.geometry.environment import build_environment
+from circumnav.world.geometry.environment import GeometricEnvironment, build_environment
 from circumnav.world.geometry.visibility import VisibilityIndex, frame, free_region
+from circumnav.world.maps import shapes
 from circumnav.world.maps.generators import generate
+from circumnav.world.maps.model import Map
 
 
 def first_hit(walls, x: np.ndarray, d: np.ndarray, far: float) -> float:  # type: ignore[no-untyped-def]
@@ -46,6 +48,63 @@ def test_visibility_matches_ray_sampling(kind: str) -> None:
             assert first_hit(walls, x, d, far) == pytest.approx(
                 first_hit(vis.exterior, x, d, far), abs=1e-6
             )
+
+
+def first_hit_beyond(walls, x: np.ndarray, d: np.ndarray, far: float) -> float:  # type: ignore[no-untyped-def]
+    """Distance along the ray to the first wall point that is not ``x`` itself (a vertex)."""
+    hit = LineString([tuple(x), tuple(x + d * far)]).intersection(walls)
+    parts = getattr(hit, "geoms", [hit])
+    dists = [Point(x).distance(g) for g in parts if not g.is_empty]
+    return min((t for t in dists if t > 1e-9), default=far)
+
+
+def check_vertex_rays(env: GeometricEnvironment, vertices: list[int], rays: int, seed: int) -> int:
+    """Rays cast from each vertex into free space stop where its visibility polygon ends."""
+    free = free_region(env.layout)
+    walls = free.boundary
+    index = VisibilityIndex(env.layout)
+    rng = np.random.default_rng(seed)
+    xmin, ymin, xmax, ymax = free.bounds
+    far = 4 * math.hypot(xmax - xmin, ymax - ymin)
+    cast = 0
+    for v in vertices:
+        x = np.array(env.position(v))
+        vis = index.polygon((float(x[0]), float(x[1])), vertex=v)
+        assert vis.is_valid and vis.area > 0
+        for a in rng.uniform(0, 2 * math.pi, rays):
+            d = np.array([math.cos(a), math.sin(a)])
+            if not free.contains(Point(x + 1e-6 * d)):
+                continue  # into the obstacle (or out of the boundary): nothing to see there
+            cast += 1
+            assert first_hit_beyond(walls, x, d, far) == pytest.approx(
+                first_hit_beyond(vis.boundary, x, d, far), abs=1e-6
+            ), (v, a)
+    return cast
+
+
+VERTEX_MAPS = [("grid", 16, 2), ("grid", 36, 0), ("random", 8, 11), ("room", 6, 4), ("few", 6, 3)]
+
+
+@pytest.mark.parametrize(("kind", "obstacles", "seed"), VERTEX_MAPS)
+def test_vertex_visibility_matches_ray_sampling(kind: str, obstacles: int, seed: int) -> None:
+    """What coverage uses: the visibility polygon of a vertex (the cone of free directions at it,
+    collinear lattice vertices on grid maps), against rays cast from that vertex into free space
+    and stopped at the first wall beyond it."""
+    env = build_environment(generate(kind, obstacles=obstacles, seed=seed))
+    rng = np.random.default_rng(seed)
+    vertices = rng.choice(env.n_vertices, size=min(12, env.n_vertices), replace=False).tolist()
+    assert check_vertex_rays(env, vertices, 24, seed) >= 5 * len(vertices)
+
+
+@pytest.mark.parametrize("turn", [0.0, 0.3, 1.1, 2.9])
+def test_vertex_visibility_past_a_u_mouth_in_line_with_its_arms(turn: float) -> None:
+    """Regression: a U's mouth lies on the line of its arms' tops; once rotated, rounding puts
+    the far arm's top a hair off the ray from the near arm's tip, which used to stop that ray
+    (room-6-4 lost a sliver of about 4% of a vertex's view)."""
+    u = shapes.place(shapes.rotate(shapes.you(), turn), 0.0, 0.0, 3.0)
+    square = ((6.0, -1.0), (7.0, -1.0), (7.0, 0.0), (6.0, 0.0))
+    env = build_environment(Map(obstacles=(tuple(u), square)))
+    assert check_vertex_rays(env, list(range(len(u))), 200, 7) > 100 * len(u)
 
 
 @pytest.mark.parametrize("kind", ["grid", "few", "chain", "random", "world"])
