@@ -80,9 +80,11 @@ def decode_envelope(payload: bytes) -> tuple[str, list[tuple[str, bytes]]]:
         obj = msgpack.unpackb(payload, raw=False, use_list=True, strict_map_key=True)
     except Exception as exc:
         raise DecodeError(f"envelope is not msgpack: {type(exc).__name__}") from None
-    if isinstance(obj, list) and len(obj) == 4 and obj[0] == SHARED_VERSION:
+    # type(): msgpack's true and 1.0 compare equal to the integer versions but are not them.
+    version = obj[0] if isinstance(obj, list) and obj and type(obj[0]) is int else None
+    if version == SHARED_VERSION and len(obj) == 4:
         return _decode_shared(obj)
-    if not isinstance(obj, list) or len(obj) != 3 or obj[0] != ENVELOPE_VERSION:
+    if version != ENVELOPE_VERSION or len(obj) != 3:
         raise DecodeError("expected [version, reply_to, pairs]")
     _, reply_to, pairs = obj
     if not isinstance(reply_to, str) or not isinstance(pairs, list) or len(pairs) > MAX_PAIRS:

@@ -113,9 +113,15 @@ def triangle(draw: st.DrawFn, cx: float) -> Ring:
 @given(triangle(0.0), triangle(3.0))
 @settings(max_examples=60, deadline=None)
 def test_proposition_1_two_triangles_have_two_bitangents(a: Ring, b: Ring) -> None:
-    env = build_environment(Map(obstacles=(tuple(a), tuple(b))))
+    """Two separated convex polygons have exactly four common tangents (two separating, two
+    not), each touching at one vertex per polygon (a tangent along an edge keeps the shorter
+    segment), so exactly four bitangents: Proposition 1's two, and two more."""
+    m = Map(obstacles=(tuple(a), tuple(b)))
+    env = build_environment(m)
     between = [p for p in env.bitangent_pairs() if env.obstacle_of(p[0]) != env.obstacle_of(p[1])]
-    assert len(between) >= 2
+    assert len(between) == 4
+    assert len(env.bitangent_pairs()) == 4  # a triangle has no bitangent to itself
+    check_against_reference(m)
 
 
 @given(st.integers(0, 2**32 - 1), st.integers(0, 5), st.integers(0, 5))
@@ -125,9 +131,11 @@ def test_proposition_2_two_polygons_have_two_bitangents(seed: int, ka: int, kb: 
     makers = [shapes.ell, shapes.you, shapes.tee, shapes.comb, shapes.square, shapes.bar]
     a = shapes.place(shapes.rotate(makers[ka](), rng.uniform(0, 6.3)), 0, 0, 1.0)
     b = shapes.place(shapes.rotate(makers[kb](), rng.uniform(0, 6.3)), 3.2, rng.uniform(-2, 2), 1.0)
-    env = build_environment(Map(obstacles=(tuple(a), tuple(b))))
+    m = Map(obstacles=(tuple(a), tuple(b)))
+    env = build_environment(m)
     between = [p for p in env.bitangent_pairs() if env.obstacle_of(p[0]) != env.obstacle_of(p[1])]
     assert len(between) >= 2
+    check_against_reference(m)
 
 
 # --- cross-check against the brute-force definition -------------------------------------------

@@ -12,7 +12,7 @@ from functools import cache
 
 import pytest
 import shapely
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Point
 
@@ -76,8 +76,7 @@ def test_sweep_at_a_free_point_equals_every_edge_on_every_ray(
     free = free_region(env.layout)
     xmin, ymin, xmax, ymax = free.bounds
     point = (xmin + u * (xmax - xmin), ymin + w * (ymax - ymin))
-    if not free.contains(Point(point)):
-        return
+    assume(free.contains(Point(point)))
     fast, slow = _both(env, point, None)
     assert fast == slow
 

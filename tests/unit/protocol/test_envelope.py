@@ -21,12 +21,93 @@ def test_round_trip(reply_to: str, pairs: list[tuple[str, bytes]]) -> None:
     assert decode_envelope(encode_envelope(reply_to, pairs)) == (reply_to, pairs)
 
 
+def read_by_definition(obj: object) -> tuple[str, list[tuple[str, bytes]]] | None:
+    """What an envelope says, from the wire forms' definitions; ``None`` if it is none.
+
+    Plain: ``[1, reply_to, [[key, payload], ...]]``. Shared: ``[2, reply_to, [[key, body],
+    ...], blobs]``, a body being bytes or a list of parts, each bytes or an index into blobs.
+    Versions are integers (not true, not 1.0). Payloads here are far below the size caps.
+    """
+    if not isinstance(obj, list) or not obj or type(obj[0]) is not int:
+        return None
+    version, *rest = obj
+    if version == 1 and len(rest) == 2:
+        reply_to, pairs = rest
+        blobs: list[object] | None = None
+    elif version == 2 and len(rest) == 3:
+        reply_to, pairs, blobs = rest
+        if not isinstance(blobs, list) or not all(isinstance(b, bytes) for b in blobs):
+            return None
+    else:
+        return None
+    if not isinstance(reply_to, str) or not isinstance(pairs, list) or len(pairs) > MAX_PAIRS:
+        return None
+    out = []
+    for pair in pairs:
+        if not isinstance(pair, list) or len(pair) != 2 or not isinstance(pair[0], str):
+            return None
+        key, body = pair
+        if isinstance(body, bytes):
+            out.append((key, body))
+            continue
+        if blobs is None or not isinstance(body, list):
+            return None
+        parts = []
+        for part in body:
+            if type(part) is int and 0 <= part < len(blobs):
+                parts.append(blobs[part])
+            elif isinstance(part, bytes):
+                parts.append(part)
+            else:
+                return None
+        out.append((key, b"".join(parts)))  # type: ignore[arg-type]
+    return reply_to, out
+
+
+def _unpacked(payload: bytes) -> object:
+    try:
+        return msgpack.unpackb(payload, raw=False)
+    except Exception:
+        return None
+
+
+def _check(payload: bytes) -> None:
+    expected = read_by_definition(_unpacked(payload))
+    if expected is not None:
+        assert decode_envelope(payload) == expected
+    else:
+        with pytest.raises(DecodeError):
+            decode_envelope(payload)
+
+
 @given(st.binary(max_size=300))
 def test_garbage_is_a_decode_error(payload: bytes) -> None:
-    try:
-        decode_envelope(payload)
-    except DecodeError:
-        pass
+    """Random bytes: refused with DecodeError (nothing else), unless they happen to be an
+    envelope, which is then read exactly."""
+    _check(payload)
+
+
+leaf = st.none() | st.booleans() | st.integers(-2, 3) | st.floats(0, 2) | st.text(max_size=3)
+near = st.recursive(
+    leaf | st.binary(max_size=3),
+    lambda inner: st.lists(inner, max_size=4),
+    max_leaves=12,
+)
+bodies = st.binary(max_size=3) | st.lists(st.integers(-1, 3) | st.binary(max_size=2), max_size=3)
+
+
+@given(
+    st.sampled_from([1, True, 1.0, 2, 2.0, 0]),
+    st.text(max_size=5) | leaf,
+    st.lists(st.lists(st.text(max_size=3) | bodies | leaf, max_size=3), max_size=4) | near,
+    st.none() | st.lists(st.binary(max_size=3), max_size=3) | near,
+)
+def test_near_envelopes_are_read_exactly_when_well_formed(
+    version: object, reply_to: object, pairs: object, blobs: object
+) -> None:
+    """Both wire forms, with the odd wrong version type, header, pair, part or blob."""
+    obj = [version, reply_to, pairs] + ([] if blobs is None else [blobs])
+    _check(msgpack.packb(obj, use_bin_type=True))
 
 
 @pytest.mark.parametrize(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import sys
 
 import pytest
 
@@ -14,8 +15,8 @@ async def _which() -> str:
     return type(asyncio.get_running_loop()).__module__
 
 
+@pytest.mark.skipif(sys.platform == "win32", reason="uvloop is a dependency except on Windows")
 def test_default_is_uvloop_when_installed(monkeypatch: pytest.MonkeyPatch) -> None:
-    pytest.importorskip("uvloop")
     monkeypatch.delenv(event_loop.ENV, raising=False)
     assert event_loop.loop_name() == "uvloop"
     assert event_loop.run(_which()).startswith("uvloop")

@@ -74,15 +74,21 @@ def test_bad_input_raises_user_error(tmp_path: Path, recording: Path) -> None:
     assert "not an MCAP" in str(result.exception)
 
 
-def test_truncated_recording_warns_on_stderr(recording: Path, tmp_path: Path) -> None:
-    cut = tmp_path / "cut.mcap"
+@pytest.mark.parametrize(("drop", "kept"), [(200, 5), (1100, 0)])
+def test_truncated_recording_warns_on_stderr(
+    recording: Path, tmp_path: Path, drop: int, kept: int
+) -> None:
+    """Cut off the summary only (all five records stay) or into the one chunk (none do)."""
+    full = dump(str(recording))
+    assert len(full) == 5
     data = recording.read_bytes()
-    cut.write_bytes(data[: len(data) - 200])
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) - drop])
     result = CliRunner().invoke(app, ["dump", str(cut)], catch_exceptions=False)
     assert result.exit_code == 0
     assert "ends early" in result.stderr
-    for line in result.stdout.splitlines():
-        json.loads(line)
+    lines = [json.loads(line) for line in result.stdout.splitlines()]
+    assert lines == full[:kept]
 
 
 def test_attached_as_a_sub_app(recording: Path) -> None:
