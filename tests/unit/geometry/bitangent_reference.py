@@ -1,22 +1,20 @@
 """Brute-force bitangents straight from the definition, for cross-checking the fast code.
 
-Written independently of ``circumnav.world.geometry``: exact :class:`Fraction` arithmetic,
-parametric segment intersection (not orientation tests), and a midpoint point-in-polygon check,
-O(V^2 * E). Only for small maps.
+Written independently of ``circumnav.world.geometry``: exact arithmetic (every float coordinate
+is a dyadic rational, so the whole map is scaled by one power of two to Python integers, and
+every predicate is an integer sign; no division), parametric segment intersection (not
+orientation tests), and a midpoint point-in-polygon check. O(V^2 * E), with a bounding-box
+rejection before each segment test; fast enough for the golden maps (random 50: ~2 s).
 """
 
 from __future__ import annotations
 
 from fractions import Fraction
 
-P = tuple[Fraction, Fraction]
+P = tuple[int, int]
 
 
-def _pt(p: tuple[float, float]) -> P:
-    return (Fraction(p[0]), Fraction(p[1]))
-
-
-def _cross(ox: Fraction, oy: Fraction, ax: Fraction, ay: Fraction) -> Fraction:
+def _cross(ox: int, oy: int, ax: int, ay: int) -> int:
     return ox * ay - oy * ax
 
 
@@ -33,6 +31,11 @@ def _ccw(ring: list[P]) -> list[P]:
     return ring if area > 0 else ring[::-1]
 
 
+def _strictly_between(num: int, den: int) -> bool:
+    """0 < num / den < 1 (den != 0)."""
+    return 0 < num < den if den > 0 else den < num < 0
+
+
 def _open_segment_meets(u: P, w: P, p: P, q: P) -> bool:
     """Does the open segment (u, w) meet the closed segment [p, q]?"""
     dx, dy = w[0] - u[0], w[1] - u[1]
@@ -42,14 +45,16 @@ def _open_segment_meets(u: P, w: P, p: P, q: P) -> bool:
     if denom == 0:
         if _cross(fx, fy, dx, dy) != 0:
             return False  # parallel, not on one line
+        # On one line: the parameters of p and q along u -> w, times |w - u|^2.
         dd = dx * dx + dy * dy
-        t0 = (fx * dx + fy * dy) / dd
-        t1 = ((q[0] - u[0]) * dx + (q[1] - u[1]) * dy) / dd
-        lo, hi = min(t0, t1), max(t0, t1)
-        return lo < 1 and hi > 0
-    t = _cross(fx, fy, ex, ey) / denom
-    s = _cross(fx, fy, dx, dy) / denom
-    return 0 < t < 1 and 0 <= s <= 1
+        t0 = fx * dx + fy * dy
+        t1 = (q[0] - u[0]) * dx + (q[1] - u[1]) * dy
+        return min(t0, t1) < dd and max(t0, t1) > 0
+    t = _cross(fx, fy, ex, ey)  # over denom: the parameter along (u, w)
+    s = _cross(fx, fy, dx, dy)  # over denom: the parameter along [p, q]
+    if not _strictly_between(t, denom):
+        return False
+    return 0 <= s <= denom if denom > 0 else denom <= s <= 0
 
 
 def _inside(pt: P, ring: list[P]) -> bool:
@@ -60,8 +65,9 @@ def _inside(pt: P, ring: list[P]) -> bool:
     for i in range(n):
         (x0, y0), (x1, y1) = ring[i], ring[(i + 1) % n]
         if (y0 > y) != (y1 > y):
-            xc = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
-            if xc > x:
+            # The crossing's x, x0 + (y - y0) (x1 - x0) / (y1 - y0), is right of x.
+            num = (x0 - x) * (y1 - y0) + (y - y0) * (x1 - x0)
+            if num != 0 and (num > 0) == (y1 > y0):
                 inside = not inside
     return inside
 
@@ -70,17 +76,34 @@ def reference_bitangents(
     obstacles: list[list[tuple[float, float]]], boundary: list[tuple[float, float]] | None
 ) -> tuple[set[frozenset[tuple[float, float]]], set[frozenset[tuple[float, float]]]]:
     """(bitangents, corner segments), each a set of unordered coordinate pairs."""
-    rings = [_ccw([_pt(p) for p in ring]) for ring in obstacles]
-    outer = _ccw([_pt(p) for p in boundary]) if boundary else None
-    all_rings = rings + ([outer] if outer else [])
+    given = [list(r) for r in obstacles] + ([list(boundary)] if boundary else [])
+    # Float denominators are powers of two: the largest is a common one. Twice it keeps
+    # segment midpoints on the integer grid.
+    scale = 2 * max(Fraction(c).denominator for r in given for p in r for c in p)
+    original: dict[P, tuple[float, float]] = {}
+
+    def exact(p: tuple[float, float]) -> P:
+        ip = (int(Fraction(p[0]) * scale), int(Fraction(p[1]) * scale))
+        original[ip] = (float(p[0]), float(p[1]))
+        return ip
+
+    all_rings = [_ccw([exact(p) for p in ring]) for ring in given]
+    n_obs = len(obstacles)
+    rings = all_rings[:n_obs]
+    outer = all_rings[n_obs] if boundary else None
     verts = [(k, i) for k, r in enumerate(all_rings) for i in range(len(r))]
     edges = [(r[i], r[(i + 1) % len(r)]) for r in all_rings for i in range(len(r))]
-    n_obs = len(rings)
+    boxes = [(min(p[0], q[0]), max(p[0], q[0]), min(p[1], q[1]), max(p[1], q[1])) for p, q in edges]
 
     def free(u: P, w: P) -> bool:
-        if any(_open_segment_meets(u, w, p, q) for p, q in edges):
-            return False
-        mid = ((u[0] + w[0]) / 2, (u[1] + w[1]) / 2)
+        x0, x1 = min(u[0], w[0]), max(u[0], w[0])
+        y0, y1 = min(u[1], w[1]), max(u[1], w[1])
+        for (p, q), (a, b, c, d) in zip(edges, boxes, strict=True):
+            if b < x0 or a > x1 or d < y0 or c > y1:
+                continue  # bounding boxes apart: they cannot meet
+            if _open_segment_meets(u, w, p, q):
+                return False
+        mid = ((u[0] + w[0]) // 2, (u[1] + w[1]) // 2)
         if any(_inside(mid, r) for r in rings):
             return False
         return outer is None or _inside(mid, outer)
@@ -99,7 +122,7 @@ def reference_bitangents(
             u, w = r1[i1], r2[i2]
             if k1 == k2 and (i2 - i1) % len(r1) in (1, len(r1) - 1):
                 continue
-            key = frozenset({(float(u[0]), float(u[1])), (float(w[0]), float(w[1]))})
+            key = frozenset({original[u], original[w]})
             if supports(k1, i1, w) and supports(k2, i2, u) and free(u, w):
                 bit.add(key)
                 continue

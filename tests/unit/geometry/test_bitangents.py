@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from bitangent_reference import reference_bitangents
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -12,6 +13,7 @@ from hypothesis import strategies as st
 from circumnav.world.environment import BOUNDARY
 from circumnav.world.geometry.environment import build_environment
 from circumnav.world.maps import shapes
+from circumnav.world.maps.generators import generate
 from circumnav.world.maps.model import Map
 from circumnav.world.maps.validate import validate_map
 
@@ -237,6 +239,69 @@ def float_map(draw: st.DrawFn) -> Map:
     return m
 
 
+def _rect(x0: float, y0: float, x1: float, y1: float) -> Ring:
+    return [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+
+
+GAPS = [1e-3, 1e-2, 0.05, 0.2]
+
+
+@st.composite
+def pocket_map(draw: st.DrawFn) -> Map:
+    """A U (arm thickness t) with something in its pocket, and neighbours a narrow gap away.
+
+    In the pocket: a block filling it but for a gap to both arms and the floor, a small random
+    convex polygon, or a post standing in it and sticking out of the mouth. Around it: a wall
+    beside an arm (tops in line), a lid over the mouth, a second U upside down above it. Then
+    everything is rotated together: a quarter turn (exact), or any angle (rounding). Gaps from
+    1e-3 to 0.2 of the U's half-width.
+    """
+    t = draw(st.sampled_from([0.2, 0.3, 0.45]))
+    gap = draw(st.sampled_from(GAPS))
+    lo, hi = -1.0 + t, 1.0 - t  # the pocket: lo < x < hi, lo < y (open at the top, y = 1)
+    obstacles: list[Ring] = [shapes.you(t)]
+    inside = draw(st.sampled_from(["block", "convex", "post", "empty"]))
+    top = 1.0  # the highest point so far
+    if inside == "block":
+        obstacles.append(_rect(lo + gap, lo + gap, hi - gap, lo + gap + 0.3))
+    elif inside == "convex":
+        rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+        size = draw(st.floats(0.05, (hi - lo) / 2 - 0.02))
+        cx = draw(st.floats(lo + size + 0.01, hi - size - 0.01))
+        cy = draw(st.floats(lo + size + 0.01, 1.0 + 0.5 * size))
+        obstacles.append(shapes.place(shapes.random_convex(rng), cx, cy, size))
+        top = max(top, cy + size)
+    elif inside == "post":
+        w = draw(st.floats(0.02, (hi - lo) / 2 - gap))
+        obstacles.append(_rect(-w, lo + gap, w, 1.5))
+        top = 1.5
+    around = draw(st.sets(st.sampled_from(["wall", "lid", "twin"]), max_size=3))
+    if "wall" in around:
+        obstacles.append(_rect(1.0 + gap, -1.0, 1.6, 1.0))
+    if "lid" in around:
+        obstacles.append(_rect(-1.2, top + gap, 1.2, top + gap + 0.2))
+        top += gap + 0.2
+    if "twin" in around:
+        g2 = draw(st.sampled_from(GAPS))
+        obstacles.append([(x, 2 * top + g2 - y) for x, y in shapes.you(t)][::-1])
+    if draw(st.booleans()):
+        turns = draw(st.integers(0, 3))
+        obstacles = [shapes.rotate_quarter(o, turns) for o in obstacles]
+    else:
+        angle = draw(st.floats(0, 2 * math.pi))
+        obstacles = [shapes.rotate(o, angle) for o in obstacles]
+    scale = draw(st.sampled_from([1.0, 2.5]))
+    m = Map(obstacles=tuple(tuple(shapes.place(o, 0.0, 0.0, scale)) for o in obstacles))
+    validate_map(m)
+    return m
+
+
+@given(pocket_map())
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_matches_reference_on_pockets_and_narrow_gaps(m: Map) -> None:
+    check_against_reference(m)
+
+
 @given(lattice_map())
 @settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 def test_matches_reference_on_lattice_maps(m: Map) -> None:
@@ -247,6 +312,13 @@ def test_matches_reference_on_lattice_maps(m: Map) -> None:
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 def test_matches_reference_on_random_maps(m: Map) -> None:
     check_against_reference(m)
+
+
+@pytest.mark.parametrize(("kind", "n"), [("grid", 36), ("random", 50)])
+def test_matches_reference_on_the_golden_maps(kind: str, n: int) -> None:
+    """The maps whose bitangent sets test_bitangent_golden.py pins (by digest) are right, too:
+    670 and 1916 bitangents, every one checked against the definition (about 2 s)."""
+    check_against_reference(generate(kind, obstacles=n, seed=0))
 
 
 def test_matches_reference_on_a_dense_lattice() -> None:
