@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -32,6 +33,20 @@ def transport_cfg(
         connect=connect,
         config_file=str(zenoh_config) if zenoh_config is not None else None,
     )
+
+
+#: "1" or "0" in the environment forces the oracle's recorder process on or off (tests, and
+#: measuring it on small machines); unset, the oracle decides by team size and cores.
+RECORDER_PROCESS_ENV = "CIRCUMNAV_RECORDER_PROCESS"
+
+
+def _recorder_process() -> bool | None:
+    value = os.environ.get(RECORDER_PROCESS_ENV)
+    if value is None:
+        return None
+    if value not in ("0", "1"):
+        raise UserError(f"{RECORDER_PROCESS_ENV} must be 0 or 1, got {value!r}")
+    return value == "1"
 
 
 def _out_dir(s: Scenario) -> Path:
@@ -80,7 +95,11 @@ def serve_oracle(
     if view_rate is not None and not view_rate > 0:
         raise UserError(f"--view-rate must be positive, got {view_rate}")
     options = ServiceOptions(
-        join_timeout=join_timeout, picture=picture, view_rate=view_rate, watchdog=watchdog
+        join_timeout=join_timeout,
+        picture=picture,
+        view_rate=view_rate,
+        watchdog=watchdog,
+        recorder_process=_recorder_process(),
     )
     if plan is not None:
         out.mkdir(parents=True, exist_ok=True)

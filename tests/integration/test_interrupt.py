@@ -14,6 +14,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import psutil
@@ -27,21 +28,39 @@ ROOT = Path(__file__).resolve().parents[2]
 CLI = [sys.executable, "-m", "circumnav.deploy.cli"]
 
 
-def _left_behind(out: Path) -> list[str]:
-    found = []
-    for p in psutil.process_iter(["cmdline"]):
-        cmd = " ".join(p.info["cmdline"] or [])
-        if str(out) in cmd:
-            found.append(cmd)
-    return found
+def _descendants(pid: int) -> dict[int, psutil.Process]:
+    try:
+        return {p.pid: p for p in psutil.Process(pid).children(recursive=True)}
+    except psutil.NoSuchProcess:
+        return {}
+
+
+def _role(p: psutil.Process) -> str:
+    """What a process of the run is: the oracle, an agent process, or a named helper."""
+    try:
+        name, cmd = p.name(), p.cmdline()
+    except (psutil.NoSuchProcess, psutil.AccessDenied):
+        return "gone"
+    if name in ("cn-coverage", "cn-recorder"):
+        return name
+    for role in ("oracle", "agents"):
+        if role in cmd:
+            return role
+    return name  # e.g. multiprocessing's resource tracker
 
 
 @pytest.mark.parametrize("target", ["group", "launcher"])
 def test_ctrl_c_keeps_partial_metrics_and_a_closed_recording(tmp_path: Path, target: str) -> None:
     out = tmp_path / "run"
-    # Robots that walk for a very long time: the run is interrupted long before it ends.
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "CIRCUMNAV_BENCH_STEPS": "1000000"}
-    args = ["run", "--generate", "grid", "--obstacles", "9", "--robots", "6"]
+    # Robots that walk for a very long time: the run is interrupted long before it ends. Grid 64
+    # has 256 vertices: coverage goes to its worker process; the recorder is forced into its own.
+    env = {
+        **os.environ,
+        "PYTHONPATH": str(ROOT),
+        "CIRCUMNAV_BENCH_STEPS": "1000000",
+        "CIRCUMNAV_RECORDER_PROCESS": "1",
+    }
+    args = ["run", "--generate", "grid", "--obstacles", "64", "--robots", "6"]
     args += ["--robots-per-process", "3", "--strategy", "bench.walkers:walk"]
     proc = subprocess.Popen(
         [*CLI, *args, "--out", str(out), "--quiet"],
@@ -51,13 +70,22 @@ def test_ctrl_c_keeps_partial_metrics_and_a_closed_recording(tmp_path: Path, tar
         stderr=subprocess.PIPE,
         text=True,
     )
+    children: dict[int, psutil.Process] = {}
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 90
         recording = out / "recording.mcap"
-        while not (recording.exists() and recording.stat().st_size > 20_000):
+        wanted = Counter({"oracle": 1, "agents": 2, "cn-coverage": 1, "cn-recorder": 1})
+        # Wait until every process of the run is up and the run is under way.
+        while True:
             assert proc.poll() is None, proc.communicate()
-            assert time.monotonic() < deadline, "the run did not get going"
+            assert time.monotonic() < deadline, ("the run did not get going", children)
+            children.update(_descendants(proc.pid))
+            roles = Counter(_role(p) for p in children.values() if p.is_running())
+            under_way = recording.exists() and recording.stat().st_size > 20_000
+            if roles & wanted == wanted and under_way:
+                break
             time.sleep(0.1)
+        children.update(_descendants(proc.pid))
         if target == "group":
             os.killpg(proc.pid, signal.SIGINT)
         else:
@@ -70,6 +98,9 @@ def test_ctrl_c_keeps_partial_metrics_and_a_closed_recording(tmp_path: Path, tar
     assert err.strip().splitlines() == [
         f"circumnav: interrupted; what was measured so far is in {out / 'metrics.json'}"
     ]
+    # Every process the run started is gone: agents, oracle, coverage worker, recorder.
+    _, alive = psutil.wait_procs(list(children.values()), timeout=30)
+    assert alive == [], [(p.pid, _role(p)) for p in alive]
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["interrupted"] is True and metrics["complete"] is False
     assert metrics["actions"] > 100
@@ -81,5 +112,3 @@ def test_ctrl_c_keeps_partial_metrics_and_a_closed_recording(tmp_path: Path, tar
         [*CLI, "replay", str(out)], capture_output=True, text=True, timeout=120, env=env
     )
     assert replay.returncode == 0 and "measures match" in replay.stdout, replay.stdout
-    time.sleep(1.0)
-    assert _left_behind(out) == []

@@ -14,11 +14,12 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import msgpack
 import pytest
 
-from circumnav.protocol import codec
+from circumnav.protocol import codec, keys
 from circumnav.protocol import messages as m
 from circumnav.protocol.recording import read_recording
 
@@ -193,9 +194,62 @@ def _start(args: list[str], log: Path) -> subprocess.Popen[bytes]:
         return subprocess.Popen([*CLI, *args], stdout=f, stderr=subprocess.STDOUT)
 
 
-def test_oracle_survives_garbage_on_its_keys(tmp_path: Path) -> None:
+def _observer(ep: str, run: str, oracle: subprocess.Popen[bytes], timeout: float = 40) -> Any:
+    """A Zenoh session connected to the oracle at ``ep``, returned once it sees the oracle's
+    liveliness token (then it knows the oracle's subscriptions too)."""
     import zenoh
 
+    conf = zenoh.Config()
+    conf.insert_json5("mode", '"peer"')
+    conf.insert_json5("connect/endpoints", f'["{ep}"]')
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    deadline = time.monotonic() + timeout
+    session = None
+    while session is None:
+        assert oracle.poll() is None, "the oracle exited"
+        assert time.monotonic() < deadline, "could not connect to the oracle"
+        try:
+            session = zenoh.open(conf)
+        except Exception:
+            time.sleep(0.2)  # the oracle is not listening yet: retry
+    while True:
+        assert oracle.poll() is None, "the oracle exited"
+        assert time.monotonic() < deadline, "the oracle never became visible"
+        replies = session.liveliness().get(keys.oracle_alive(run), timeout=1.0)
+        if any(r.ok is not None for r in replies):
+            return session
+
+
+def _wait_matched(session: Any, keys_: list[str], timeout: float = 20) -> list[Any]:
+    """Publishers on ``keys_``, returned once each has a matching subscriber (the oracle's)."""
+    pubs = [session.declare_publisher(k) for k in keys_]
+    deadline = time.monotonic() + timeout
+    while not all(p.matching_status.matching for p in pubs):
+        assert time.monotonic() < deadline, "the oracle does not subscribe to " + repr(keys_)
+        time.sleep(0.02)
+    return pubs
+
+
+def _wait_status(session: Any, run: str, until: Any, timeout: float = 120) -> m.Status:
+    """The first status the oracle publishes that satisfies ``until``."""
+    seen: list[m.Status] = []
+    sub = session.declare_subscriber(
+        keys.oracle_status(run),
+        lambda sample: seen.append(codec.decode(sample.payload.to_bytes(), m.Status)),
+    )
+    try:
+        deadline = time.monotonic() + timeout
+        while True:
+            hits = [st for st in list(seen) if until(st)]
+            if hits:
+                return hits[0]
+            assert time.monotonic() < deadline, f"no such status; last {seen[-1:]}"
+            time.sleep(0.02)
+    finally:
+        sub.undeclare()
+
+
+def test_oracle_survives_garbage_on_its_keys(tmp_path: Path) -> None:
     port = free_port()
     ep = f"tcp/127.0.0.1:{port}"
     out = tmp_path / "run"
@@ -220,28 +274,7 @@ def test_oracle_survives_garbage_on_its_keys(tmp_path: Path) -> None:
         tmp_path / "oracle.log",
     )
     try:
-        conf = zenoh.Config()
-        conf.insert_json5("mode", '"peer"')
-        conf.insert_json5("connect/endpoints", f'["{ep}"]')
-        conf.insert_json5("scouting/multicast/enabled", "false")
-        deadline = time.time() + 20
-        session = None
-        while session is None and time.time() < deadline:
-            try:
-                session = zenoh.open(conf)
-            except Exception:
-                time.sleep(0.2)
-        assert session is not None
-        # Wait until this session sees the oracle's liveliness token: then it is connected and
-        # knows the oracle's subscriptions, so the garbage below really reaches the oracle.
-        seen = False
-        while not seen and time.time() < deadline + 20:
-            for reply in session.liveliness().get("circumnav/g1/alive/oracle", timeout=1.0):
-                seen = seen or reply.ok is not None
-            if not seen:
-                time.sleep(0.2)
-        assert seen, "the oracle never became visible"
-        time.sleep(0.5)
+        session = _observer(ep, "g1", oracle)
         junk = [
             b"",
             b"\xff\xfe",
@@ -250,20 +283,21 @@ def test_oracle_survives_garbage_on_its_keys(tmp_path: Path) -> None:
             msgpack.packb([1, 40, 1, 0, [1]]),
             os.urandom(3000),
         ]
-        for key in (
+        targets = [
             "circumnav/g1/robot/0/cmd",
             "circumnav/g1/robot/1/cmd",
             "circumnav/g1/robot/77/cmd",
             "circumnav/g1/oracle/inbox",
-        ):
+        ]
+        # Each key reaches a subscriber of the oracle's before anything is said on it.
+        for pub in _wait_matched(session, targets):
             for payload in junk:
-                session.put(key, payload)
+                pub.put(payload)
         # An envelope whose reply address would make the oracle publish on a robot's own key.
         forged = msgpack.packb(
             [1, "circumnav/g1/robot/1/obs", [["circumnav/g1/robot/0/cmd", b"x"]]]
         )
         session.put("circumnav/g1/oracle/inbox", forged)
-        time.sleep(0.5)
         agents = _start(
             [
                 "agents",
@@ -291,7 +325,11 @@ def test_oracle_survives_garbage_on_its_keys(tmp_path: Path) -> None:
             if p.poll() is None:
                 p.kill()
     metrics = json.loads((out / "metrics.json").read_text())
-    assert metrics["wire"]["bad"] >= 2 * len(junk) + 1
+    print("bad payloads counted:", metrics["wire"]["bad"])
+    # Everything said before the run is counted (the keys were matched first), plus the forged
+    # envelope; of what was said during the run, whatever arrived before the end.
+    assert len(targets) * len(junk) + 1 <= metrics["wire"]["bad"]
+    assert metrics["wire"]["bad"] <= len(targets) * len(junk) + 2 + 20 * len(junk)
     assert metrics["complete"] is True
 
 
@@ -323,7 +361,7 @@ def test_a_killed_agent_process_does_not_hang_the_run(tmp_path: Path) -> None:
         ],
         tmp_path / "oracle.log",
     )
-    time.sleep(1.5)
+    session = _observer(ep, "k1", oracle)
     common = [
         "--connect",
         ep,
@@ -337,12 +375,14 @@ def test_a_killed_agent_process_does_not_hang_the_run(tmp_path: Path) -> None:
     survivors = _start(["agents", "--ids", "0-2", *common], tmp_path / "a0.log")
     victims = _start(["agents", "--ids", "3-5", *common], tmp_path / "a1.log")
     try:
-        time.sleep(2.5)
+        # Kill once the run is well under way (6 robots joined and acting), not after a guess.
+        _wait_status(session, "k1", lambda st: st.actions >= 60 and not st.done)
         assert oracle.poll() is None, "the run ended before the kill"
         victims.send_signal(signal.SIGKILL)
         assert oracle.wait(timeout=180) == 0
-        survivors.wait(timeout=30)
+        assert survivors.wait(timeout=30) == 0
     finally:
+        session.close()
         for p in (oracle, survivors, victims):
             if p.poll() is None:
                 p.kill()

@@ -36,6 +36,13 @@ asyncio.run(main(sys.argv[1], sys.argv[2], int(sys.argv[3])))
 """
 
 
+def zenoh_default_lease() -> float:
+    """Zenoh's own lease, in seconds (what a peer gets when ``lease_ms`` is not applied)."""
+    import zenoh
+
+    return float(zenoh.Config().get_json("transport/link/tx/lease")) / 1000.0
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -95,18 +102,17 @@ async def test_messages_flow_both_ways_in_order() -> None:
 
 
 async def test_liveliness_token_vanishes_when_the_child_is_killed() -> None:
-    async with Peer() as peer:
+    # The OS closes a killed process's sockets, so Zenoh notices without waiting for the lease:
+    # with a 120 s lease, seeing the token go within the 60 s wait can only be that.
+    async with Peer(lease_ms=120_000) as peer:
         assert peer.child is not None
-        assert peer.alive[0][:2] == (peer.prefix + "/alive/child", True)
+        assert peer.alive == [(peer.prefix + "/alive/child", True, peer.alive[0][2])]
         killed = time.monotonic()
         peer.child.send_signal(signal.SIGKILL)
-        await wait_until(lambda: len(peer.alive) == 2, 15, "the token to disappear")
+        await wait_until(lambda: len(peer.alive) == 2, 60, "the token to disappear")
         key, alive, seen = peer.alive[1]
         assert (key, alive) == (peer.prefix + "/alive/child", False)
-        delay = seen - killed
-        print(f"\nliveliness lost {delay * 1000:.1f} ms after SIGKILL")
-        # The OS closes a killed process's sockets, so Zenoh notices at once, not after a lease.
-        assert delay < 1.0
+        print(f"\nliveliness lost {(seen - killed) * 1000:.1f} ms after SIGKILL (lease 120 s)")
 
 
 async def test_a_hung_child_is_declared_dead_after_the_lease() -> None:
@@ -115,13 +121,16 @@ async def test_a_hung_child_is_declared_dead_after_the_lease() -> None:
         stopped = time.monotonic()
         peer.child.send_signal(signal.SIGSTOP)  # sockets stay open; only the lease can tell
         try:
-            await wait_until(lambda: len(peer.alive) == 2, 10, "the lease to expire")
+            await wait_until(lambda: len(peer.alive) == 2, 60, "the lease to expire")
         finally:
             peer.child.send_signal(signal.SIGCONT)
-        delay = peer.alive[1][2] - stopped
-        print(f"\nliveliness lost {delay * 1000:.0f} ms after SIGSTOP (lease 1000 ms)")
-        assert peer.alive[1][1] is False
-        assert 0.5 < delay < 5.0
+        key, alive, seen = peer.alive[1]
+        print(f"\nliveliness lost {(seen - stopped) * 1000:.0f} ms after SIGSTOP (lease 1000 ms)")
+        assert (key, alive) == (peer.prefix + "/alive/child", False)
+        # Not before the lease could have run out (load only makes it later): the lease told,
+        # not a closed socket. And the 1 s lease, not Zenoh's default of 10 s: this bound is 8
+        # times the lease, room for a loaded machine, yet below the default.
+        assert 0.5 < seen - stopped < 0.8 * zenoh_default_lease()
 
 
 async def test_bad_endpoint_and_taken_port_are_user_errors() -> None:
