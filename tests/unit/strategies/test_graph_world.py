@@ -64,3 +64,23 @@ def test_travels_markers_and_messages_are_read_back() -> None:
     assert result.generic == [(4.0, 1, 0)]
     assert len(result.message_sizes) == 1 and result.messages_delivered == 1
     assert result.metrics["bitangents_traveled"] == 1
+
+
+async def _scout_or_stroll(robot: Robot, config: StrategyConfig) -> None:
+    if robot.id == 0:
+        await circumnavigate(robot, config)
+    else:
+        await robot.observe()
+        await robot.travel(0)  # the self-bitangent, 10 long: still on it when 0 is done
+        await robot.finish()
+
+
+def test_first_visit_figures_count_moves_still_under_way() -> None:
+    """Fig 14's figures: obstacle 0 (the only one) is done at t = 7.5, when robot 0 has walked
+    its 7.5 and robot 1 is 7.5 of the way along a 10-long bitangent."""
+    world = GraphEnvironment([5], [((0, 0), (0, 2), 10.0)], edge_length=1.5)
+    m = explore(world, 2, _scout_or_stroll).metrics
+    assert m["complete"]
+    assert m["time_all_obstacles_circumnavigated"] == 7.5
+    assert m["distance_all_obstacles_circumnavigated"] == 15.0
+    assert m["cumulative_distance"] == 17.5 and m["execution_time"] == 10.0
