@@ -77,9 +77,7 @@ def simulate(
     config = StrategyConfig(
         backtrack=backtrack, wait_timeout=wait_timeout, tolerant=tolerant, params=dict(params or {})
     )
-    return asyncio.run(
-        _simulate(map_, settings, fn, config, recorder, lookahead, faults, inspect)
-    )
+    return asyncio.run(_simulate(map_, settings, fn, config, recorder, lookahead, faults, inspect))
 
 
 async def _simulate(

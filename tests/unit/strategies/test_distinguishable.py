@@ -1,6 +1,6 @@
 """Sec 3 on abstract worlds: the tree of Fig 3 / Table 1, backtracking, and completeness.
 
-The worlds are graphs (:mod:`tests.support.graph_world`); the rules are the real oracle's. The
+The worlds are graphs (:mod:`tests.helpers.graph_world`); the rules are the real oracle's. The
 robots of Table 1 are r1..r6, so those runs use ids 1..6 (robot 0 finishes at once).
 """
 
@@ -11,7 +11,7 @@ import random
 import pytest
 
 from circumnav.agents.strategies.distinguishable import distinguishable
-from tests.support.graph_world import (
+from tests.helpers.graph_world import (
     Exploration,
     GraphEnvironment,
     RunResult,

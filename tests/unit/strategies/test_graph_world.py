@@ -9,7 +9,7 @@ import pytest
 from circumnav.agents.robot import Robot
 from circumnav.agents.strategies.circumnavigate import circumnavigate
 from circumnav.agents.strategies.registry import StrategyConfig
-from tests.support.graph_world import Exploration, GraphEnvironment, explore, random_world
+from tests.helpers.graph_world import Exploration, GraphEnvironment, explore, random_world
 
 
 @pytest.mark.parametrize("seed", range(5))

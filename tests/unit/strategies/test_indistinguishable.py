@@ -1,6 +1,6 @@
 """Sec 4 / Algorithm 1 on abstract worlds: completeness, depth first, markers and meetings.
 
-The worlds are graphs (:mod:`tests.support.graph_world`); the rules are the real oracle's, with
+The worlds are graphs (:mod:`tests.helpers.graph_world`); the rules are the real oracle's, with
 obstacles indistinguishable (no colours sensed).
 """
 
@@ -11,7 +11,7 @@ import random
 import pytest
 
 from circumnav.agents.strategies.indistinguishable import indistinguishable
-from tests.support.graph_world import GraphEnvironment, RunResult, explore, random_world
+from tests.helpers.graph_world import GraphEnvironment, RunResult, explore, random_world
 
 
 def assert_sound(result: RunResult, world: GraphEnvironment) -> None:

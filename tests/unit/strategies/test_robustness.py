@@ -12,7 +12,7 @@ from circumnav.agents.strategies import share
 from circumnav.agents.strategies.distinguishable import distinguishable
 from circumnav.agents.strategies.indistinguishable import indistinguishable
 from circumnav.agents.strategies.registry import StrategyConfig
-from tests.support.graph_world import explore, random_world
+from tests.helpers.graph_world import explore, random_world
 
 JUNK: list[Any] = [
     None,

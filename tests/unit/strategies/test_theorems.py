@@ -15,7 +15,7 @@ import pytest
 
 from circumnav.deploy.sim import simulate
 from circumnav.world.maps.generators import generate
-from tests.support.recording import ListRecorder
+from tests.helpers.recording import ListRecorder
 
 BOUNDARYLESS = ["grid", "few", "chain", "world", "random"]
 STRATEGIES = ["distinguishable", "indistinguishable"]

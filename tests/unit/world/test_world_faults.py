@@ -15,7 +15,7 @@ from circumnav.world.faults import FaultPlan
 from circumnav.world.maps.generators import generate
 from circumnav.world.maps.model import Map
 from circumnav.world.session import RunSettings, WorldSession
-from tests.support.recording import ListRecorder
+from tests.helpers.recording import ListRecorder
 
 TWO_SQUARES = Map(obstacles=(((0, 0), (1, 0), (1, 1), (0, 1)), ((3, 0), (4, 0), (4, 1), (3, 1))))
 RUN = "t"

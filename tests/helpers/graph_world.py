@@ -30,7 +30,7 @@ from circumnav.protocol import messages as m
 from circumnav.world.environment import Bitangent
 from circumnav.world.robots import Phase
 from circumnav.world.session import WorldSession
-from tests.support.recording import ListRecorder
+from tests.helpers.recording import ListRecorder
 
 Label = tuple[int, int]  # (obstacle, index along its cycle)
 StrategyFn = Callable[[Robot, StrategyConfig], Awaitable[None]]
