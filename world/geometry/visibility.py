@@ -279,11 +279,14 @@ class VisibilityIndex:
         the ray: a collinear edge (a U's mouth in line with the tops of its arms, once rotated)
         would otherwise stop the ray on whichever side the rounding put it.
         """
-        sp = dx * py - dy * px
-        sq = dx * qy - dy * qx
+        # Sides from the unit direction: the signed distance of each endpoint from the ray's
+        # line, compared with the endpoint's distance from the ray's origin.
         dd = np.hypot(dx, dy)
-        sp = np.where(np.abs(sp) <= _COLLINEAR * dd * np.hypot(px, py), 0.0, sp)
-        sq = np.where(np.abs(sq) <= _COLLINEAR * dd * np.hypot(qx, qy), 0.0, sq)
+        ux, uy = dx / dd, dy / dd
+        sp = ux * py - uy * px
+        sq = ux * qy - uy * qx
+        sp[np.abs(sp) <= _COLLINEAR * np.hypot(px, py)] = 0.0
+        sq[np.abs(sq) <= _COLLINEAR * np.hypot(qx, qy)] = 0.0
         ex, ey = qx - px, qy - py
         denom = dx * ey - dy * ex
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
