@@ -14,6 +14,10 @@ visited vertex and hands it to a worker process, which keeps a
   run are as exact as before.
 * If the worker cannot start or dies, the same tracker is built in the oracle's process from the
   visits noted so far, and the run goes on (a warning is logged): coverage is never lost.
+* The worker runs at idle priority, which a busy machine may never serve. While the oracle waits
+  for an exact figure it checks that the worker gets CPU time: one that got less than
+  :data:`STARVED_SHARE` of a core over :data:`EXACT_PATIENCE` seconds is given up the same way,
+  so that the final metrics (and a Ctrl-C) never wait on a starved process.
 
 The worker is started with the ``spawn`` method: the oracle process runs Zenoh's threads, and
 forking a process with threads is unsafe.
@@ -29,6 +33,8 @@ import time
 from multiprocessing.connection import Connection
 from typing import Any
 
+import psutil
+
 from circumnav.protocol.proc_name import set_process_name
 from circumnav.world.geometry.coverage import CoverageTracker, everything_seen
 from circumnav.world.geometry.layout import VertexLayout
@@ -43,6 +49,10 @@ SLICE = 0.05
 NICENESS = 10
 #: Visits are handed over in batches of at least this many vertices, or at a coverage query.
 HANDOFF = 32
+#: Seconds of waiting for an exact figure after which the oracle checks the worker's CPU time.
+EXACT_PATIENCE = 5.0
+#: A worker that got less than this share of a core over EXACT_PATIENCE counts as starved.
+STARVED_SHARE = 0.05
 
 
 def _serve(conn: Connection, layout: VertexLayout, sensor_range: float | None) -> None:
@@ -75,6 +85,15 @@ def _serve(conn: Connection, layout: VertexLayout, sensor_range: float | None) -
         if value != last:
             conn.send(("value", value))
             last = value
+
+
+def _cpu_seconds(pid: int) -> float:
+    """CPU time a process has had so far (0 if it cannot be read)."""
+    try:
+        times = psutil.Process(pid).cpu_times()
+    except psutil.Error:
+        return 0.0
+    return float(times.user + times.system)
 
 
 def _background() -> None:
@@ -160,8 +179,9 @@ class CoverageWorker:
             self._token += 1
             assert self._conn is not None
             self._conn.send(("exact", self._token))
+            since, cpu = time.monotonic(), _cpu_seconds(self._proc.pid)
             while True:
-                # Waiting in slices so that a dead worker is noticed instead of waited on.
+                # Waiting in slices so that a dead or starved worker is noticed, not waited on.
                 if self._conn.poll(0.5):
                     msg = self._conn.recv()
                     if msg[0] == "exact" and msg[1] == self._token:
@@ -170,6 +190,11 @@ class CoverageWorker:
                     self._take(msg)
                 elif not self._proc.is_alive():
                     raise EOFError("the coverage worker exited")
+                elif time.monotonic() - since > EXACT_PATIENCE:
+                    waited, got = time.monotonic() - since, _cpu_seconds(self._proc.pid) - cpu
+                    if got < STARVED_SHARE * waited:
+                        raise TimeoutError(f"the worker got {got:.2f} s of CPU in {waited:.0f} s")
+                    since, cpu = time.monotonic(), got + cpu  # it is working: wait on
         except (EOFError, OSError, BrokenPipeError) as exc:
             log.warning("coverage worker lost (%s); computing coverage in-process", exc)
             self._fallback()

@@ -8,6 +8,7 @@ to the launcher alone.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -49,8 +50,14 @@ def _role(p: psutil.Process) -> str:
     return name  # e.g. multiprocessing's resource tracker
 
 
-@pytest.mark.parametrize("target", ["group", "launcher"])
-def test_ctrl_c_keeps_partial_metrics_and_a_closed_recording(tmp_path: Path, target: str) -> None:
+@pytest.mark.parametrize(
+    ("target", "starve"), [("group", False), ("launcher", True)], ids=["group", "launcher"]
+)
+def test_ctrl_c_keeps_partial_metrics_and_a_closed_recording(
+    tmp_path: Path, target: str, starve: bool
+) -> None:
+    """With ``starve``, the coverage worker is stopped (SIGSTOP) before the Ctrl-C: the state a
+    busy machine leaves an idle-priority process in. The final coverage must not wait on it."""
     out = tmp_path / "run"
     # Robots that walk for a very long time: the run is interrupted long before it ends. Grid 64
     # has 256 vertices: coverage goes to its worker process; the recorder is forced into its own.
@@ -86,6 +93,10 @@ def test_ctrl_c_keeps_partial_metrics_and_a_closed_recording(tmp_path: Path, tar
                 break
             time.sleep(0.1)
         children.update(_descendants(proc.pid))
+        if starve:
+            for p in children.values():
+                if _role(p) == "cn-coverage":
+                    p.suspend()
         if target == "group":
             os.killpg(proc.pid, signal.SIGINT)
         else:
@@ -94,13 +105,17 @@ def test_ctrl_c_keeps_partial_metrics_and_a_closed_recording(tmp_path: Path, tar
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
+    # Every process the run started must be gone: agents, oracle, coverage worker, recorder.
+    _, alive = psutil.wait_procs(list(children.values()), timeout=30)
+    left = [(p.pid, _role(p)) for p in alive]
+    for p in alive:  # a failing run must not leave them behind for the next test either
+        with contextlib.suppress(psutil.Error):
+            p.kill()
     assert proc.returncode == 130, err
     assert err.strip().splitlines() == [
         f"circumnav: interrupted; what was measured so far is in {out / 'metrics.json'}"
     ]
-    # Every process the run started is gone: agents, oracle, coverage worker, recorder.
-    _, alive = psutil.wait_procs(list(children.values()), timeout=30)
-    assert alive == [], [(p.pid, _role(p)) for p in alive]
+    assert left == []
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["interrupted"] is True and metrics["complete"] is False
     assert metrics["actions"] > 100

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import random
 import signal
@@ -102,3 +103,27 @@ def test_close_stops_the_process_and_is_idempotent(env) -> None:  # type: ignore
     worker.close()
     worker.close()
     assert not proc.is_alive()
+
+
+@pytest.mark.timeout(60)
+def test_a_starved_worker_is_given_up(env, monkeypatch: pytest.MonkeyPatch) -> None:  # type: ignore[no-untyped-def]
+    """At idle priority a busy machine may give the worker no CPU at all: the exact figure then
+    comes from the oracle's own process instead of never."""
+    from circumnav.world import coverage_worker
+
+    monkeypatch.setattr(coverage_worker, "EXACT_PATIENCE", 0.5)
+    order = _order(env.n_vertices, 4)[:25]
+    worker = CoverageWorker(env.layout)
+    local = CoverageTracker(env)
+    pid = worker._proc.pid
+    try:
+        for v in order:
+            worker.visit(v)
+            local.visit(v)
+        os.kill(pid, signal.SIGSTOP)  # as starved as a process can be
+        assert worker.coverage() == pytest.approx(local.coverage(), abs=1e-9)
+        assert worker.in_process
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(pid, signal.SIGCONT)
+        worker.close()
