@@ -12,18 +12,17 @@ bound (``test_whole_stacks_would_break_the_bound``).
 
 from __future__ import annotations
 
-import asyncio
 import collections
 import random
 from typing import Any
 
 import msgpack
-from graph_world import random_world, run_world
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from circumnav.agents.strategies import distinguishable as d
 from circumnav.agents.strategies import share
+from tests.helpers.graph_world import explore, random_world
 
 #: Bytes per (obstacle + robot): a node is 9 small ints (about 12 bytes), a robot's arrival a
 #: few dozen bytes plus what it discovered, an assignment entry 3 ints.
@@ -48,8 +47,9 @@ def _gatherings(obstacles: int, robots: int, h: int, seed: int) -> dict[tuple[in
         await d.distinguishable(robot, config)
 
     world = random_world(random.Random(seed), obstacles)
-    result = asyncio.run(run_world(world, robots, spy, backtrack=h))
+    result = explore(world, robots, spy, backtrack=h, seed=seed)
     assert all(result.finished.values()) and not result.hung, result.errors
+    assert result.metrics["strategy_failures"] == 0 and result.metrics["complete"]
     return sizes
 
 
