@@ -46,6 +46,17 @@ WaitOpt = Annotated[
     ),
 ]
 OutOpt = Annotated[Path | None, typer.Option("--out", help="Run folder.")]
+RadioOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--radio",
+        help="rendezvous or line-of-sight (default: line of sight for discs, else rendezvous).",
+    ),
+]
+CommRangeOpt = Annotated[
+    float | None,
+    typer.Option("--comm-range", help="Line of sight: longest line a message travels (map units)."),
+]
 # Fault injection (see circumnav.deploy.faults).
 FaultPlanOpt = Annotated[
     Path | None, typer.Option("--fault-plan", help="Fault plan YAML file (faults: mapping).")
@@ -206,6 +217,8 @@ def run_cmd(
     realtime_scale: ScaleOpt = None,
     robots_per_process: PerProcOpt = None,
     wait_timeout: WaitOpt = None,
+    radio: RadioOpt = None,
+    comm_range: CommRangeOpt = None,
     out: OutOpt = None,
     fault_plan: FaultPlanOpt = None,
     radio_loss: RadioLossOpt = None,
@@ -251,6 +264,8 @@ def run_cmd(
         realtime_scale=realtime_scale,
         robots_per_process=robots_per_process,
         wait_timeout=wait_timeout,
+        radio=radio,
+        comm_range=comm_range,
         out=str(out) if out is not None else None,
         strategy_params=parse_params(param) or None,
         faults=_fault_flags(
@@ -289,6 +304,8 @@ def oracle_cmd(
     join_timeout: Annotated[
         float, typer.Option("--join-timeout", help="Wall s to wait for robots.")
     ] = 60.0,
+    radio: RadioOpt = None,
+    comm_range: CommRangeOpt = None,
     out: OutOpt = None,
     fault_plan: FaultPlanOpt = None,
     radio_loss: RadioLossOpt = None,
@@ -322,7 +339,9 @@ def oracle_cmd(
 
     _logging(verbose)
     if config is not None:
-        _only_config("oracle", scenario, map_file, generate, robots, strategy, out, run_id)
+        _only_config(
+            "oracle", scenario, map_file, generate, robots, strategy, out, run_id, radio, comm_range
+        )
         resolved = read_run_config(config)
     else:
         s = build_scenario(
@@ -336,6 +355,8 @@ def oracle_cmd(
             seed=seed,
             clock=clock,
             realtime_scale=realtime_scale,
+            radio=radio,
+            comm_range=comm_range,
             out=str(out) if out is not None else None,
             faults=_fault_flags(
                 fault_plan,

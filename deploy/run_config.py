@@ -18,14 +18,14 @@ says, and the file is the record of the run (``circumnav replay --verify`` rerun
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from circumnav.protocol.errors import ScenarioError
-from circumnav.world.settings import RunSettings
+from circumnav.world.settings import RunSettings, radio_problem
 
 FILE_NAME = "run.yaml"
 
@@ -160,22 +160,13 @@ def check_faults(scenario: Any) -> Any:
     return plan
 
 
-def resolve_run(
-    scenario: Any, map_path: Path, *, run_id: str, endpoint: str, out: Path
-) -> RunConfig:
-    """What ``scenario`` comes to for one run on ``map_path`` (written already), at
-    ``endpoint``, in folder ``out``. The fault plan is checked here, before anything starts."""
+def world_settings(scenario: Any, run_id: str) -> RunSettings:
+    """The oracle's settings of ``scenario``, with the radio resolved (the record names the
+    radio the run had). Checked: called before anything is written, it costs a bad setting no
+    half-made run folder."""
     from circumnav.deploy.sim import default_distinguishable
-    from circumnav.deploy.split import agent_ranges
 
     s = scenario
-    plan = check_faults(s)
-    ranges = tuple(agent_ranges(s.robots, s.robots_per_process))
-    retransmit = None
-    if plan is not None and plan.link_active:
-        # Lost commands stall the virtual clock's barrier until a robot retransmits: sooner
-        # than the fault-free default.
-        retransmit = plan.retransmit if plan.retransmit is not None else 0.25
     world = RunSettings(
         robots=s.robots,
         seed=s.seed,
@@ -189,7 +180,31 @@ def resolve_run(
         wait_timeout=s.wait_timeout,
         tolerant=plan is not None and plan.active,
         run_id=run_id,
+        radio=s.radio,
+        comm_range=s.comm_range,
     )
+    problem = radio_problem(world)
+    if problem is not None:
+        raise ScenarioError(problem)
+    return replace(world, radio=world.radio_kind)
+
+
+def resolve_run(
+    scenario: Any, map_path: Path, *, run_id: str, endpoint: str, out: Path
+) -> RunConfig:
+    """What ``scenario`` comes to for one run on ``map_path`` (written already), at
+    ``endpoint``, in folder ``out``. The fault plan is checked here, before anything starts."""
+    from circumnav.deploy.split import agent_ranges
+
+    s = scenario
+    plan = check_faults(s)
+    ranges = tuple(agent_ranges(s.robots, s.robots_per_process))
+    retransmit = None
+    if plan is not None and plan.link_active:
+        # Lost commands stall the virtual clock's barrier until a robot retransmits: sooner
+        # than the fault-free default.
+        retransmit = plan.retransmit if plan.retransmit is not None else 0.25
+    world = world_settings(s, run_id)
     agents = AgentsSection(
         strategy=s.strategy,
         backtrack=s.backtrack,

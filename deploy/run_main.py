@@ -13,6 +13,7 @@ from circumnav.deploy.run_config import (
     AgentsSection,
     RunConfig,
     resolve_run,
+    world_settings,
 )
 from circumnav.deploy.scenario import Scenario, resolve_map
 from circumnav.protocol import event_loop
@@ -62,6 +63,7 @@ def oracle_config(s: Scenario, *, run_id: str, endpoint: str) -> RunConfig:
     from circumnav.world.maps.io import save_map
 
     keys.check_run_id(run_id)
+    world_settings(s, run_id)
     map_ = resolve_map(s)
     out = _out_dir(s)
     out.mkdir(parents=True, exist_ok=True)
@@ -193,6 +195,7 @@ def run_scenario(
 
     get_strategy(s.strategy)
     check_faults(s)
+    world_settings(s, "")
     map_ = resolve_map(s)
     out = _out_dir(s)
     out.mkdir(parents=True, exist_ok=True)

@@ -14,6 +14,8 @@ Example::
     wait_timeout: adaptive    # the default; a number (virtual s) or none (wait forever)
     faults: {radio_loss: 0.05, crash: [3@40]}   # see circumnav.deploy.faults
     strategy_params: {}       # strategy-specific settings (StrategyConfig.params)
+    radio: line-of-sight      # or rendezvous (default: line of sight for discs, else rendezvous)
+    comm_range: 10.0          # line of sight only: the longest line a message travels
 
 Command-line flags override the file. Every problem is a :class:`ScenarioError` naming the file
 and the key.
@@ -29,6 +31,7 @@ from typing import Any
 import yaml
 
 from circumnav.protocol.errors import MapError, ScenarioError
+from circumnav.world.settings import RADIOS, RENDEZVOUS
 
 BUNDLED = Path(__file__).parent / "scenarios"
 DEFAULT_SCENARIO = BUNDLED / "default.yaml"
@@ -49,6 +52,8 @@ _KEYS = {
     "name",
     "faults",
     "strategy_params",
+    "radio",
+    "comm_range",
 }
 
 
@@ -75,6 +80,10 @@ class Scenario:
     faults: dict[str, Any] | None = None
     #: Strategy-specific settings, handed to every robot as ``StrategyConfig.params``.
     strategy_params: dict[str, Any] = field(default_factory=dict)
+    #: ``rendezvous`` or ``line-of-sight`` (``None``: line of sight for discs, the rendezvous
+    #: for points); ``comm_range``: the line of sight's range (``None``: unbounded).
+    radio: str | None = None
+    comm_range: float | None = None
     base_dir: str = "."
 
     def with_overrides(self, **kw: Any) -> Scenario:
@@ -122,6 +131,11 @@ def check(s: Scenario, *, source: str) -> Scenario:
     _num(d, "speed", source, positive=True)
     _num(d, "sensor_range", source, positive=True, optional=True)
     s = replace(s, wait_timeout=_wait_timeout(s.wait_timeout, source))
+    if s.radio is not None and s.radio not in RADIOS:
+        raise ScenarioError(f"{source}: radio must be one of {', '.join(RADIOS)}, got {s.radio!r}")
+    _num(d, "comm_range", source, positive=True, optional=True)
+    if s.comm_range is not None and s.radio == RENDEZVOUS:
+        raise ScenarioError(f"{source}: comm_range is a setting of the line-of-sight radio")
     if s.clock not in ("virtual", "realtime"):
         raise ScenarioError(f"{source}: clock must be 'virtual' or 'realtime', got {s.clock!r}")
     if not isinstance(s.strategy, str) or not s.strategy:

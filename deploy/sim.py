@@ -47,6 +47,8 @@ def simulate(
     params: dict[str, Any] | None = None,
     tolerant: bool | None = None,
     inspect: Callable[[WorldSession], None] | None = None,
+    radio: str | None = None,
+    comm_range: float | None = None,
 ) -> dict[str, Any]:
     """Run ``strategy`` (a name or a coroutine function) with ``robots`` robots on ``map_`` in
     this process; return the metrics. ``lookahead`` overrides the virtual clock's (tests).
@@ -56,7 +58,8 @@ def simulate(
     injects anything also tells the robots to expect faults (``StrategyConfig.tolerant``), as
     ``circumnav run`` does; ``tolerant`` overrides that (tests of robots that must find out
     about faults themselves). ``inspect`` is called with the finished session, so that tests
-    can read the oracle's truth (paths, markers, counters)."""
+    can read the oracle's truth (paths, markers, counters). ``radio``, ``comm_range``: as
+    :class:`RunSettings` has them (``None``: the default radio)."""
     if tolerant is None:
         tolerant = faults is not None and faults.active
     name = strategy if isinstance(strategy, str) else getattr(strategy, "__name__", "custom")
@@ -72,6 +75,8 @@ def simulate(
         tolerant=tolerant,
         clock=clock,
         run_id=run_id,
+        radio=radio,
+        comm_range=comm_range,
     )
     fn = get_strategy(strategy) if isinstance(strategy, str) else strategy
     config = StrategyConfig(

@@ -15,6 +15,8 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
 from circumnav.world.clock import make_clock
 from circumnav.world.clock.scheduler import Scheduler
 from circumnav.world.core import WorldCore
@@ -22,12 +24,13 @@ from circumnav.world.environment import Environment
 from circumnav.world.fault_log import FaultLog
 from circumnav.world.faults import CrashSchedule, FaultPlan, RadioFaults
 from circumnav.world.metrics import compute_metrics
+from circumnav.world.motion.base import MotionModel
 from circumnav.world.motion.point import PointMotion
 from circumnav.world.oracle import Oracle, RecordSink
 from circumnav.world.radio.base import Radio
 from circumnav.world.radio.faulty import FaultyRadio
 from circumnav.world.radio.rendezvous import RendezvousRadio
-from circumnav.world.settings import RunSettings
+from circumnav.world.settings import RENDEZVOUS, RunSettings, radio_problem
 
 log = logging.getLogger(__name__)
 
@@ -77,7 +80,8 @@ class WorldSession:
         self.coverage = _coverage_tracker(self.env, settings.sensor_range, coverage_worker)
         self.scheduler = Scheduler()
         motion = PointMotion(self.env, settings.speed)
-        radio: Radio = RendezvousRadio()
+        self.radio = _radio(settings, self.env, motion)
+        radio: Radio = self.radio
         radio_faults = None
         if faults is not None and faults.radio_active:
             radio_faults = RadioFaults(faults, settings.seed)
@@ -162,6 +166,9 @@ class WorldSession:
             more["wire"]["oversize"] = stats.oversize
         if self.oracle.ended is not None:
             more["ended"] = self.oracle.ended
+        radio_metrics = getattr(self.radio, "metrics", None)
+        if radio_metrics is not None:  # not the rendezvous's: point runs' metrics stay as they were
+            more["radio"] = radio_metrics()
         if self.fault_log is not None:
             more["faults"] = self.fault_log.as_dict()
         if extra:
@@ -183,6 +190,32 @@ class WorldSession:
             lower_bounds=self.lower_bounds(),
             extra=more,
         )
+
+
+def _radio(settings: RunSettings, env: Environment, motion: MotionModel) -> Radio:
+    """The radio of the run (:attr:`RunSettings.radio_kind`)."""
+    problem = radio_problem(settings)
+    if problem is not None:
+        raise ValueError(problem)
+    if settings.radio_kind == RENDEZVOUS:
+        return RendezvousRadio()
+    from circumnav.world.radio.line_of_sight import LineOfSightRadio
+
+    points = settings.robot_radius == 0
+    places = (
+        np.array([env.position(v) for v in range(env.n_vertices)], dtype=np.float64)
+        if points
+        else None
+    )
+    return LineOfSightRadio(
+        env.layout,  # type: ignore[attr-defined]
+        motion.position,
+        robot_radius=settings.robot_radius,
+        comm_range=settings.comm_range,
+        n_robots=settings.robots,
+        speed=settings.speed,
+        places=places,
+    )
 
 
 def _coverage_tracker(env: Environment, sensor_range: float | None, worker: bool) -> Any:

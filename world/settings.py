@@ -4,6 +4,7 @@ can read a run's configuration cheaply."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -28,7 +29,41 @@ class RunSettings:
     #: The robots run the fault-tolerant protocol from the start (the run injects faults).
     tolerant: bool = False
     run_id: str = ""
+    #: The robots' radius in map units (0: points, Sec 2; > 0: discs, Sec 5).
+    robot_radius: float = 0.0
+    #: ``rendezvous`` or ``line-of-sight`` (:data:`RADIOS`); ``None``: by the body
+    #: (:attr:`radio_kind`).
+    radio: str | None = None
+    #: With line of sight, the longest line a message travels (``None``: unbounded).
+    comm_range: float | None = None
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready view."""
         return asdict(self)
+
+    @property
+    def radio_kind(self) -> str:
+        """The radio of the run: the one asked for, else line of sight for discs and the
+        rendezvous for points (Sec 5.1, Sec 2)."""
+        if self.radio is not None:
+            return self.radio
+        return LINE_OF_SIGHT if self.robot_radius > 0 else RENDEZVOUS
+
+
+RENDEZVOUS = "rendezvous"
+LINE_OF_SIGHT = "line-of-sight"
+#: The radios a run can have (``--radio``).
+RADIOS = (RENDEZVOUS, LINE_OF_SIGHT)
+
+
+def radio_problem(settings: RunSettings) -> str | None:
+    """What is wrong with the radio settings of ``settings``, in one line (``None``: nothing)."""
+    if settings.radio is not None and settings.radio not in RADIOS:
+        return f"radio must be one of {', '.join(RADIOS)}, got {settings.radio!r}"
+    r = settings.comm_range
+    if r is not None:
+        if isinstance(r, bool) or not isinstance(r, (int, float)) or not math.isfinite(r) or r <= 0:
+            return f"comm_range must be a positive number, got {r!r}"
+        if settings.radio_kind != LINE_OF_SIGHT:
+            return "comm_range is a setting of the line-of-sight radio (give --radio line-of-sight)"
+    return None

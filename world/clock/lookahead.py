@@ -19,6 +19,7 @@ scheduler asks: which of the pending events may be released now.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -191,6 +192,25 @@ class StraightLineBound:
         self, times: NDArray[np.float64], places: NDArray[np.int64]
     ) -> NDArray[np.bool_]:
         return releasable(times, places, self._dist)  # type: ignore[arg-type]
+
+
+def reach_bound(
+    points: NDArray[np.float64], reach: float, speed: float
+) -> PairwiseBound | UniformBound:
+    """The bound of influence that jumps up to ``reach`` at once (messages relayed from robot
+    to robot in one instant) and otherwise travels at most at ``speed`` (robots moving): from
+    place ``u`` to place ``v`` it needs at least ``max(0, |p_u - p_v| - reach) / speed``.
+
+    ``points[u]`` is where place ``u`` lies. ``TIES_ONLY`` on maps too big for a matrix.
+    """
+    n = int(points.shape[0])
+    if n > MAX_VERTICES or n == 0 or not math.isfinite(reach):
+        return TIES_ONLY
+    from scipy.spatial.distance import cdist
+
+    gap = np.maximum(cdist(points, points) - reach, 0.0) / speed
+    # Round down a hair, as travel_times does: float error may only make the clock more careful.
+    return PairwiseBound(np.nextafter(gap.astype(np.float32), np.float32(0.0)))
 
 
 def point_bound(env: Environment, speed: float) -> PairwiseBound | StraightLineBound | UniformBound:

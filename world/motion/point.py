@@ -58,6 +58,8 @@ class PointMotion:
         start = p.due - p.length / self.speed
         f = min(1.0, max(0.0, (t - start) / (p.due - start)))
         tx, ty = self.env.position(p.vertex)
+        if f >= 1.0:  # exactly the vertex (x + (tx - x) may miss it by a rounding error)
+            return tx, ty
         return x + f * (tx - x), y + f * (ty - y)
 
     def influence_bound(self) -> InfluenceBound:

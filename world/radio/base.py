@@ -6,9 +6,10 @@ declares how it changes the clock's lookahead (:meth:`Radio.influence_bound`): a
 reaches only the sender's own place adds nothing to how fast moving spreads influence; one that
 reaches across the map makes it zero.
 
-Today's radio is :class:`~circumnav.world.radio.rendezvous.RendezvousRadio` (point robots talk
-only where they meet, Sec 2, 3.1). A line-of-sight radio for disc robots (Sec 5.1) goes beside
-it. Radio faults are a decorator over any radio (:mod:`.faulty`).
+The radios are :class:`~circumnav.world.radio.rendezvous.RendezvousRadio` (point robots talk
+only where they meet, Sec 2, 3.1) and
+:class:`~circumnav.world.radio.line_of_sight.LineOfSightRadio` (robots with a clear line of sight
+hear each other, Sec 5.1). Radio faults are a decorator over any radio (:mod:`.faulty`).
 """
 
 from __future__ import annotations
@@ -51,15 +52,17 @@ class Radio(Protocol):
     """Decides the audience of a message and carries it."""
 
     def audience(self, sender: RobotState, world: RadioWorld) -> Iterable[int]:
-        """Ids of the robots that can hear ``sender`` at this instant (never ``sender``)."""
+        """Ids of the robots that can hear ``sender`` at this instant, the sender's own time
+        ``sender.local_time`` (never ``sender``)."""
         ...
 
     def place(self, sender: RobotState) -> Any:
-        """Where ``sender`` speaks from, in the terms :meth:`hears` takes."""
+        """Where ``sender`` speaks from (at ``sender.local_time``), in the terms :meth:`hears`
+        takes."""
         ...
 
-    def hears(self, world: RadioWorld, place: Any, rid: int) -> bool:
-        """Could robot ``rid`` still hear a message spoken at ``place`` now?"""
+    def hears(self, world: RadioWorld, place: Any, rid: int, t: float) -> bool:
+        """Could robot ``rid`` still hear, at time ``t``, a message spoken at ``place``?"""
         ...
 
     def transmit(

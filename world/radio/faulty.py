@@ -5,8 +5,9 @@
 and made in the order the oracle applies ``Send`` actions, which the virtual clock fixes, so a
 run with radio faults is as reproducible as one without), delivers at once, drops, or schedules
 the delivery as a world event. A delayed message reaches its addressee only if the inner radio
-says it can still hear the sender's place when it arrives (point robots: it still stands at the
-rendezvous); otherwise it is lost late. Every fault is reported for the recording.
+says it can still hear the sender's place when it arrives (at a rendezvous: it still stands
+there; with line of sight: its line to where the sender spoke is still clear); otherwise it is
+lost late. Every fault is reported for the recording.
 """
 
 from __future__ import annotations
@@ -36,8 +37,8 @@ class FaultyRadio:
     def place(self, sender: RobotState) -> Any:
         return self.inner.place(sender)
 
-    def hears(self, world: RadioWorld, place: Any, rid: int) -> bool:
-        return self.inner.hears(world, place, rid)
+    def hears(self, world: RadioWorld, place: Any, rid: int, t: float) -> bool:
+        return self.inner.hears(world, place, rid, t)
 
     def transmit(
         self, world: RadioWorld, sender: RobotState, rid: int, message: m.Delivered, t: float
@@ -62,7 +63,7 @@ class FaultyRadio:
         self, world: RadioWorld, place: Any, rid: int, message: m.Delivered, due: float
     ) -> None:
         def arrive(now: float) -> list[m.Reply]:
-            if self.inner.hears(world, place, rid):
+            if self.inner.hears(world, place, rid, now):
                 self.faults.counts.delivered += 1
                 world.deliver(rid, message, now)
             else:

@@ -24,7 +24,7 @@ class RendezvousRadio:
         """The sender's vertex."""
         return sender.vertex
 
-    def hears(self, world: RadioWorld, place: int, rid: int) -> bool:
+    def hears(self, world: RadioWorld, place: int, rid: int, t: float) -> bool:
         """``rid`` still stands at ``place``."""
         target = world.robots[rid]
         return target.present and target.vertex == place

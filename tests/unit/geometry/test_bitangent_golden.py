@@ -41,10 +41,10 @@ def test_bitangent_set_is_unchanged_with_small_blocks(
 ) -> None:
     # Big maps take the code paths that small maps skip: a source's horizon from only its
     # nearest obstacles, several source blocks, several exact batches.
-    from circumnav.world.geometry import bitangents, candidates
+    from circumnav.world.geometry import candidates, segments
 
     monkeypatch.setattr(candidates, "_NEAR_GROUPS", 5)
     monkeypatch.setattr(candidates, "_GRAZE_GROUPS", 2)
     monkeypatch.setattr(candidates, "_BLOCK_ELEMENTS", 500)
-    monkeypatch.setattr(bitangents, "_SEGMENTS", 97)
+    monkeypatch.setattr(segments, "CHUNK", 97)
     assert digest(kind, n) == GOLDEN[(kind, n)]
