@@ -89,10 +89,9 @@ class EdgeFilter:
         x, y = self.p[:, 0], self.p[:, 1]
         nxt = self.layout.nxt
         lo, hi, first, count = self._lo, self._hi, self._first, self._count
-        # A hair of slack so that point-like and axis-parallel segments still meet the boxes
-        # they touch: more candidates, never fewer.
-        pad = 1e-9 * (1.0 + np.maximum(np.abs(sa), np.abs(sb)))
-        slo, shi = np.minimum(sa, sb) - pad, np.maximum(sa, sb) + pad
+        # Degenerate boxes (axis-parallel or point-like segments) are fine: envelopes that
+        # only touch intersect.
+        slo, shi = np.minimum(sa, sb), np.maximum(sa, sb)
         for start in range(0, n, CHUNK):
             stop = min(start + CHUNK, n)
             boxes = shapely.box(
