@@ -130,6 +130,9 @@ def read_run_config(path: Path) -> RunConfig:
         raise ScenarioError(f"{source}: world: needs a map and no run_id of its own")
     run_id = str(data["run_id"])
     settings = _section(RunSettings, {**world, "run_id": run_id}, f"{source}: world")
+    problem = radio_problem(settings)
+    if problem is not None:
+        raise ScenarioError(f"{source}: world: {problem}")
     return RunConfig(
         run_id=run_id,
         out=str(data["out"]),
