@@ -10,7 +10,6 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Point
-from sight_reference import ReferenceSight
 
 from circumnav.world.geometry.layout import VertexLayout, build_layout
 from circumnav.world.geometry.predicates import orient_exact
@@ -18,6 +17,7 @@ from circumnav.world.geometry.sight import NO_EDGE, LineOfSight
 from circumnav.world.geometry.visibility import free_region
 from circumnav.world.maps.generators import generate
 from circumnav.world.maps.model import Map
+from tests.helpers.sight_reference import ReferenceSight
 
 Pt = tuple[float, float]
 
@@ -163,7 +163,9 @@ def _placements(m: Map, lay: VertexLayout, rng: np.random.Generator) -> list[Pt]
     map_seed=st.integers(0, 50),
     seed=st.integers(0, 2**32 - 1),
 )
-def test_clear_lines_agree_with_geos(kind: tuple[str, int | None], seed: int, map_seed: int) -> None:
+def test_clear_lines_agree_with_geos(
+    kind: tuple[str, int | None], seed: int, map_seed: int
+) -> None:
     name, n = kind
     m = generate(name, obstacles=n, seed=map_seed) if n else generate(name, seed=map_seed)
     lay = build_layout(m.obstacles, m.boundary)

@@ -5,9 +5,7 @@ radio faults over it, and the settings that pick it."""
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import replace
-from pathlib import Path
 from typing import Any
 
 import msgpack
@@ -30,9 +28,7 @@ from circumnav.world.radio.line_of_sight import LineOfSightRadio
 from circumnav.world.robots import Phase, RobotState
 from circumnav.world.session import WorldSession
 from circumnav.world.settings import RunSettings, radio_problem
-
-sys.path.insert(0, str(Path(__file__).parents[1] / "geometry"))
-from sight_reference import ReferenceSight  # noqa: E402
+from tests.helpers.sight_reference import ReferenceSight
 
 Pt = tuple[float, float]
 TWO_SQUARES = Map(obstacles=(((0, 0), (1, 0), (1, 1), (0, 1)), ((3, 0), (4, 0), (4, 1), (3, 1))))
@@ -319,16 +315,20 @@ def test_the_fault_decorator_asks_for_the_line_at_arrival_time() -> None:
     sight when the message is sent and behind the first square when it arrives."""
 
     class Moving(FakeWorld):
+        lost: list[int]
+
         def position(self, robot: RobotState, t: float) -> Pt:
             if robot.id == 1:
                 return (-1.0, 3.0) if t < 2.0 else (2.0, 0.5)
             return self.points[robot.id]
 
+        def lose(self, rid: int, message: m.Delivered) -> None:
+            self.lost.append(rid)
+
     plan = FaultPlan(radio_delay=2.5, delay_distribution="fixed")
     for arrives_at, heard in ((1.5, True), (2.5, False)):
         world = Moving({0: (-1.0, 0.5), 1: (-1.0, 3.0)})
-        lost: list[int] = []
-        world.lose = lambda rid, message: lost.append(rid)  # type: ignore[method-assign]
+        world.lost = lost = []
         inner = radio_for(world, TWO_SQUARES)
         scheduler = Scheduler()
         faulty = FaultyRadio(
