@@ -78,6 +78,9 @@ class EdgeFilter:
         lo = np.minimum(np.minimum.reduceat(p, first, axis=0), np.minimum(p[first], q[ends]))
         hi = np.maximum(np.maximum.reduceat(p, first, axis=0), np.maximum(p[first], q[ends]))
         self._lo, self._hi = lo, hi
+        self._mid = (lo + hi) / 2.0
+        self._half = (hi - lo) / 2.0
+        self._size = self._half.sum(axis=1)
         self._tree = shapely.STRtree(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
 
     def candidates(self, sa: FloatArray, sb: FloatArray) -> Iterator[tuple[IntArray, IntArray]]:
@@ -88,7 +91,7 @@ class EdgeFilter:
             return
         x, y = self.p[:, 0], self.p[:, 1]
         nxt = self.layout.nxt
-        lo, hi, first, count = self._lo, self._hi, self._first, self._count
+        first, count = self._first, self._count
         # Degenerate boxes (axis-parallel or point-like segments) are fine: envelopes that
         # only touch intersect.
         slo, shi = np.minimum(sa, sb), np.maximum(sa, sb)
@@ -99,15 +102,15 @@ class EdgeFilter:
             )
             seg, item = self._tree.query(boxes)
             seg = seg.astype(np.int64) + start
+            # Drop boxes the segment's line certainly misses: the box's centre is farther from
+            # the line than its half-width across the line (with a wide float margin).
             ax, ay = sa[seg, 0], sa[seg, 1]
             dx, dy = sb[seg, 0] - ax, sb[seg, 1] - ay
-            side = np.zeros(seg.size, dtype=np.int64)
-            mixed = np.zeros(seg.size, dtype=bool)
-            for cx, cy in ((lo, lo), (lo, hi), (hi, lo), (hi, hi)):
-                s = side_of(ax, ay, dx, dy, cx[item, 0], cy[item, 1])
-                mixed |= (s == 0) | (s * side < 0)
-                side = np.where(side == 0, s, side)
-            seg, item = seg[mixed], item[mixed]
+            cx, cy = self._mid[item, 0] - ax, self._mid[item, 1] - ay
+            reach = np.abs(dx) * self._half[item, 1] + np.abs(dy) * self._half[item, 0]
+            tol = 1e-9 * (np.abs(dx) + np.abs(dy)) * (np.abs(cx) + np.abs(cy) + self._size[item])
+            near = np.abs(dx * cy - dy * cx) <= reach + tol
+            seg, item = seg[near], item[near]
             pair, edge = expand(first[item], count[item])
             seg = seg[pair]
             ax, ay = sa[seg, 0], sa[seg, 1]

@@ -98,6 +98,8 @@ class LineOfSightRadio:
         self.relayed = 0
         # Relay counts of the latest audience, by addressee, for its transmissions.
         self._hops: tuple[int, float, dict[int, int]] = (-1, -1.0, {})
+        # Clear lines between vertices, for point robots standing at them (the map is static).
+        self._seen: dict[int, bool] = {}
 
     # ------------------------------------------------------------------ geometry of robots
 
@@ -110,19 +112,54 @@ class LineOfSightRadio:
         return p.origin if isinstance(p.action, m.FollowBoundary) else NO_EDGE
 
     def _clear(
-        self, a: tuple[float, float], on_a: int, pts: NDArray[np.float64], on: NDArray[np.int64]
+        self,
+        a: tuple[float, float],
+        on_a: int,
+        pts: NDArray[np.float64],
+        on: NDArray[np.int64],
+        keys: list[int] | None = None,
     ) -> NDArray[np.bool_]:
-        """Which of ``pts`` have a clear line to ``a`` within range."""
+        """Which of ``pts`` have a clear line to ``a`` within range. ``keys[i]``: the cache key
+        of the vertex pair of ``a`` and ``pts[i]`` (``-1``: not both at vertices)."""
         src = np.broadcast_to(np.asarray(a, dtype=np.float64), pts.shape)
         ok = np.ones(pts.shape[0], dtype=np.bool_)
         if self.comm_range is not None:
             d = pts - src
             ok = np.einsum("ij,ij->i", d, d) <= self.comm_range * self.comm_range
         idx = np.flatnonzero(ok)
+        if keys is not None and idx.size:
+            seen = self._seen
+            todo = []
+            for i in idx.tolist():
+                known = seen.get(keys[i]) if keys[i] >= 0 else None
+                if known is None:
+                    todo.append(i)
+                else:
+                    ok[i] = known
+            idx = np.array(todo, dtype=np.int64)
         if idx.size:
-            on_src = np.full(idx.size, on_a, dtype=np.int64)
-            ok[idx] = ~self.sight.blocked(np.ascontiguousarray(src[idx]), pts[idx], on_src, on[idx])
+            # Team mates travel together: test each distinct point once.
+            rows = np.column_stack((pts[idx], on[idx].astype(np.float64)))
+            uniq, back = np.unique(rows, axis=0, return_inverse=True)
+            end = np.ascontiguousarray(uniq[:, :2])
+            on_src = np.full(end.shape[0], on_a, dtype=np.int64)
+            start = np.ascontiguousarray(np.broadcast_to(src[0], end.shape))
+            blocked = self.sight.blocked(start, end, on_src, uniq[:, 2].astype(np.int64))
+            ok[idx] = ~blocked[back.ravel()]
+            if keys is not None:
+                for i, clear in zip(idx.tolist(), ok[idx].tolist(), strict=True):
+                    if keys[i] >= 0:
+                        self._seen[keys[i]] = clear
         return ok
+
+    def _pair_keys(self, sender: RobotState, others: list[RobotState]) -> list[int] | None:
+        """Cache keys of (sender's vertex, other's vertex) for point robots standing at
+        vertices, whose positions are exactly their vertices' (``None``: no cache)."""
+        if self._places is None or self.robot_radius > 0 or sender.moving:
+            return None
+        n = int(self._places.shape[0])
+        u = sender.vertex * n
+        return [-1 if r.moving else u + r.vertex for r in others]
 
     # ------------------------------------------------------------------ the Radio protocol
 
@@ -130,18 +167,21 @@ class LineOfSightRadio:
         """Live robots with a clear line to the sender within range, in id order."""
         t = sender.local_time
         bodies = [r for r in world.robots.values() if r.live]
+        centres = np.array([self._position(r, t) for r in bodies], dtype=np.float64)
+        mine = [i for i, r in enumerate(bodies) if r.id == sender.id]
+        keep = np.ones(len(bodies), dtype=np.bool_)
+        keep[mine] = False
         others = [r for r in bodies if r.id != sender.id]
         if not others:
             return []
-        pts = np.array([self._position(r, t) for r in others], dtype=np.float64)
+        pts = centres[keep]
         on = np.array([self._on_edge(r) for r in others], dtype=np.int64)
         a = self._position(sender, t)
-        ok = self._clear(a, self._on_edge(sender), pts, on)
+        ok = self._clear(a, self._on_edge(sender), pts, on, self._pair_keys(sender, others))
         hear = np.flatnonzero(ok)
         ids = [others[i].id for i in hear.tolist()]
         hops: dict[int, int] = {}
         if self.robot_radius > 0 and ids:
-            centres = np.array([self._position(r, t) for r in bodies], dtype=np.float64)
             index = {r.id: i for i, r in enumerate(bodies)}
             counts = occluders(
                 np.asarray(a, dtype=np.float64),

@@ -1,7 +1,8 @@
 """Clear lines of sight (world/geometry/sight.py): the grazing rules by example, and a property
-test against GEOS's DE-9IM relations (sight_reference.py) over random maps and placements that
-hit the borderline cases on purpose: vertices, points exactly on edges, reflections through
-vertices, points on the lines of edges."""
+test against an independent reference (tests/helpers/sight_reference.py: GEOS for what is far,
+exact rational splitting for what is near) over random maps and placements that hit the
+borderline cases on purpose: vertices, points exactly on edges, reflections through vertices
+(whose rounding leaves lines that clip a corner by 1e-15), points on the lines of edges."""
 
 from __future__ import annotations
 
@@ -116,7 +117,7 @@ def test_an_edge_end_is_its_vertex() -> None:
     assert sight.blocked(a, np.array([[0.5, 0.5]]), np.array([0]))[0]
 
 
-# --- property test against GEOS ---------------------------------------------------------------
+# --- property test against the reference -----------------------------------------------------
 
 KINDS = [("grid", 9), ("random", 8), ("room", 4), ("few", 5), ("chain", 4), ("courtyard", None)]
 
@@ -157,26 +158,36 @@ def _placements(m: Map, lay: VertexLayout, rng: np.random.Generator) -> list[Pt]
     return vertices + edges + random + crafted
 
 
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(
-    kind=st.sampled_from(KINDS),
-    map_seed=st.integers(0, 50),
-    seed=st.integers(0, 2**32 - 1),
-)
-def test_clear_lines_agree_with_geos(
-    kind: tuple[str, int | None], seed: int, map_seed: int
-) -> None:
-    name, n = kind
+def _agree(name: str, n: int | None, map_seed: int, seed: int, pairs: int) -> None:
     m = generate(name, obstacles=n, seed=map_seed) if n else generate(name, seed=map_seed)
     lay = build_layout(m.obstacles, m.boundary)
     sight = LineOfSight(lay)
     ref = ReferenceSight(m.obstacles, m.boundary)
     rng = np.random.default_rng(seed)
     pts = _placements(m, lay, rng)
-    pairs = rng.integers(0, len(pts), size=(400, 2))
-    a = np.array([pts[i] for i in pairs[:, 0]])
-    b = np.array([pts[j] for j in pairs[:, 1]])
+    ij = rng.integers(0, len(pts), size=(pairs, 2))
+    a = np.array([pts[i] for i in ij[:, 0]])
+    b = np.array([pts[j] for j in ij[:, 1]])
     got = ~sight.blocked(a, b)
     for k in range(len(a)):
         want = ref.clear((float(a[k, 0]), float(a[k, 1])), (float(b[k, 0]), float(b[k, 1])))
         assert got[k] == want, (name, map_seed, tuple(a[k]), tuple(b[k]), want)
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    kind=st.sampled_from(KINDS),
+    map_seed=st.integers(0, 50),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_clear_lines_agree_with_the_reference(
+    kind: tuple[str, int | None], seed: int, map_seed: int
+) -> None:
+    _agree(*kind, map_seed, seed, pairs=300)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", KINDS, ids=lambda k: k[0])
+def test_clear_lines_agree_with_the_reference_at_length(kind: tuple[str, int | None]) -> None:
+    for i in range(25):  # 25 maps x 400 segments per family: 60,000 in all
+        _agree(*kind, map_seed=i, seed=1000 + i, pairs=400)

@@ -1,6 +1,6 @@
 """The line-of-sight radio (world/radio/line_of_sight.py): who hears (against an independent
-clear-line test), the range, relays through discs (against shapely distances), moving points,
-radio faults over it, and the settings that pick it."""
+clear-line test, tests/helpers/sight_reference.py), the range, relays through discs (against
+shapely distances), moving points, radio faults over it, and the settings that pick it."""
 
 from __future__ import annotations
 
@@ -63,7 +63,7 @@ def radio_for(world: FakeWorld, m_: Map, **kw: Any) -> LineOfSightRadio:
 # --- who hears ---------------------------------------------------------------------------------
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     kind=st.sampled_from([("grid", 9), ("random", 6), ("room", 3), ("courtyard", None)]),
     map_seed=st.integers(0, 30),
