@@ -242,7 +242,7 @@ class WorldCore:
     def _send(self, robot: RobotState, action: m.Send, t: float) -> None:
         self.counters.sent += 1
         radio = self.radio
-        audience = list(radio.audience(robot, self))
+        audience = list(radio.audience(robot, self, action.to))
         if action.to is not None:
             wanted = set(action.to)
             hearing = [r for r in audience if r in wanted]

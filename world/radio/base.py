@@ -14,7 +14,7 @@ hear each other, Sec 5.1). Radio faults are a decorator over any radio (:mod:`.f
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Collection, Iterable, Mapping
 from typing import Any, Protocol
 
 from circumnav.protocol import messages as m
@@ -51,9 +51,12 @@ class RadioWorld(Protocol):
 class Radio(Protocol):
     """Decides the audience of a message and carries it."""
 
-    def audience(self, sender: RobotState, world: RadioWorld) -> Iterable[int]:
+    def audience(
+        self, sender: RobotState, world: RadioWorld, among: Collection[int] | None = None
+    ) -> Iterable[int]:
         """Ids of the robots that can hear ``sender`` at this instant, the sender's own time
-        ``sender.local_time`` (never ``sender``)."""
+        ``sender.local_time`` (never ``sender``). ``among``: the addressees, when the message
+        has some; a radio may leave out everyone else (the caller filters anyway)."""
         ...
 
     def place(self, sender: RobotState) -> Any:

@@ -12,7 +12,7 @@ lost late. Every fault is reported for the recording.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Collection, Iterable
 from typing import Any
 
 from circumnav.protocol import messages as m
@@ -31,8 +31,10 @@ class FaultyRadio:
         self.faults = faults
         self._scheduler = scheduler
 
-    def audience(self, sender: RobotState, world: RadioWorld) -> Iterable[int]:
-        return self.inner.audience(sender, world)
+    def audience(
+        self, sender: RobotState, world: RadioWorld, among: Collection[int] | None = None
+    ) -> Iterable[int]:
+        return self.inner.audience(sender, world, among)
 
     def place(self, sender: RobotState) -> Any:
         return self.inner.place(sender)

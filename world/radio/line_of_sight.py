@@ -38,7 +38,7 @@ as points: it is used for point robots (places are vertices), and discs get ``TI
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Collection, Iterable
 from typing import Any
 
 import numpy as np
@@ -163,18 +163,22 @@ class LineOfSightRadio:
 
     # ------------------------------------------------------------------ the Radio protocol
 
-    def audience(self, sender: RobotState, world: RadioWorld) -> Iterable[int]:
-        """Live robots with a clear line to the sender within range, in id order."""
+    def audience(
+        self, sender: RobotState, world: RadioWorld, among: Collection[int] | None = None
+    ) -> Iterable[int]:
+        """Live robots with a clear line to the sender within range, in id order (only the
+        addressees ``among``, when given: nobody else's line is worth testing)."""
         t = sender.local_time
-        bodies = [r for r in world.robots.values() if r.live]
-        centres = np.array([self._position(r, t) for r in bodies], dtype=np.float64)
-        mine = [i for i, r in enumerate(bodies) if r.id == sender.id]
-        keep = np.ones(len(bodies), dtype=np.bool_)
-        keep[mine] = False
-        others = [r for r in bodies if r.id != sender.id]
+        robots = world.robots
+        if among is None:
+            others = [r for r in robots.values() if r.live and r.id != sender.id]
+        else:
+            wanted = sorted({i for i in among if i in robots and i != sender.id})
+            others = [robots[i] for i in wanted if robots[i].live]
         if not others:
+            self._hops = (sender.id, t, {})
             return []
-        pts = centres[keep]
+        pts = np.array([self._position(r, t) for r in others], dtype=np.float64)
         on = np.array([self._on_edge(r) for r in others], dtype=np.int64)
         a = self._position(sender, t)
         ok = self._clear(a, self._on_edge(sender), pts, on, self._pair_keys(sender, others))
@@ -182,18 +186,33 @@ class LineOfSightRadio:
         ids = [others[i].id for i in hear.tolist()]
         hops: dict[int, int] = {}
         if self.robot_radius > 0 and ids:
-            index = {r.id: i for i, r in enumerate(bodies)}
-            counts = occluders(
-                np.asarray(a, dtype=np.float64),
-                pts[hear],
-                centres,
-                self.robot_radius,
-                np.array([index[i] for i in ids], dtype=np.int64),
-                index.get(sender.id, -1),
-            )
-            hops = {rid: int(k) for rid, k in zip(ids, counts.tolist(), strict=True) if k}
+            hops = self._relays(sender, world, a, pts[hear], ids, t)
         self._hops = (sender.id, t, hops)
         return sorted(ids)
+
+    def _relays(
+        self,
+        sender: RobotState,
+        world: RadioWorld,
+        a: tuple[float, float],
+        ends: NDArray[np.float64],
+        ids: list[int],
+        t: float,
+    ) -> dict[int, int]:
+        """Relay hops on the line from ``a`` to each of ``ids`` (at ``ends``): the live bodies
+        it passes through."""
+        bodies = [r for r in world.robots.values() if r.live]
+        centres = np.array([self._position(r, t) for r in bodies], dtype=np.float64)
+        index = {r.id: i for i, r in enumerate(bodies)}
+        counts = occluders(
+            np.asarray(a, dtype=np.float64),
+            ends,
+            centres,
+            self.robot_radius,
+            np.array([index[i] for i in ids], dtype=np.int64),
+            index.get(sender.id, -1),
+        )
+        return {rid: int(k) for rid, k in zip(ids, counts.tolist(), strict=True) if k}
 
     def place(self, sender: RobotState) -> tuple[float, float]:
         """The sender's position when it speaks."""

@@ -3,7 +3,7 @@ standing at the sender's vertex at that instant, and nobody else."""
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Collection, Iterable
 
 from circumnav.protocol import messages as m
 from circumnav.world.clock.lookahead import InfluenceBound
@@ -14,7 +14,9 @@ from circumnav.world.robots import RobotState
 class RendezvousRadio:
     """Only robots present at the sender's vertex hear it, in id order."""
 
-    def audience(self, sender: RobotState, world: RadioWorld) -> Iterable[int]:
+    def audience(
+        self, sender: RobotState, world: RadioWorld, among: Collection[int] | None = None
+    ) -> Iterable[int]:
         """Robots present at the sender's vertex, in id order."""
         here = world.at_vertex.get(sender.vertex, ())
         robots = world.robots

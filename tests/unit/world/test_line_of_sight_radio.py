@@ -106,6 +106,27 @@ def test_audience_is_every_clear_line_within_range(
                 assert radio.hears(world, radio.place(world.robots[s]), r, 0.0) == (r in want)
 
 
+def test_addressed_messages_test_only_their_addressees() -> None:
+    world = FakeWorld(
+        {0: (-1.0, 0.5), 1: (-1.0, 3.0), 2: (2.0, 0.5), 3: (-2.0, 0.5), 4: (-3.0, 0.5)}
+    )
+    world.robots[3].phase = Phase.CRASHED
+    radio = radio_for(world, TWO_SQUARES)
+    tested: list[int] = []
+    position = world.position
+
+    def spy(robot: RobotState, t: float) -> Pt:
+        tested.append(robot.id)
+        return position(robot, t)
+
+    radio._position = spy  # the radio asks where robots are only for the lines it tests
+    assert list(radio.audience(world.robots[0], world, among=[2, 1, 0, 3, 99])) == [1]
+    assert sorted(set(tested)) == [0, 1, 2]
+    tested.clear()
+    assert list(radio.audience(world.robots[0], world)) == [1, 4]  # 2: behind the square
+    assert sorted(set(tested)) == [0, 1, 2, 4]
+
+
 def test_range_is_closed_and_measured_between_centres() -> None:
     world = FakeWorld({0: (-1.0, 3.0), 1: (2.0, 3.0), 2: (float(np.nextafter(2.0, 3.0)), 3.0)})
     radio = radio_for(world, TWO_SQUARES, comm_range=3.0)
