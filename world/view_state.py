@@ -25,7 +25,7 @@ The frame layout is documented in ``docs/view.md``.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Iterable, Mapping
+from collections.abc import Collection, Iterable, Mapping
 from typing import Any
 
 from circumnav.protocol import messages as m
@@ -67,9 +67,11 @@ class MessageLog:
         self.entries: deque[list[Any]] = deque(maxlen=keep)
         self.count = 0
 
-    def audience(self, sender: RobotState, world: Any) -> Iterable[int]:
+    def audience(
+        self, sender: RobotState, world: Any, among: Collection[int] | None = None
+    ) -> Iterable[int]:
         """``inner``'s audience, noted."""
-        heard = list(self.inner.audience(sender, world))
+        heard = list(self.inner.audience(sender, world, among))
         label = min(heard, default=sender.id)
         label = min(label, sender.id)
         team = self.team
@@ -83,8 +85,8 @@ class MessageLog:
     def place(self, sender: RobotState) -> Any:
         return self.inner.place(sender)
 
-    def hears(self, world: Any, place: Any, rid: int) -> bool:
-        return bool(self.inner.hears(world, place, rid))
+    def hears(self, world: Any, place: Any, rid: int, t: float) -> bool:
+        return bool(self.inner.hears(world, place, rid, t))
 
     def transmit(
         self, world: Any, sender: RobotState, rid: int, message: m.Delivered, t: float

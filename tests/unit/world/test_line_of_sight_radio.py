@@ -363,6 +363,18 @@ def test_the_fault_decorator_asks_for_the_line_at_arrival_time() -> None:
         assert lost == ([] if heard else [1])
 
 
+def test_the_live_views_message_log_decorates_line_of_sight() -> None:
+    from circumnav.world.view_state import MessageLog
+
+    d = Driver(3)
+    log = d.session.core.radio = MessageLog(d.session.core.radio)
+    d.cmd(0, m.FollowBoundary())  # robot 0 walks to (1, 0): still in sight along the edge
+    d.cmd(2, m.Send(b"hi"))
+    (entry,) = log.since(0)
+    assert entry[1] == 2 and entry[3] == [0, 1]
+    assert d.session.metrics()["radio"]["kind"] == "line-of-sight"
+
+
 # --- settings -----------------------------------------------------------------------------------
 
 
