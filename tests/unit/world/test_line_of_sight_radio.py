@@ -370,6 +370,7 @@ def test_the_live_views_message_log_decorates_line_of_sight() -> None:
     log = d.session.core.radio = MessageLog(d.session.core.radio)
     d.cmd(0, m.FollowBoundary())  # robot 0 walks to (1, 0): still in sight along the edge
     d.cmd(2, m.Send(b"hi"))
+    d.cmd(1, m.Wait(timeout=5.0))  # the barrier: now the commands apply
     (entry,) = log.since(0)
     assert entry[1] == 2 and entry[3] == [0, 1]
     assert d.session.metrics()["radio"]["kind"] == "line-of-sight"
