@@ -1,10 +1,13 @@
 """Benchmark: the line-of-sight radio.
 
-Two parts, both printing the machine and its load:
+Three parts, each printing the machine and its load:
 
 * ``audience``: the cost of one message's audience (every robot's clear-line test, the range,
   and for discs the relays) with K robots at random free positions, in CPU microseconds per
   message (the median over 200 senders);
+* ``strategies``: both strategies on point robots over 7 map families, 4 and 10 robots, two
+  seeds, with either radio, in process: completion, equal distances and times, messages and
+  virtual-clock batches;
 * ``runs``: whole ``circumnav run`` commands (real processes over Zenoh) with the rendezvous,
   line of sight, and line of sight with a range, interleaved, so that the load of a shared
   machine falls on all of them alike: virtual-clock batches, the oracle's wall seconds and the
@@ -13,6 +16,7 @@ Two parts, both printing the machine and its load:
 python -m bench.bench_radio audience                     # grid 144 and random 200, K = 50..1000
 python -m bench.bench_radio runs --pairs 3               # grid 144, 50 robots, distinguishable
 python -m bench.bench_radio runs --robots 10 --range 4   # another team and range
+python -m bench.bench_radio strategies                   # 56 runs, both radios, in process
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import statistics
 import subprocess
 import sys
@@ -125,14 +130,18 @@ def _run(out: Path, radio: list[str], args: argparse.Namespace) -> dict[str, flo
         "--quiet",
     ]
     t = time.perf_counter()
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     subprocess.run(cmd, check=True, capture_output=True)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     wall = time.perf_counter() - t
+    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
     m = json.loads((out / "metrics.json").read_text())
     assert m["complete"], out
     return {
         "batches": m["batches"],
         "oracle": m["wall_seconds"],
         "command": wall,
+        "cpu": cpu,
         "delivered": m["messages"]["delivered"],
         "sent": m["messages"]["sent"],
         "dropped": m["messages"]["dropped"],
@@ -164,14 +173,54 @@ def runs(args: argparse.Namespace) -> None:
         med = {k: statistics.median(r[k] for r in rs) for k in rs[0]}
         print(
             f"{name:<28} batches {med['batches']:>7.0f}  oracle {med['oracle']:6.2f} s  "
-            f"command {med['command']:6.2f} s  messages {med['sent']:.0f}/"
+            f"command {med['command']:6.2f} s  CPU {med['cpu']:6.2f} s  messages {med['sent']:.0f}/"
             f"{med['delivered']:.0f}/{med['dropped']:.0f}"
         )
 
 
+def strategies(args: argparse.Namespace) -> None:
+    """Both strategies on point robots, rendezvous against line of sight, run by run."""
+    from circumnav.deploy.sim import simulate
+
+    print(machine())
+    maps = [("grid", 16), ("grid", 36), ("random", 20), ("few", 10), ("chain", 8), ("room", 6)]
+    maps.append(("world", None))
+    totals: dict[str, dict[str, list[int]]] = {}
+    same = runs_ = complete = 0
+    for kind, n in maps:
+        m = generate(kind, obstacles=n, seed=1) if n else generate(kind, seed=0)
+        for strategy in ("distinguishable", "indistinguishable"):
+            t = totals.setdefault(strategy, {k: [0, 0] for k in ("sent", "delivered", "dropped")})
+            t.setdefault("batches", [0, 0])
+            for robots in (4, 10):
+                for seed in (0, 1):
+                    got = [
+                        simulate(m, strategy, robots, backtrack=1, seed=seed, radio=radio)
+                        for radio in ("rendezvous", "line-of-sight")
+                    ]
+                    runs_ += 1
+                    complete += all(g["complete"] for g in got)
+                    a, b = got
+                    same += (a["cumulative_distance"], a["execution_time"]) == (
+                        b["cumulative_distance"],
+                        b["execution_time"],
+                    )
+                    for i, g in enumerate(got):
+                        for k in ("sent", "delivered", "dropped"):
+                            t[k][i] += g["messages"][k]
+                        t["batches"][i] += g["batches"]
+    print(
+        f"{runs_} runs, h = 1: both radios complete in {complete}; "
+        f"distance and time equal in {same}"
+    )
+    for strategy, t in totals.items():
+        cells = "  ".join(f"{k} {a} -> {b}" for k, (a, b) in t.items())
+        print(f"{strategy:<18} rendezvous -> line of sight: {cells}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("part", choices=["audience", "runs"])
+    parser.add_argument("part", choices=["audience", "runs", "strategies"])
     parser.add_argument("--pairs", type=int, default=3)
     parser.add_argument("--map", default="grid")
     parser.add_argument("--obstacles", type=int, default=144)
@@ -179,7 +228,7 @@ def main() -> None:
     parser.add_argument("--strategy", default="distinguishable")
     parser.add_argument("--range", type=float, default=4.0)
     args = parser.parse_args()
-    audience(args) if args.part == "audience" else runs(args)
+    {"audience": audience, "runs": runs, "strategies": strategies}[args.part](args)
 
 
 if __name__ == "__main__":
