@@ -163,10 +163,10 @@ def check_faults(scenario: Any) -> Any:
     return plan
 
 
-def world_settings(scenario: Any, run_id: str) -> RunSettings:
+def world_settings(scenario: Any, run_id: str, *, tolerant: bool = False) -> RunSettings:
     """The oracle's settings of ``scenario``, with the radio resolved (the record names the
     radio the run had). Checked: called before anything is written, it costs a bad setting no
-    half-made run folder."""
+    half-made run folder. ``tolerant``: the run injects faults, so the robots expect them."""
     from circumnav.deploy.sim import default_distinguishable
 
     s = scenario
@@ -181,7 +181,7 @@ def world_settings(scenario: Any, run_id: str) -> RunSettings:
         speed=s.speed,
         sensor_range=s.sensor_range,
         wait_timeout=s.wait_timeout,
-        tolerant=plan is not None and plan.active,
+        tolerant=tolerant,
         run_id=run_id,
         radio=s.radio,
         comm_range=s.comm_range,
@@ -207,7 +207,7 @@ def resolve_run(
         # Lost commands stall the virtual clock's barrier until a robot retransmits: sooner
         # than the fault-free default.
         retransmit = plan.retransmit if plan.retransmit is not None else 0.25
-    world = world_settings(s, run_id)
+    world = world_settings(s, run_id, tolerant=plan is not None and plan.active)
     agents = AgentsSection(
         strategy=s.strategy,
         backtrack=s.backtrack,
