@@ -134,7 +134,7 @@ def run_once(args: argparse.Namespace, flags: tuple[str, ...] = ()) -> dict[str,
     wall = time.perf_counter() - t0
     stop.set()
     watcher.join()
-    if rc != 0:
+    if rc not in (0, 3):  # walkers leave obstacles unexplored: incomplete (3) by design
         sys.exit(f"run failed with status {rc}; see {out}/logs")
     metrics = json.loads((out / "metrics.json").read_text())
     shutil.rmtree(out, ignore_errors=True)

@@ -39,9 +39,24 @@ PerProcOpt = Annotated[
     typer.Option("--robots-per-process", help="Robots hosted by one agent process.", min=1),
 ]
 WaitOpt = Annotated[
-    float | None, typer.Option("--wait-timeout", help="Longest wait for team mates (virtual s).")
+    str | None,
+    typer.Option(
+        "--wait-timeout",
+        help="Waits for team mates: adaptive (default), a floor in virtual s, or none (forever).",
+    ),
 ]
 OutOpt = Annotated[Path | None, typer.Option("--out", help="Run folder.")]
+RadioOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--radio",
+        help="rendezvous or line-of-sight (default: line of sight for discs, else rendezvous).",
+    ),
+]
+CommRangeOpt = Annotated[
+    float | None,
+    typer.Option("--comm-range", help="Line of sight: longest line a message travels (map units)."),
+]
 # Fault injection (see circumnav.deploy.faults).
 FaultPlanOpt = Annotated[
     Path | None, typer.Option("--fault-plan", help="Fault plan YAML file (faults: mapping).")
@@ -206,6 +221,8 @@ def run_cmd(
     realtime_scale: ScaleOpt = None,
     robots_per_process: PerProcOpt = None,
     wait_timeout: WaitOpt = None,
+    radio: RadioOpt = None,
+    comm_range: CommRangeOpt = None,
     out: OutOpt = None,
     fault_plan: FaultPlanOpt = None,
     radio_loss: RadioLossOpt = None,
@@ -256,6 +273,8 @@ def run_cmd(
         realtime_scale=realtime_scale,
         robots_per_process=robots_per_process,
         wait_timeout=wait_timeout,
+        radio=radio,
+        comm_range=comm_range,
         out=str(out) if out is not None else None,
         strategy_params=parse_params(param) or None,
         faults=_fault_flags(
@@ -271,7 +290,7 @@ def run_cmd(
             kill_process=kill_process,
         ),
     )
-    run_scenario(s, progress=not quiet, view=watch, secure=secure or tls, tls=tls)
+    run_scenario(s, progress=not quiet, view=watch, secure=secure or tls, tls=tls, judge=True)
 
 
 def oracle_cmd(
@@ -295,6 +314,8 @@ def oracle_cmd(
     join_timeout: Annotated[
         float, typer.Option("--join-timeout", help="Wall s to wait for robots.")
     ] = 60.0,
+    radio: RadioOpt = None,
+    comm_range: CommRangeOpt = None,
     out: OutOpt = None,
     fault_plan: FaultPlanOpt = None,
     radio_loss: RadioLossOpt = None,
@@ -309,6 +330,14 @@ def oracle_cmd(
         bool, typer.Option("--picture/--no-picture", help="Draw final.png at the end.")
     ] = True,
     view_rate: ViewRateOpt = None,
+    watchdog: Annotated[
+        float,
+        typer.Option(
+            "--watchdog",
+            envvar="CIRCUMNAV_WATCHDOG",
+            help="End the run after this many wall s without progress (0: never).",
+        ),
+    ] = 30.0,
     verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
 ) -> None:
     """Start the world oracle alone (runs across hosts); agents join with `circumnav agents`.
@@ -323,7 +352,19 @@ def oracle_cmd(
     deployment = _read_plan(plan, run_id, robots)
     owners: dict[int, list[int]] | None
     if config is not None:
-        _only_config("oracle", scenario, map_file, generate, robots, strategy, out, run_id, plan)
+        _only_config(
+            "oracle",
+            scenario,
+            map_file,
+            generate,
+            robots,
+            strategy,
+            out,
+            run_id,
+            plan,
+            radio,
+            comm_range,
+        )
         resolved = read_run_config(config)
         zenoh_config = zenoh_config or rm.deployment_file(resolved, "oracle.json5")
         owners = rm.owners_of(resolved)
@@ -339,6 +380,8 @@ def oracle_cmd(
             seed=seed,
             clock=clock,
             realtime_scale=realtime_scale,
+            radio=radio,
+            comm_range=comm_range,
             out=str(out) if out is not None else None,
             faults=_fault_flags(
                 fault_plan,
@@ -368,6 +411,7 @@ def oracle_cmd(
         picture=picture,
         view_rate=view_rate,
         owners=owners,
+        watchdog=watchdog if watchdog > 0 else None,
     )
 
 
@@ -408,6 +452,10 @@ def agents_cmd(
     strategy: Annotated[str | None, typer.Option("--strategy")] = None,
     backtrack: Annotated[int | None, typer.Option("--backtrack", min=0)] = None,
     wait_timeout: WaitOpt = None,
+    tolerant: Annotated[
+        bool | None,
+        typer.Option("--tolerant", help="Fault-tolerant protocol from the start (no --config)."),
+    ] = None,
     param: ParamOpt = None,
     oracle_timeout: Annotated[
         float, typer.Option("--oracle-timeout", help="Wall s to wait for the oracle.")
@@ -430,7 +478,7 @@ def agents_cmd(
     if run_id is None and config is None and isinstance(meta.get("run_id"), str):
         run_id = str(meta["run_id"])
     resolved, ids_list = _agents_setup(
-        config, process, ids, run_id, strategy, backtrack, wait_timeout, param
+        config, process, ids, run_id, strategy, backtrack, wait_timeout, param, tolerant
     )
     host_id = _host_id(host, process, meta, ids_list)
     if zenoh_config is None and process is not None:
@@ -489,9 +537,21 @@ def _host_id(host: int | None, process: int | None, meta: dict[str, Any], ids: l
 
 def register(app: typer.Typer) -> None:
     """Attach the three commands to the main app."""
-    app.command("run")(run_cmd)
+    app.command(
+        "run",
+        epilog="Exit status: 0 complete, 3 ended incomplete (one line says why), "
+        "2 bad input, 130 interrupted.",
+    )(run_cmd)
     app.command("oracle")(oracle_cmd)
     app.command("agents")(agents_cmd)
+
+
+def _wait_spelling(text: str | None) -> float | str:
+    """``--wait-timeout`` as run.yaml spells it (a bad value is one line, exit 2)."""
+    from circumnav.agents.strategies.registry import parse_wait_timeout
+
+    parsed = parse_wait_timeout(text)
+    return "none" if parsed is None else parsed
 
 
 def _only_config(command: str, *flags: Any) -> None:
@@ -506,8 +566,9 @@ def _agents_setup(
     run_id: str | None,
     strategy: str | None,
     backtrack: int | None,
-    wait_timeout: float | None,
+    wait_timeout: str | None,
     param: list[str] | None,
+    tolerant: bool | None = None,
 ) -> tuple[Any, list[int]]:
     """The run configuration an agent process works from, and the robots it hosts."""
     from circumnav.deploy.run_config import (
@@ -520,7 +581,7 @@ def _agents_setup(
     from circumnav.world.settings import RunSettings
 
     if config is not None:
-        _only_config("agents", run_id, strategy, backtrack, wait_timeout, param)
+        _only_config("agents", run_id, strategy, backtrack, wait_timeout, param, tolerant)
         resolved = read_run_config(config)
         if (process is None) == (ids is None):
             raise UserError("agents: with --config give --process K or --ids, one of them")
@@ -533,7 +594,8 @@ def _agents_setup(
     agents = AgentsSection(
         strategy=name,
         backtrack=backtrack or 0,
-        wait_timeout=wait_timeout,
+        wait_timeout=_wait_spelling(wait_timeout),
+        tolerant=bool(tolerant),
         strategy_params=parse_params(param),
     )
     resolved = RunConfig(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -12,11 +13,12 @@ from circumnav.deploy.run_config import (
     AgentsSection,
     RunConfig,
     resolve_run,
+    world_settings,
 )
 from circumnav.deploy.scenario import Scenario, resolve_map
 from circumnav.protocol import event_loop
 from circumnav.protocol import messages as m
-from circumnav.protocol.errors import UserError
+from circumnav.protocol.errors import Incomplete, UserError
 from circumnav.protocol.transport import TransportConfig
 
 
@@ -61,6 +63,20 @@ def owners_of(config: RunConfig) -> dict[int, list[int]]:
     return split_plan(config.run_id, config.transport.endpoint, ranges).owners()
 
 
+#: "1" or "0" in the environment forces the oracle's recorder process on or off (tests, and
+#: measuring it on small machines); unset, the oracle decides by team size and cores.
+RECORDER_PROCESS_ENV = "CIRCUMNAV_RECORDER_PROCESS"
+
+
+def _recorder_process() -> bool | None:
+    value = os.environ.get(RECORDER_PROCESS_ENV)
+    if value is None:
+        return None
+    if value not in ("0", "1"):
+        raise UserError(f"{RECORDER_PROCESS_ENV} must be 0 or 1, got {value!r}")
+    return value == "1"
+
+
 def _out_dir(s: Scenario) -> Path:
     if s.out:
         return Path(s.out)
@@ -74,6 +90,7 @@ def oracle_config(s: Scenario, *, run_id: str, endpoint: str) -> RunConfig:
     from circumnav.world.maps.io import save_map
 
     keys.check_run_id(run_id)
+    world_settings(s, run_id)
     map_ = resolve_map(s)
     out = _out_dir(s)
     out.mkdir(parents=True, exist_ok=True)
@@ -92,6 +109,7 @@ def serve_oracle(
     picture: bool = True,
     view_rate: float | None = None,
     owners: dict[int, list[int]] | None = None,
+    watchdog: float | None = 30.0,
 ) -> dict[str, Any]:
     """Run the oracle process of ``config`` until the run ends (``picture``: draw final.png;
     ``view_rate``: publish live-view frames at most that often per wall second).
@@ -108,7 +126,13 @@ def serve_oracle(
     plan = parse_fault_plan(config.faults) if config.faults is not None else None
     if view_rate is not None and not view_rate > 0:
         raise UserError(f"--view-rate must be positive, got {view_rate}")
-    options = ServiceOptions(join_timeout=join_timeout, picture=picture, view_rate=view_rate)
+    options = ServiceOptions(
+        join_timeout=join_timeout,
+        picture=picture,
+        view_rate=view_rate,
+        watchdog=watchdog,
+        recorder_process=_recorder_process(),
+    )
     if plan is not None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "faults.yaml").write_text(plan_yaml(plan))
@@ -144,17 +168,14 @@ def host_agents(
     Robots the oracle would not let join (not this host's, not in the run, joined by another
     process already) end the process with one line and status 2 once the others are done."""
     from circumnav.agents.host import LinkFaults, host_robots
-    from circumnav.agents.strategies import StrategyConfig, get_strategy
+    from circumnav.agents.strategies import get_strategy
     from circumnav.deploy.faults import parse_fault_plan
+    from circumnav.deploy.run_config import agents_strategy_config
     from circumnav.protocol import keys
 
     keys.check_run_id(run_id)
     get_strategy(agents.strategy)  # a bad name is a user error before anything starts
-    config = StrategyConfig(
-        backtrack=agents.backtrack,
-        wait_timeout=agents.wait_timeout,
-        params=dict(agents.strategy_params),
-    )
+    config = agents_strategy_config(agents)
     plan = parse_fault_plan(faults) if faults is not None else None
     link = None
     if plan is not None and plan.link_active:
@@ -224,10 +245,14 @@ def run_scenario(
     view: ViewRequest | None = None,
     secure: bool = False,
     tls: bool = False,
+    judge: bool = False,
 ) -> dict[str, Any]:
     """``circumnav run``: resolve the map, launch the processes, show progress, print a summary;
     with ``view``, serve the live view while the run goes; ``secure``: with credentials and
-    access control (``RUN/deploy/``), ``tls``: and mutual TLS."""
+    access control (``RUN/deploy/``), ``tls``: and mutual TLS.
+
+    ``judge``: raise :class:`~circumnav.protocol.errors.Incomplete` (exit status 3, one line
+    saying why) when the run did not complete (:mod:`circumnav.deploy.outcome`)."""
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -239,6 +264,7 @@ def run_scenario(
 
     get_strategy(s.strategy)
     check_faults(s)
+    world_settings(s, "")
     map_ = resolve_map(s)
     out = _out_dir(s)
     out.mkdir(parents=True, exist_ok=True)
@@ -290,4 +316,11 @@ def run_scenario(
             )
             bar.update(task, completed=result.metrics.get("obstacles_circumnavigated", 0))
     Console().print(summary_table(result.metrics, out))
+    if judge:
+        from circumnav.deploy.outcome import INCOMPLETE, incomplete_line
+        from circumnav.deploy.outcome import judge as judge_run
+
+        outcome = judge_run(result.metrics)
+        if outcome.status == INCOMPLETE:
+            raise Incomplete(incomplete_line(outcome, out / "metrics.json"))
     return result.metrics

@@ -9,14 +9,18 @@ from __future__ import annotations
 
 import asyncio
 import time
+from collections.abc import Callable
 from typing import Any
+
+import numpy as np
 
 from circumnav.agents.link import ReliableLink
 from circumnav.agents.robot import Robot
 from circumnav.agents.runtime import run_robot
 from circumnav.agents.strategies import Strategy, StrategyConfig, get_strategy
+from circumnav.agents.strategies.registry import ADAPTIVE, WaitTimeout
 from circumnav.protocol import keys
-from circumnav.world.clock.lookahead import UniformBound
+from circumnav.world.clock.lookahead import StraightLineBound, UniformBound
 from circumnav.world.faults import FaultPlan
 from circumnav.world.session import RunSettings, WorldSession
 
@@ -34,19 +38,30 @@ def simulate(
     backtrack: int = 0,
     seed: int = 0,
     distinguishable: bool | None = None,
-    wait_timeout: float | None = None,
+    wait_timeout: WaitTimeout = ADAPTIVE,
     recorder: Any = None,
     clock: str = "virtual",
-    lookahead: float | None = None,
+    lookahead: float | str | None = None,
     run_id: str = "sim",
     faults: FaultPlan | None = None,
     params: dict[str, Any] | None = None,
+    tolerant: bool | None = None,
+    inspect: Callable[[WorldSession], None] | None = None,
+    radio: str | None = None,
+    comm_range: float | None = None,
 ) -> dict[str, Any]:
     """Run ``strategy`` (a name or a coroutine function) with ``robots`` robots on ``map_`` in
     this process; return the metrics. ``lookahead`` overrides the virtual clock's (tests).
     ``faults``: the radio faults and crashes of a fault plan (link faults and killed processes
     need real processes: see :mod:`circumnav.deploy.launch`). ``params``: the strategy's
-    parameters (``StrategyConfig.params``, a scenario's ``strategy_params``)."""
+    parameters (``StrategyConfig.params``, a scenario's ``strategy_params``). A plan that
+    injects anything also tells the robots to expect faults (``StrategyConfig.tolerant``), as
+    ``circumnav run`` does; ``tolerant`` overrides that (tests of robots that must find out
+    about faults themselves). ``inspect`` is called with the finished session, so that tests
+    can read the oracle's truth (paths, markers, counters). ``radio``, ``comm_range``: as
+    :class:`RunSettings` has them (``None``: the default radio)."""
+    if tolerant is None:
+        tolerant = faults is not None and faults.active
     name = strategy if isinstance(strategy, str) else getattr(strategy, "__name__", "custom")
     settings = RunSettings(
         robots=robots,
@@ -57,14 +72,17 @@ def simulate(
         if distinguishable is None
         else distinguishable,
         wait_timeout=wait_timeout,
+        tolerant=tolerant,
         clock=clock,
         run_id=run_id,
+        radio=radio,
+        comm_range=comm_range,
     )
     fn = get_strategy(strategy) if isinstance(strategy, str) else strategy
     config = StrategyConfig(
-        backtrack=backtrack, wait_timeout=wait_timeout, params=dict(params or {})
+        backtrack=backtrack, wait_timeout=wait_timeout, tolerant=tolerant, params=dict(params or {})
     )
-    return asyncio.run(_simulate(map_, settings, fn, config, recorder, lookahead, faults))
+    return asyncio.run(_simulate(map_, settings, fn, config, recorder, lookahead, faults, inspect))
 
 
 async def _simulate(
@@ -73,8 +91,9 @@ async def _simulate(
     fn: Strategy,
     config: StrategyConfig,
     recorder: Any,
-    lookahead: float | None,
+    lookahead: float | str | None,
     faults: FaultPlan | None = None,
+    inspect: Callable[[WorldSession], None] | None = None,
 ) -> dict[str, Any]:
     links: dict[int, ReliableLink] = {}
     session = WorldSession(
@@ -85,8 +104,12 @@ async def _simulate(
         faults=faults,
     )
     oracle = session.oracle
-    if lookahead is not None:
-        session.clock.bound = UniformBound(max(0.0, lookahead))
+    if lookahead == "straight":  # the bound of maps too big for a distance matrix (tests)
+        env = session.env
+        xy = np.array([env.position(v) for v in range(env.n_vertices)], dtype=np.float64)
+        session.clock.bound = StraightLineBound(xy, settings.speed)
+    elif lookahead is not None:
+        session.clock.bound = UniformBound(max(0.0, float(lookahead)))
     run = oracle.run_id
     # No loss in memory: the links need no retransmitter.
     for rid in range(settings.robots):
@@ -98,4 +121,6 @@ async def _simulate(
     )
     metrics = session.metrics(wall_seconds=time.perf_counter() - t0)
     metrics["strategy_failures"] = sum(1 for ok in results if not ok)
+    if inspect is not None:
+        inspect(session)
     return metrics

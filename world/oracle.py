@@ -39,6 +39,9 @@ from circumnav.world.robots import Phase
 
 log = logging.getLogger(__name__)
 
+#: The largest reply the oracle sends: what a robot's codec accepts (``codec.MAX_PAYLOAD``).
+MAX_REPLY = codec.MAX_PAYLOAD
+
 
 class RecordSink(Protocol):
     """Where the oracle writes its recording (see :mod:`circumnav.protocol.recording`)."""
@@ -66,6 +69,8 @@ class WireStats:
     refused_run: int = 0
     #: Commands without this session's nonce, and joins of a robot already in a session.
     refused_session: int = 0
+    #: Replies over the payload cap, answered with a refusal instead (``wire.oversize``).
+    oversize: int = 0
 
 
 @dataclass(frozen=True)
@@ -118,6 +123,10 @@ class Oracle:
         self._logged: dict[str, int] = {}
         self._raw: dict[int, bytes] = {}
         self.stalled = False
+        #: Why the run ended before it was complete, for ``metrics.json`` (``None``: it did not).
+        self.ended: dict[str, Any] | None = None
+        #: Per robot: how often its latest reply was re-sent since its last new command.
+        self.resends: dict[int, int] = {}
         self.wall_started = wall()
         clock.on_apply = self._record_applied
 
@@ -179,6 +188,7 @@ class Oracle:
             return
         robot.last_seq = cmd.seq
         robot.cached_reply = None
+        self.resends.pop(rid, None)
         robot.joined = True
         self._raw[rid] = payload
         self.clock.submit(rid, cmd.seq, cmd.action)
@@ -282,6 +292,7 @@ class Oracle:
         if seq == robot.last_seq and robot.cached_reply is not None:
             self.stats.duplicates += 1
             self.stats.resent += 1
+            self.resends[rid] = self.resends.get(rid, 0) + 1
             self._send(rid, robot.cached_reply)
             self.record(
                 "tx-dup", keys.robot_obs(self.run_id, rid), robot.cached_reply, robot.local_time
@@ -321,6 +332,7 @@ class Oracle:
                     "tx-dup", keys.robot_obs(self.run_id, rid), robot.cached_reply, robot.local_time
                 )
                 self.stats.resent += 1
+                self.resends[rid] = self.resends.get(rid, 0) + 1
                 n += 1
         return n
 
@@ -347,7 +359,9 @@ class Oracle:
         robots = self.core.robots
         while replies := clock.step():
             for reply in replies:
-                payload = codec.encode(reply)
+                payload = codec.encode_reply(reply)
+                if len(payload) > MAX_REPLY:
+                    payload = self._oversize(reply, len(payload))
                 robots[reply.robot].cached_reply = payload
                 self.stats.replies += 1
                 self.record("tx", keys.robot_obs(self.run_id, reply.robot), payload, reply.time)
@@ -355,11 +369,23 @@ class Oracle:
         if clock.stalled() and not self.stalled:
             log.warning("oracle: every live robot waits forever; the run is stalled")
             self.stalled = True
+            waiting = [r for r in self.core.live_robots if self.core.robots[r].pending is not None]
+            self.ended = {"how": "stalled", "time": clock.now(), "waiting": waiting}
             # Tell the waiting robots, so that their processes end instead of waiting for ever.
             for rid in self.core.live_robots:
                 pending = self.core.robots[rid].pending
                 if pending is not None:
                     self._answer_now(rid, pending.seq, m.Refused("stalled", "the run stalled"))
+
+    def _oversize(self, reply: m.Reply, size: int) -> bytes:
+        """A reply over the payload cap would never be accepted, and re-sending it would go on
+        for ever: the robot gets a refusal instead, and the run counts it (``wire.oversize``)."""
+        self.stats.oversize += 1
+        why = f"the reply to seq {reply.seq} would be {size} bytes, over {MAX_REPLY}"
+        log.error("oracle: robot %d: %s; refused instead", reply.robot, why)
+        return codec.encode(
+            m.Reply(reply.robot, reply.seq, reply.time, m.Refused("too_large", why))
+        )
 
     def record(self, kind: str, key: str, payload: bytes, vtime: float) -> None:
         """Write one record of ``kind`` into the run's recording (if it has one)."""
@@ -370,8 +396,9 @@ class Oracle:
 
     @property
     def done(self) -> bool:
-        """No robot can act any more: all finished or crashed, or the run is stalled."""
-        return self.stalled or self.core.n_live == 0
+        """No robot can act any more: all finished or crashed, the run is stalled, or it was
+        ended early (:attr:`ended`: the watchdog, a time limit)."""
+        return self.stalled or self.ended is not None or self.core.n_live == 0
 
     def status(self) -> m.Status:
         """The operator's view of the run, for progress bars and live views."""

@@ -26,6 +26,7 @@ FRAME_MARGIN = 0.10
 DISC_QUAD_SEGMENTS = 64
 _NEAR_EDGES = 48  # edges of the first pass, whose hits bound the true ones from above
 _ANGLE_MARGIN = 1e-9  # radians; far above arctan2's rounding
+_COLLINEAR = 1e-12  # sine of the angle below which a point counts as on a ray (rounding: ~1e-16)
 _TWO_PI = 2.0 * np.pi
 
 
@@ -272,9 +273,20 @@ class VisibilityIndex:
         dx: NDArray[np.float64],
         dy: NDArray[np.float64],
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Hit distance of each ray-edge pair just cw and just ccw of the ray (inf: none)."""
-        sp = dx * py - dy * px
-        sq = dx * qy - dy * qx
+        """Hit distance of each ray-edge pair just cw and just ccw of the ray (inf: none).
+
+        An endpoint whose side of the ray is below the cross product's rounding counts as on
+        the ray: a collinear edge (a U's mouth in line with the tops of its arms, once rotated)
+        would otherwise stop the ray on whichever side the rounding put it.
+        """
+        # Sides from the unit direction: the signed distance of each endpoint from the ray's
+        # line, compared with the endpoint's distance from the ray's origin.
+        dd = np.hypot(dx, dy)
+        ux, uy = dx / dd, dy / dd
+        sp = ux * py - uy * px
+        sq = ux * qy - uy * qx
+        sp[np.abs(sp) <= _COLLINEAR * np.hypot(px, py)] = 0.0
+        sq[np.abs(sq) <= _COLLINEAR * np.hypot(qx, qy)] = 0.0
         ex, ey = qx - px, qy - py
         denom = dx * ey - dy * ex
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):

@@ -6,14 +6,15 @@ declares how it changes the clock's lookahead (:meth:`Radio.influence_bound`): a
 reaches only the sender's own place adds nothing to how fast moving spreads influence; one that
 reaches across the map makes it zero.
 
-Today's radio is :class:`~circumnav.world.radio.rendezvous.RendezvousRadio` (point robots talk
-only where they meet, Sec 2, 3.1). A line-of-sight radio for disc robots (Sec 5.1) goes beside
-it. Radio faults are a decorator over any radio (:mod:`.faulty`).
+The radios are :class:`~circumnav.world.radio.rendezvous.RendezvousRadio` (point robots talk
+only where they meet, Sec 2, 3.1) and
+:class:`~circumnav.world.radio.line_of_sight.LineOfSightRadio` (robots with a clear line of sight
+hear each other, Sec 5.1). Radio faults are a decorator over any radio (:mod:`.faulty`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Collection, Iterable, Mapping
 from typing import Any, Protocol
 
 from circumnav.protocol import messages as m
@@ -50,16 +51,21 @@ class RadioWorld(Protocol):
 class Radio(Protocol):
     """Decides the audience of a message and carries it."""
 
-    def audience(self, sender: RobotState, world: RadioWorld) -> Iterable[int]:
-        """Ids of the robots that can hear ``sender`` at this instant (never ``sender``)."""
+    def audience(
+        self, sender: RobotState, world: RadioWorld, among: Collection[int] | None = None
+    ) -> Iterable[int]:
+        """Ids of the robots that can hear ``sender`` at this instant, the sender's own time
+        ``sender.local_time`` (never ``sender``). ``among``: the addressees, when the message
+        has some; a radio may leave out everyone else (the caller filters anyway)."""
         ...
 
     def place(self, sender: RobotState) -> Any:
-        """Where ``sender`` speaks from, in the terms :meth:`hears` takes."""
+        """Where ``sender`` speaks from (at ``sender.local_time``), in the terms :meth:`hears`
+        takes."""
         ...
 
-    def hears(self, world: RadioWorld, place: Any, rid: int) -> bool:
-        """Could robot ``rid`` still hear a message spoken at ``place`` now?"""
+    def hears(self, world: RadioWorld, place: Any, rid: int, t: float) -> bool:
+        """Could robot ``rid`` still hear, at time ``t``, a message spoken at ``place``?"""
         ...
 
     def transmit(

@@ -34,6 +34,7 @@ from circumnav.world.service.recording import open_recorder
 from circumnav.world.service.results import write_results
 from circumnav.world.service.routes import HostRoutes
 from circumnav.world.service.status import StatusPublisher
+from circumnav.world.service.watchdog import Watchdog
 from circumnav.world.session import RunSettings, WorldSession
 
 log = logging.getLogger(__name__)
@@ -133,7 +134,7 @@ def _plugins(ctx: RunContext, routes: HostRoutes, status: StatusPublisher) -> li
             ctx.wake.set()
 
     ctx.subscribe(keys.all_host_cmds(ctx.run_id), on_envelope)
-    plugins: list[Plugin] = [Joins(ctx, routes.hosts), Nudger(ctx), status]
+    plugins: list[Plugin] = [Joins(ctx, routes.hosts), Nudger(ctx), status, Watchdog(ctx)]
     if session.fault_log is not None:
         plugins.append(FaultReports(ctx, session.fault_log))
     if ctx.options.view_rate is not None:
@@ -180,6 +181,8 @@ async def _loop(ctx: RunContext, plugins: list[Plugin]) -> bool:
             now = time.monotonic()
             if options.wall_limit is not None and now - ctx.started > options.wall_limit:
                 log.error("oracle: wall-time limit of %.0f s reached; stopping", options.wall_limit)
+                why = f"the wall-time limit of {options.wall_limit:.0f} s was reached"
+                oracle.ended = {"how": "wall_limit", "why": why}
                 return False
             for p in plugins:
                 p.tick(now)

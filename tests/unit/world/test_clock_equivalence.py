@@ -74,15 +74,21 @@ class Collect:
 @given(seed=st.integers(0, 10_000), robots=st.integers(1, 7), size=st.integers(1, 3))
 def test_batched_release_equals_one_instant_at_a_time(seed: int, robots: int, size: int) -> None:
     world = lattice(size)
-    # Per-pair travel-time lookahead (the default), the uniform shortest-edge lookahead, and none.
-    fast, uniform, slow = Collect(), Collect(), Collect()
+    # Per-pair travel-time lookahead (the default), straight-line distances (the bound of maps
+    # too big for a matrix), the uniform shortest-edge lookahead, and none.
+    fast, line, uniform, slow = Collect(), Collect(), Collect(), Collect()
     a = simulate(world, chatty(40, seed), robots, seed=seed, recorder=fast)
+    s = simulate(world, chatty(40, seed), robots, seed=seed, recorder=line, lookahead="straight")
     u = simulate(world, chatty(40, seed), robots, seed=seed, recorder=uniform, lookahead=1.0)
     b = simulate(world, chatty(40, seed), robots, seed=seed, recorder=slow, lookahead=0.0)
-    assert fast.by_robot == slow.by_robot == uniform.by_robot
+    assert fast.by_robot == slow.by_robot == uniform.by_robot == line.by_robot
     assert a["cumulative_distance"] == b["cumulative_distance"] == u["cumulative_distance"]
-    assert a["messages"] == b["messages"] == u["messages"]
+    assert a["cumulative_distance"] == s["cumulative_distance"]
+    assert a["messages"] == b["messages"] == u["messages"] == s["messages"]
+    assert a["batches"] <= s["batches"] <= b["batches"]
     assert a["batches"] <= u["batches"] <= b["batches"]
+    # chatty() catches refusals itself: anything that escapes it is a failure.
+    assert a["strategy_failures"] == u["strategy_failures"] == b["strategy_failures"] == 0
 
 
 def test_batching_actually_batches() -> None:
@@ -90,7 +96,11 @@ def test_batching_actually_batches() -> None:
     world = lattice(3)
     a = simulate(world, chatty(60, 1), 12, seed=1)
     b = simulate(world, chatty(60, 1), 12, seed=1, lookahead=0.0)
+    assert a["strategy_failures"] == b["strategy_failures"] == 0
     assert a["batches"] < b["batches"] * 0.8
+    s = simulate(world, chatty(60, 1), 12, seed=1, lookahead="straight")
+    u = simulate(world, chatty(60, 1), 12, seed=1, lookahead=1.0)
+    assert s["batches"] < u["batches"]  # straight lines release more at once than the edge
 
 
 def test_same_seed_same_recording() -> None:
@@ -98,7 +108,7 @@ def test_same_seed_same_recording() -> None:
     runs = []
     for _ in range(2):
         c = Collect()
-        simulate(world, chatty(50, 3), 5, seed=3, recorder=c)
+        assert simulate(world, chatty(50, 3), 5, seed=3, recorder=c)["strategy_failures"] == 0
         runs.append(c.by_robot)
     assert runs[0] == runs[1]
 
@@ -114,7 +124,7 @@ def test_replies_carry_no_coordinates_or_vertex_ids() -> None:
     coords = {c for o in world.obstacles for p in o for c in p}
     c = Collect()
     robots = 6
-    simulate(world, chatty(60, 5), robots, seed=5, recorder=c)
+    assert simulate(world, chatty(60, 5), robots, seed=5, recorder=c)["strategy_failures"] == 0
     n_obstacles = len(world.obstacles)
     for key, entries in c.by_robot.items():
         if not key.endswith("/obs"):
