@@ -352,23 +352,13 @@ def oracle_cmd(
     deployment = _read_plan(plan, run_id, robots)
     owners: dict[int, list[int]] | None
     if config is not None:
-        _only_config(
-            "oracle",
-            scenario,
-            map_file,
-            generate,
-            robots,
-            strategy,
-            out,
-            run_id,
-            plan,
-            radio,
-            comm_range,
-        )
+        flags = (scenario, map_file, generate, robots, strategy, out, run_id, plan, radio)
+        _only_config("oracle", *flags, comm_range)
         resolved = read_run_config(config)
         zenoh_config = zenoh_config or rm.deployment_file(resolved, "oracle.json5")
         owners = rm.owners_of(resolved)
     else:
+        fault_flags = (fault_plan, radio_loss, link_loss, duplicate, delay, delay_distribution)
         s = build_scenario(
             scenario,
             map_file=map_file,
@@ -383,17 +373,7 @@ def oracle_cmd(
             radio=radio,
             comm_range=comm_range,
             out=str(out) if out is not None else None,
-            faults=_fault_flags(
-                fault_plan,
-                radio_loss,
-                link_loss,
-                duplicate,
-                delay,
-                delay_distribution,
-                reorder,
-                crash,
-                fault_seed,
-            ),
+            faults=_fault_flags(*fault_flags, reorder, crash, fault_seed),
         )
         endpoint = (listen or connect or ["tcp/127.0.0.1:7447"])[0]
         if deployment is not None:

@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from circumnav.deploy.replay import unbound
 from circumnav.deploy.sim import simulate
 from circumnav.protocol.recording import read_recording
 from circumnav.world.maps.io import load_map
@@ -28,7 +29,9 @@ def trace(run_dir: Path) -> list[tuple[str, float, str, bytes]]:
     out = []
     for r in read_recording(run_dir / "recording.mcap"):
         if r.kind in ("rx", "tx"):
-            out.append((r.kind, r.vtime, "/".join(r.key.split("/")[2:]), r.payload))
+            # A command carries its run id and session nonce, which differ by design.
+            payload = unbound(r.payload) if r.kind == "rx" else r.payload
+            out.append((r.kind, r.vtime, "/".join(r.key.split("/")[2:]), payload))
     return out
 
 
