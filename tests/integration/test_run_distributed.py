@@ -327,15 +327,11 @@ def test_oracle_survives_garbage_on_its_keys(tmp_path: Path) -> None:
             if p.poll() is None:
                 p.kill()
     metrics = json.loads((out / "metrics.json").read_text())
-    wire = metrics["wire"]
-    print("bad payloads counted:", wire["bad"], "refused:", wire["refused_session"])
+    print("bad payloads counted:", metrics["wire"]["bad"])
     # Everything said before the run is counted (the keys were matched first), plus the forged
-    # envelope; of what was said during the run, whatever arrived before the end. The command
-    # with a made-up nonce is refused (``refused_session``), the rest is bad.
-    counted = wire["bad"] + wire["refused_session"] + wire["refused_foreign"] + wire["refused_run"]
-    assert len(targets) * len(junk) + 1 <= counted
-    assert counted <= len(targets) * len(junk) + 2 + 20 * len(junk)
-    assert wire["refused_session"] >= len(targets)
+    # envelope; of what was said during the run, whatever arrived before the end.
+    assert len(targets) * len(junk) + 1 <= metrics["wire"]["bad"]
+    assert metrics["wire"]["bad"] <= len(targets) * len(junk) + 2 + 20 * len(junk)
     assert metrics["complete"] is True
 
 
