@@ -170,7 +170,7 @@ def fuzz(a: argparse.Namespace, out: Path, recorded: list[bytes]) -> dict[str, A
     # A publisher sends only once it knows of a matching subscriber: make sure the oracle's
     # subscription to the command keys is known here before counting anything as sent.
     probe = session.declare_publisher(keys.host_cmd(run, 0))
-    while not (started[0] and probe.matching_status):
+    while not (started[0] and probe.matching_status.matching):
         if proc.poll() is not None:
             sys.exit("the run ended before the fuzzer started")
         time.sleep(0.02)
