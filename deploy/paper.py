@@ -18,7 +18,7 @@ from typing import Any
 
 import yaml
 
-from circumnav.deploy.findings import TOLERANCE, Finding, check_findings
+from circumnav.deploy.findings import RULES_TEXT, Finding, check_findings
 from circumnav.deploy.plot import ERROR_BARS, Figure, plot_all
 from circumnav.deploy.sweep import PAPER_BACKTRACK, PAPER_ROBOTS, MapSpec, SweepSpec
 from circumnav.deploy.table import latest_by_key, read_rows
@@ -119,6 +119,40 @@ def _plan_lines(plan: Sequence[SweepSpec]) -> list[str]:
     return lines
 
 
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def findings_section(findings: Sequence[Finding]) -> list[str]:
+    """The findings table (one row per claim) and each finding's evidence, as markdown lines."""
+    tally = Counter(f.verdict for f in findings)
+    lines = [
+        "## Findings",
+        "",
+        f"{len(findings)} claims: "
+        + ", ".join(
+            f"{k} {tally[k]}" for k in ("holds", "partly", "differs", "not enough data") if tally[k]
+        )
+        + ". "
+        + RULES_TEXT,
+        "",
+        "| finding | paper | here | verdict |",
+        "|---|---|---|---|",
+    ]
+    for f in findings:
+        lines.append(
+            f"| {f.code} ({f.ref}) | {_cell(f.claim)} | {_cell(f.here)} | **{f.verdict}** |"
+        )
+    lines.append("")
+    for f in findings:
+        lines += [f"### {f.code}: {f.verdict}", "", f"{f.ref}. {f.claim}", ""]
+        if f.evidence:
+            lines += [f"Evidence: {f.evidence.rstrip('.')}.", ""]
+        if f.verdict != "holds" and f.why:
+            lines += [f"Measured about why: {f.why.rstrip('.')}.", ""]
+    return lines
+
+
 def render_report(
     rows: Sequence[Mapping[str, Any]],
     figures: Sequence[Figure],
@@ -172,28 +206,8 @@ def render_report(
         if len(failed) > 30:
             lines.append(f"- … and {len(failed) - 30} more (see results.csv)")
         lines.append("")
-    lines += ["## Findings", "", "| | paper's finding | here |", "|---|---|---|"]
-    for f in findings:
-        lines.append(f"| ({f.code}) | {f.claim} | **{f.verdict}** |")
-    lines.append("")
-    for f in findings:
-        lines += [
-            f"### ({f.code}) {f.verdict}",
-            "",
-            f.claim,
-            "",
-            f"Evidence: {f.evidence.rstrip('.')}.",
-            "",
-        ]
-        if f.holds is False and f.why_different:
-            lines += [f"Why it may differ: {f.why_different}", ""]
+    lines += findings_section(findings)
     lines += [
-        "Decision rules (fixed in advance, see `circumnav.deploy.findings`): majorities over "
-        f"robot counts or series; for (b) a saving under {TOLERANCE:.0%} or with overlapping "
-        "95% CIs counts as none; for (c) a series falls if its time at the largest team is 10% "
-        "below that at the smallest, and levels off if its drop per doubling of robots over the "
-        "last step is under half that over the first.",
-        "",
         "## Figures",
         "",
     ]
