@@ -52,7 +52,7 @@ MAP_SOURCES = [
     ("grid-36", "grid", 36, 0),
     ("few-10", "few", 10, 2),
     ("chain-8", "chain", 8, 0),
-    ("world", "world", None, 0),
+    ("world", "continents", None, 0),  # the 11-continent map (the `world` of before)
     ("random-20", "random", 20, 3),
     ("room-6", "room", 6, 1),
 ]

@@ -38,7 +38,7 @@ def register(name: str, default_obstacles: int) -> Callable[[Generator], Generat
 
 def generate(kind: str, obstacles: int | None = None, seed: int = 0) -> Map:
     """Generate a map of the named kind with about ``obstacles`` obstacles (exact for every kind
-    except ``world`` below its continent count, which keeps the N largest continents)."""
+    except ``world`` and ``continents`` below their land-mass count, which keep the N largest)."""
     if kind not in GENERATORS:
         raise UserError(f"unknown map kind {kind!r} (known: {', '.join(sorted(GENERATORS))})")
     n = DEFAULT_OBSTACLES[kind] if obstacles is None else obstacles
@@ -129,23 +129,20 @@ def chain(n: int, rng: np.random.Generator) -> Map:
     return Map(obstacles=tuple(obstacles), start=(0, 0), name=f"chain-{n}")
 
 
-def _world_data() -> tuple[list[str], list[Ring]]:
-    text = resources.files("circumnav.world.maps").joinpath("data/world.json").read_text("utf-8")
+def _land_data(name: str) -> tuple[list[Ring], int]:
+    text = resources.files("circumnav.world.maps").joinpath(f"data/{name}").read_text("utf-8")
     data = json.loads(text)
-    return list(data["names"]), [_ring(p) for p in data["obstacles"]]
+    return [_ring(p) for p in data["obstacles"]], int(data["start"]["vertex"])
 
 
-@register("world", 11)
-def world(n: int, rng: np.random.Generator) -> Map:
-    """A coarse hand-made world map (``data/world.json``; continents as simplified polygons in
-    longitude/latitude degrees), start on the Alaskan tip of America (Fig 11). Big continents
-    hide others from the start. Fewer than 11 obstacles keeps America plus the largest others;
-    more adds small random islands in the oceans. Guarantees: obstacle 0 is America and some
-    obstacles cannot be reached by a single bitangent from it."""
+def _land_map(data: str, n: int, rng: np.random.Generator, name: str) -> Map:
+    """The land masses of ``data`` (obstacle 0 is America, the start on it), as a map of ``n``
+    obstacles: fewer keeps America and the largest others; more adds small random islands in
+    the oceans, at least 1 degree from any land."""
     import shapely
     from shapely.geometry import Polygon
 
-    _names, rings = _world_data()
+    rings, start = _land_data(data)
     if n < len(rings):
         areas = [Polygon(r).area for r in rings]
         keep = [0, *sorted(range(1, len(rings)), key=lambda k: -areas[k])[: max(n - 1, 0)]]
@@ -166,8 +163,35 @@ def world(n: int, rng: np.random.Generator) -> Map:
         islands.append(_ring(shape))
         land = land.union(poly.buffer(1.0))
     if len(rings) + len(islands) < n:
-        raise UserError(f"world map has no room for {n} obstacles")
-    return Map(obstacles=tuple(rings) + tuple(islands), start=(0, 0), name=f"world-{n}")
+        raise UserError(f"{name} map has no room for {n} obstacles")
+    return Map(obstacles=tuple(rings) + tuple(islands), start=(0, start), name=f"{name}-{n}")
+
+
+#: Land masses of the ``world`` map (``data/world.json``, from Natural Earth; see data/README.md).
+WORLD_OBSTACLES = 44
+
+
+@register("world", WORLD_OBSTACLES)
+def world(n: int, rng: np.random.Generator) -> Map:
+    """The world's continents and islands from Natural Earth's public-domain 1:110m coastline
+    (``data/world.json``, built by ``data/make_world.py``; 44 land masses, 518 vertices, in
+    longitude/latitude degrees), start on the western tip of Alaska (Fig 11: "starting in
+    America"). Big masses hide others: from America's coast 25 of the 44 are in sight, the
+    rest (islands behind Eurasia, Africa, Australia) only from other land. Fewer than 44
+    obstacles keeps America and the largest others; more adds small random islands.
+    Guarantees: obstacle 0 is America and some obstacles cannot be reached by a single
+    bitangent from it."""
+    return _land_map("world.json", n, rng, "world")
+
+
+@register("continents", 11)
+def continents(n: int, rng: np.random.Generator) -> Map:
+    """A coarse hand-made map of 11 continents and large islands (``data/continents.json``;
+    the ``world`` map before it came from Natural Earth), start on the Alaskan tip of America.
+    Fewer than 11 obstacles keeps America and the largest others; more adds small random
+    islands. Guarantees: obstacle 0 is America and some obstacles cannot be reached by a
+    single bitangent from it."""
+    return _land_map("continents.json", n, rng, "continents")
 
 
 def _random_shape(rng: np.random.Generator) -> shapes.Shape:

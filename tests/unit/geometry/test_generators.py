@@ -2,16 +2,26 @@
 
 from __future__ import annotations
 
+import json
+from importlib import resources
+
 import pytest
 import shapely
-from shapely.geometry import Polygon
+from shapely.geometry import Point, Polygon
 
 from circumnav.world.environment import BOUNDARY
 from circumnav.world.geometry.environment import build_environment
-from circumnav.world.maps.generators import COURTYARD_GAP, GENERATORS, ROOM_GAP, generate
+from circumnav.world.maps.generators import (
+    COURTYARD_GAP,
+    GENERATORS,
+    ROOM_GAP,
+    WORLD_OBSTACLES,
+    generate,
+)
 from circumnav.world.maps.validate import validate_map
 
 KINDS = sorted(GENERATORS)
+LAND = {"world", "continents"}
 
 
 def connected(env, nodes) -> bool:  # type: ignore[no-untyped-def]
@@ -34,9 +44,9 @@ def test_valid_deterministic_connected(kind: str, n: int) -> None:
     m = generate(kind, obstacles=n, seed=5)
     validate_map(m)
     assert m == generate(kind, obstacles=n, seed=5)
-    if kind not in ("grid", "world", "courtyard"):  # these ignore the seed's layout
+    if kind not in LAND | {"grid", "courtyard"}:  # these ignore the seed's layout
         assert m != generate(kind, obstacles=n, seed=6) or n == 1
-    if kind != "world" or n >= 11:
+    if kind not in LAND or n >= WORLD_OBSTACLES:
         assert m.n_obstacles == n
     env = build_environment(m)
     assert connected(env, env.nodes())  # Lemma 1 (and, for rooms, through corner segments)
@@ -68,11 +78,37 @@ def test_chain_obstacle_graph_is_a_path(n: int) -> None:
     assert set(env.obstacle_graph()) == {(k, k + 1) for k in range(n - 1)}
 
 
-def test_world_hides_obstacles_from_america() -> None:
-    env = build_environment(generate("world", obstacles=15, seed=0))
+@pytest.mark.parametrize("kind", sorted(LAND))
+def test_land_maps_hide_obstacles_from_america(kind: str) -> None:
+    env = build_environment(generate(kind, obstacles=15, seed=0))
     assert env.obstacle_of(env.start_vertex) == 0
     direct = {j for (i, j) in env.obstacle_graph() if i == 0}
     assert 0 < len(direct) < env.n_obstacles - 1
+
+
+def test_world_is_natural_earths_continents_and_islands() -> None:
+    m = generate("world", seed=0)
+    env = build_environment(m)
+    assert m.n_obstacles == WORLD_OBSTACLES >= 30
+    areas = sorted((Polygon(r).area for r in m.obstacles), reverse=True)
+    assert areas[0] > 100 * areas[10]  # a few continents, many islands
+    # The start is America's vertex nearest the western tip of Alaska.
+    x, y = env.position(env.start_vertex)
+    assert env.obstacle_of(env.start_vertex) == 0 and abs(x + 168) < 1 and abs(y - 65.6) < 1
+    assert Polygon(m.obstacles[0]).contains(Point(-100, 40))  # obstacle 0 is America
+    # Occluded by big ones (Fig 11): many land masses have no bitangent to America.
+    direct = {j for (i, j) in env.obstacle_graph() if i == 0}
+    assert len(direct) <= WORLD_OBSTACLES - 10
+    assert connected(env, env.nodes())
+    data = json.loads(
+        resources.files("circumnav.world.maps").joinpath("data/world.json").read_text("utf-8")
+    )
+    assert "public domain" in data["licence"] and "Natural Earth" in data["source"]
+
+
+def test_continents_is_the_earlier_eleven_continent_map() -> None:
+    m = generate("continents", seed=0)
+    assert m.n_obstacles == 11 and m.start == (0, 0)
 
 
 def test_random_keeps_a_gap() -> None:
