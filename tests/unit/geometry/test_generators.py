@@ -64,12 +64,27 @@ def test_grid_neighbours_see_each_other() -> None:
             assert (k, k + cols) in graph
 
 
-def test_few_has_fewer_bitangents_per_perimeter_than_grid() -> None:
-    def density(kind: str) -> float:
-        env = build_environment(generate(kind, obstacles=16, seed=2))
-        return len(env.bitangent_pairs()) / sum(env.perimeter(k) for k in env.nodes())
+def test_few_has_few_bitangents_per_obstacle_and_long_perimeters() -> None:
+    def per_obstacle(kind: str, n: int) -> tuple[float, float]:
+        env = build_environment(generate(kind, obstacles=n, seed=2))
+        perimeter = sum(env.perimeter(k) for k in env.nodes())
+        return len(env.bitangent_pairs()) / n, perimeter / n
 
-    assert density("few") < density("grid") / 3
+    few_b, few_p = per_obstacle("few", 30)
+    grid_b, grid_p = per_obstacle("grid", 144)
+    assert few_b <= grid_b / 3 and few_b < 8  # the docstring says about 5.6
+    assert few_p > 10 * grid_p
+
+
+def test_few_obstacles_are_convex_and_apart() -> None:
+    from circumnav.world.maps.generators import FEW_GAP
+
+    m = generate("few", obstacles=20, seed=4)
+    polys = [Polygon(r) for r in m.obstacles]
+    for i, p in enumerate(polys):
+        assert abs(p.convex_hull.area - p.area) < 1e-6 * p.area
+        for q in polys[i + 1 :]:
+            assert p.distance(q) >= FEW_GAP - 0.02
 
 
 @pytest.mark.parametrize("n", [2, 9, 25])
