@@ -35,7 +35,9 @@ def _find_simulate() -> Callable[..., dict[str, Any]]:
 simulate = _find_simulate()
 generate = generators.generate
 
-BOUNDARYLESS = ["grid", "few", "chain", "world", "random"]
+# "continents" (11 coarse land masses) stands for the world map in the many small runs; the
+# 44-mass Natural Earth world (518 vertices) has its own tests below.
+BOUNDARYLESS = ["grid", "few", "chain", "continents", "random"]
 STRATEGIES = ["distinguishable", "indistinguishable"]
 
 
@@ -99,6 +101,17 @@ def test_theorem1_with_backtracking(kind: str, backtrack: int, robots: int) -> N
 def test_theorems_many_seeds(kind: str, strategy: str, robots: int, seed: int) -> None:
     map_, metrics = run(kind, strategy, robots, seed, obstacles=10)
     assert_theorem(map_, metrics, robots)
+
+
+def test_theorems_on_the_whole_world_distinguishable() -> None:
+    map_, metrics = run("world", "distinguishable", 5, 0, obstacles=44, backtrack=1)
+    assert_theorem(map_, metrics, 5)
+
+
+@pytest.mark.slow
+def test_theorems_on_the_whole_world_indistinguishable() -> None:
+    map_, metrics = run("world", "indistinguishable", 5, 0, obstacles=44)
+    assert_theorem(map_, metrics, 5)
 
 
 @pytest.mark.parametrize("strategy", STRATEGIES)
