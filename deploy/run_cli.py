@@ -41,6 +41,12 @@ PerProcOpt = Annotated[
 WaitOpt = Annotated[
     float | None, typer.Option("--wait-timeout", help="Longest wait for team mates (virtual s).")
 ]
+RangeOpt = Annotated[
+    float | None,
+    typer.Option(
+        "--sensor-range", help="Bounded sensor range (Sec 6.4; default: unbounded).", min=0.0
+    ),
+]
 OutOpt = Annotated[Path | None, typer.Option("--out", help="Run folder.")]
 # Fault injection (see circumnav.deploy.faults).
 FaultPlanOpt = Annotated[
@@ -194,6 +200,7 @@ def run_cmd(
     realtime_scale: ScaleOpt = None,
     robots_per_process: PerProcOpt = None,
     wait_timeout: WaitOpt = None,
+    sensor_range: RangeOpt = None,
     out: OutOpt = None,
     fault_plan: FaultPlanOpt = None,
     radio_loss: RadioLossOpt = None,
@@ -225,6 +232,7 @@ def run_cmd(
         realtime_scale=realtime_scale,
         robots_per_process=robots_per_process,
         wait_timeout=wait_timeout,
+        sensor_range=sensor_range,
         out=str(out) if out is not None else None,
         strategy_params=parse_params(param) or None,
         faults=_fault_flags(
@@ -260,6 +268,7 @@ def oracle_cmd(
     seed: SeedOpt = None,
     clock: ClockOpt = None,
     realtime_scale: ScaleOpt = None,
+    sensor_range: RangeOpt = None,
     join_timeout: Annotated[
         float, typer.Option("--join-timeout", help="Wall s to wait for robots.")
     ] = 60.0,
@@ -287,7 +296,9 @@ def oracle_cmd(
 
     _logging(verbose)
     if config is not None:
-        _only_config("oracle", scenario, map_file, generate, robots, strategy, out, run_id)
+        _only_config(
+            "oracle", scenario, map_file, generate, robots, strategy, out, run_id, sensor_range
+        )
         resolved = read_run_config(config)
     else:
         s = build_scenario(
@@ -301,6 +312,7 @@ def oracle_cmd(
             seed=seed,
             clock=clock,
             realtime_scale=realtime_scale,
+            sensor_range=sensor_range,
             out=str(out) if out is not None else None,
             faults=_fault_flags(
                 fault_plan,

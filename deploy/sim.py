@@ -41,12 +41,14 @@ def simulate(
     run_id: str = "sim",
     faults: FaultPlan | None = None,
     params: dict[str, Any] | None = None,
+    sensor_range: float | None = None,
 ) -> dict[str, Any]:
     """Run ``strategy`` (a name or a coroutine function) with ``robots`` robots on ``map_`` in
     this process; return the metrics. ``lookahead`` overrides the virtual clock's (tests).
     ``faults``: the radio faults and crashes of a fault plan (link faults and killed processes
     need real processes: see :mod:`circumnav.deploy.launch`). ``params``: the strategy's
-    parameters (``StrategyConfig.params``, a scenario's ``strategy_params``)."""
+    parameters (``StrategyConfig.params``, a scenario's ``strategy_params``). ``sensor_range``:
+    a bounded sensor (Sec 6.4)."""
     name = strategy if isinstance(strategy, str) else getattr(strategy, "__name__", "custom")
     settings = RunSettings(
         robots=robots,
@@ -57,6 +59,7 @@ def simulate(
         if distinguishable is None
         else distinguishable,
         wait_timeout=wait_timeout,
+        sensor_range=sensor_range,
         clock=clock,
         run_id=run_id,
     )

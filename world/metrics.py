@@ -8,7 +8,7 @@ from __future__ import annotations
 import json
 import math
 from collections import deque
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +40,12 @@ def count_bitangents(env: Environment) -> int:
         for b in env.bitangents_at(v):
             pairs.add((min(v, b.target), max(v, b.target)))
     return len(pairs)
+
+
+def longest_bitangent(env: Environment, traveled: Iterable[tuple[int, int]]) -> float:
+    """Length of the longest bitangent any robot traveled (0 without one): with a bounded
+    sensor (Sec 6.4) it never exceeds the range."""
+    return max((math.dist(env.position(a), env.position(b)) for a, b in traveled), default=0.0)
 
 
 def distance_by(core: WorldCore, t: float) -> float:
@@ -106,6 +112,7 @@ def compute_metrics(
         else None,
         "bitangents": count_bitangents(env),
         "bitangents_traveled": len(core.bitangents_traveled),
+        "longest_bitangent_traveled": longest_bitangent(env, core.bitangents_traveled),
         "messages": msg,
         "collisions": 0,
         "actions": counters.actions,
@@ -115,7 +122,7 @@ def compute_metrics(
         "robots_crashed": sorted(r.id for r in crashed),
         "wall_seconds": wall_seconds,
     }
-    for k in ("seed", "robots", "strategy", "backtrack", "clock", "map"):
+    for k in ("seed", "robots", "strategy", "backtrack", "sensor_range", "clock", "map"):
         if k in settings:
             out[k] = settings[k]
     if lower_bounds:

@@ -21,6 +21,7 @@ from circumnav.world.core import WorldCore
 from circumnav.world.environment import Environment
 from circumnav.world.fault_log import FaultLog
 from circumnav.world.faults import CrashSchedule, FaultPlan, RadioFaults
+from circumnav.world.geometry.bounded_range import with_sensor_range
 from circumnav.world.metrics import compute_metrics
 from circumnav.world.motion.point import PointMotion
 from circumnav.world.oracle import Oracle, RecordSink
@@ -71,7 +72,8 @@ class WorldSession:
         self.settings = settings
         self.faults = faults
         self.map = map_
-        self.env = _build_environment(map_)
+        # Sec 6.4: a bounded sensor reports only the bitangents in range.
+        self.env = with_sensor_range(_build_environment(map_), settings.sensor_range)
         if coverage_worker is None:
             coverage_worker = self.env.n_vertices >= COVERAGE_WORKER_VERTICES
         self.coverage = _coverage_tracker(self.env, settings.sensor_range, coverage_worker)
@@ -173,6 +175,7 @@ class WorldSession:
                 "robots": s.robots,
                 "strategy": s.strategy,
                 "backtrack": s.backtrack,
+                "sensor_range": s.sensor_range,
                 "clock": s.clock,
                 "map": getattr(self.map, "name", None),
             },

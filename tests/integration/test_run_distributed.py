@@ -346,6 +346,23 @@ def test_a_killed_agent_process_does_not_hang_the_run(tmp_path: Path) -> None:
     assert metrics["robots_finished"] == 3
 
 
+def test_bounded_sensor_range_through_real_processes(tmp_path: Path) -> None:
+    """Sec 6.4 through the oracle process: gaps 3, 3, 2, 2, 4, ... and a range of 3.5 leave the
+    robots five reachable obstacles of eight (tests/unit/strategies/test_bounded_range_runs.py)."""
+    out = tmp_path / "run"
+    res = run_cli(
+        "run",
+        *("--generate", "chain", "--obstacles", "8", "--seed", "5", "--robots", "3"),
+        *("--strategy", "distinguishable", "--sensor-range", "3.5", "--out", str(out), "--quiet"),
+    )
+    assert res.returncode == 0, res.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["complete"] and metrics["sensor_range"] == 3.5
+    assert metrics["obstacles_reachable"] == metrics["obstacles_circumnavigated"] == 5
+    assert 0 < metrics["longest_bitangent_traveled"] <= 3.5 and metrics["coverage"] < 1
+    assert "sensor_range: 3.5" in (out / "scenario.yaml").read_text()
+
+
 @pytest.mark.parametrize(
     "args, needle",
     [
@@ -354,6 +371,7 @@ def test_a_killed_agent_process_does_not_hang_the_run(tmp_path: Path) -> None:
         (["run", "--strategy", "nosuch", "--quiet"], "nosuch"),
         (["run", "--clock", "sundial", "--quiet"], "clock"),
         (["agents", "--ids", "x-y"], "--ids"),
+        (["run", "--sensor-range", "0", "--quiet"], "sensor_range"),
     ],
 )
 def test_bad_command_lines_get_one_line_and_status_2(args: list[str], needle: str) -> None:
