@@ -360,7 +360,7 @@ def test_bounded_sensor_range_through_real_processes(tmp_path: Path) -> None:
     assert metrics["complete"] and metrics["sensor_range"] == 3.5
     assert metrics["obstacles_reachable"] == metrics["obstacles_circumnavigated"] == 5
     assert 0 < metrics["longest_bitangent_traveled"] <= 3.5 and metrics["coverage"] < 1
-    assert "sensor_range: 3.5" in (out / "scenario.yaml").read_text()
+    assert "sensor_range: 3.5" in (out / "run.yaml").read_text()
 
 
 @pytest.mark.parametrize(
