@@ -1,9 +1,10 @@
 """``circumnav paper``: rerun the paper's Sec 6 experiments, draw them, and report.
 
-The plan is two sweeps into one folder (one results table): distinguishable obstacles with every
-backtracking height on the four map families (Figs 9-12), and indistinguishable obstacles on the
-grid and few-bitangents maps (Figs 14-17). The report states what each figure shows and whether
-each of the paper's qualitative findings holds, computed from the table by
+The plan is a set of sweeps into one folder (one results table): distinguishable obstacles with
+every backtracking height on the four map families (Figs 9-12), indistinguishable obstacles on
+the grid and few-bitangents maps (Figs 14-17), and experiments in their own ``group`` (the
+video's experiments 1 and 2, Fig 22's bounded sensor). The report states what each figure
+shows and whether each of the paper's qualitative findings holds, computed from the table by
 :mod:`circumnav.deploy.findings`. The sweep is resumable, so rerunning only draws and reports.
 """
 
@@ -19,7 +20,9 @@ from typing import Any
 import yaml
 
 from circumnav.deploy.findings import RULES_TEXT, Finding, check_findings
+from circumnav.deploy.paper_experiments import experiment_sections
 from circumnav.deploy.plot import ERROR_BARS, Figure, plot_all
+from circumnav.deploy.plot_range import plot_range
 from circumnav.deploy.sweep import PAPER_BACKTRACK, PAPER_ROBOTS, MapSpec, SweepSpec
 from circumnav.deploy.table import latest_by_key, read_rows
 
@@ -27,29 +30,66 @@ from circumnav.deploy.table import latest_by_key, read_rows
 PAPER_MAPS = ("grid:144", "few:30", "chain:20", "world")
 QUICK_MAPS = ("grid:36", "few:12", "chain:8", "world:6")
 QUICK_ROBOTS = (5, 10, 20)
+#: Sensor ranges of Fig 22 (grid obstacles are 2 wide, 4 apart; ``None``: unbounded).
+PAPER_RANGES: tuple[float | None, ...] = (None, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0)
+QUICK_RANGES: tuple[float | None, ...] = (None, 2.0, 4.0, 8.0)
 
 
 def paper_plan(
     *, seeds: int = 3, quick: bool = False, timeout: float | None = None
 ) -> list[SweepSpec]:
-    """The sweeps of the paper's experiments (``quick``: a CI-sized subset)."""
+    """The sweeps of the paper's experiments (``quick``: a CI-sized subset): the main sweeps
+    of Figs 9-17, then the experiments with their own ``group``: the videos' experiments 1
+    (200 robots, 225 obstacles, h = 1) and 2 (576 robots, 144 obstacles, both kinds of
+    obstacles), each drawing its final.png, and Fig 22's bounded sensor ranges."""
     maps = tuple(MapSpec.parse(m) for m in (QUICK_MAPS if quick else PAPER_MAPS))
     robots = QUICK_ROBOTS if quick else PAPER_ROBOTS
     limit = timeout if timeout is not None else (300.0 if quick else 1800.0)
     common: dict[str, Any] = {
-        "robots": robots,
         "seeds": tuple(range(seeds)),
         "timeout": limit,
         "robots_per_process": None,
     }
-    dist = SweepSpec(strategy=("distinguishable",), backtrack=PAPER_BACKTRACK, maps=maps, **common)
+    dist = SweepSpec(
+        strategy=("distinguishable",), backtrack=PAPER_BACKTRACK, maps=maps, robots=robots, **common
+    )
     indist = SweepSpec(
         strategy=("indistinguishable",),
         backtrack=(0,),
         maps=tuple(m for m in maps if m.kind in ("grid", "few")),
+        robots=robots,
         **common,
     )
-    return [dist, indist]
+    both = ("distinguishable", "indistinguishable")
+    small = MapSpec.parse("grid:36")
+    video1 = SweepSpec(
+        group="video1",
+        maps=(small if quick else MapSpec.parse("grid:225"),),
+        robots=(20 if quick else 200,),
+        strategy=("distinguishable",),
+        backtrack=(1,),
+        pictures=True,
+        **common,
+    )
+    video2 = SweepSpec(
+        group="video2",
+        maps=(small if quick else MapSpec.parse("grid:144"),),
+        robots=(40 if quick else 576,),
+        strategy=both,
+        backtrack=(1,),
+        pictures=True,
+        **common,
+    )
+    ranged = SweepSpec(
+        group="range",
+        maps=(small if quick else MapSpec.parse("grid:144"),),
+        robots=(10 if quick else 20,),
+        strategy=both,
+        backtrack=(1,),
+        sensor_range=QUICK_RANGES if quick else PAPER_RANGES,
+        **common,
+    )
+    return [dist, indist, video1, video2, ranged]
 
 
 def run_paper(
@@ -91,8 +131,9 @@ def write_report(
     rows = read_rows(out / "results.csv")
     keys = {p.key for s in plan for p in s.points()}
     rows = [r for r in rows if r.get("key") in keys]
-    figures = plot_all(rows, out)
+    figures = plot_all(rows, out) + plot_range(rows, out)
     findings = check_findings(rows)
+    experiments = experiment_sections(rows, out)
     text = render_report(
         rows,
         figures,
@@ -102,6 +143,7 @@ def write_report(
         sweep_wall=sweep_wall,
         runs_this_call=runs_this_call,
         base=out,
+        experiments=experiments,
     )
     path = out / "report.md"
     path.write_text(text)
@@ -111,10 +153,20 @@ def write_report(
 def _plan_lines(plan: Sequence[SweepSpec]) -> list[str]:
     lines = []
     for s in plan:
+        extra = ""
+        if s.sensor_range != (None,):
+            extra += "; sensor range " + ", ".join(
+                "∞" if r is None else f"{r:g}" for r in s.sensor_range
+            )
+        if s.strategy_params != ({},):
+            extra += "; params " + " | ".join(
+                ", ".join(f"{k}={v}" for k, v in p.items()) or "defaults" for p in s.strategy_params
+            )
         lines.append(
-            f"- {', '.join(s.strategy)}: maps {', '.join(m.label for m in s.maps)}; robots "
-            f"{', '.join(map(str, s.robots))}; h ∈ {{{', '.join(map(str, s.backtrack))}}}; "
-            f"seeds {', '.join(map(str, s.seeds))} ({len(s.points())} runs)"
+            f"- {s.group or 'main'}: {', '.join(s.strategy)}; maps "
+            f"{', '.join(m.label for m in s.maps)}; robots {', '.join(map(str, s.robots))}; "
+            f"h ∈ {{{', '.join(map(str, s.backtrack))}}}{extra}; seeds "
+            f"{', '.join(map(str, s.seeds))} ({len(s.points())} runs)"
         )
     return lines
 
@@ -163,6 +215,7 @@ def render_report(
     sweep_wall: float | None,
     runs_this_call: int | None,
     base: Path,
+    experiments: Sequence[str] = (),
 ) -> str:
     """The markdown report (pure: everything it says comes from its arguments)."""
     latest = latest_by_key(rows)
@@ -207,6 +260,7 @@ def render_report(
             lines.append(f"- … and {len(failed) - 30} more (see results.csv)")
         lines.append("")
     lines += findings_section(findings)
+    lines += list(experiments)
     lines += [
         "## Figures",
         "",

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from circumnav.deploy.table import latest_by_key, number
+from circumnav.deploy.table import is_baseline, latest_by_key, number
 
 ERROR_BARS = "mean ± 95% CI over seeds (Student t); no bar with one seed"
 
@@ -222,8 +222,9 @@ def _distinguishable_at(mp: str, h: int) -> Callable[[Mapping[str, Any]], bool]:
 
 
 def plot_all(rows: Iterable[Mapping[str, Any]], out: Path) -> list[Figure]:
-    """Every figure the table has data for, as PNGs in ``out``; returns what was drawn."""
-    rows = usable(rows)
+    """Every figure of Figs 9-17 the table has data for (the main sweep's runs: no experiment
+    group, unbounded sensor, default strategy parameters), as PNGs in ``out``."""
+    rows = [r for r in usable(rows) if is_baseline(r)]
     maps = sorted({str(r["map"]) for r in rows}, key=lambda m: (m.split(":")[0], m))
     kind = {str(r["map"]): str(r.get("map_kind")) for r in rows}
     figs: list[Figure] = []

@@ -84,9 +84,21 @@ class MapSpec:
         return v
 
 
+Params = tuple[tuple[str, Any], ...]
+
+
+def params_label(params: Params) -> str:
+    """``key=value;key=value`` (the table's ``params`` column; empty for the defaults)."""
+    return ";".join(f"{k}={v}" for k, v in params)
+
+
 @dataclass(frozen=True)
 class Point:
-    """One run of a sweep: the settings that decide its outcome."""
+    """One run of a sweep: the settings that decide its outcome.
+
+    ``sensor_range`` (Sec 6.4), ``params`` (the strategy's ``strategy_params``, sorted pairs)
+    and ``group`` (which experiment of a plan the run belongs to) enter the table and, when
+    they are not the defaults, the key; ``picture`` (draw final.png) decides nothing."""
 
     map: MapSpec
     robots: int
@@ -94,6 +106,10 @@ class Point:
     backtrack: int
     seed: int
     wait_timeout: float | None = None
+    sensor_range: float | None = None
+    params: Params = ()
+    group: str = ""
+    picture: bool = field(default=False, compare=False)
 
     def settings(self) -> dict[str, Any]:
         """The point's settings as table columns."""
@@ -105,15 +121,27 @@ class Point:
             "backtrack": self.backtrack,
             "seed": self.seed,
             "wait_timeout": self.wait_timeout,
+            "sensor_range": self.sensor_range,
+            "params": params_label(self.params),
+            "group": self.group,
         }
 
     @property
     def key(self) -> str:
-        """Deterministic, readable and unique: ``grid-144_dist_r10_h1_s0_<hash>``."""
-        canon = json.dumps(self.settings(), sort_keys=True)
+        """Deterministic, readable and unique: ``grid-144_dist_r10_h1_s0_<hash>``. The settings
+        added later (range, params, group) are hashed only when set, so older tables' keys stay
+        valid."""
+        canon_d = self.settings()
+        for k, default in (("sensor_range", None), ("params", ""), ("group", "")):
+            if canon_d[k] == default:
+                del canon_d[k]
+        canon = json.dumps(canon_d, sort_keys=True)
         digest = hashlib.sha1(canon.encode()).hexdigest()[:8]
         m = self.map.label.replace(":", "-").replace("@", "-m")
-        return f"{m}_{self.strategy[:5]}_r{self.robots}_h{self.backtrack}_s{self.seed}_{digest}"
+        tag = f"{self.group}_" if self.group else ""
+        return (
+            f"{tag}{m}_{self.strategy[:5]}_r{self.robots}_h{self.backtrack}_s{self.seed}_{digest}"
+        )
 
 
 def _ints(v: Any, name: str) -> tuple[int, ...]:
@@ -128,6 +156,26 @@ def _ints(v: Any, name: str) -> tuple[int, ...]:
     if not out or min(out) < 0:
         raise UserError(f"{name}: give at least one non-negative integer")
     return out
+
+
+def _ranges(v: Any) -> tuple[float | None, ...]:
+    items = v if isinstance(v, (list, tuple)) else [v]
+    out: list[float | None] = []
+    for x in items:
+        if x is None or x == "none":
+            out.append(None)
+        elif isinstance(x, (int, float)) and not isinstance(x, bool) and x > 0:
+            out.append(float(x))
+        else:
+            raise UserError(f"sensor_range: give positive numbers or none (got {x!r})")
+    return tuple(out)
+
+
+def _param_sets(v: Any, source: str) -> tuple[Mapping[str, Any], ...]:
+    items = v if isinstance(v, (list, tuple)) else [v]
+    if not all(isinstance(p, Mapping) and all(isinstance(k, str) for k in p) for p in items):
+        raise ScenarioError(f"{source}: strategy_params must be a list of mappings")
+    return tuple(dict(p) for p in items)
 
 
 def _strs(v: Any, name: str) -> tuple[str, ...]:
@@ -155,6 +203,12 @@ class SweepSpec:
     wait_timeout: float | None = None
     #: Draw each run's final.png (off by default: hundreds of pictures cost minutes).
     pictures: bool = False
+    #: Sensor ranges to run (``None``: unbounded, Sec 6.4).
+    sensor_range: tuple[float | None, ...] = (None,)
+    #: Strategy parameter sets to run, each a mapping (``{}``: the defaults).
+    strategy_params: tuple[Mapping[str, Any], ...] = ({},)
+    #: The experiment these points belong to (a plan's ``group`` column; empty: the main one).
+    group: str = ""
 
     _KEYS = (
         "robots",
@@ -166,6 +220,9 @@ class SweepSpec:
         "timeout",
         "wait_timeout",
         "pictures",
+        "sensor_range",
+        "strategy_params",
+        "group",
     )
 
     @classmethod
@@ -196,9 +253,13 @@ class SweepSpec:
                 kw["seeds"] = tuple(range(seeds))
             else:
                 kw["seeds"] = _ints(seeds, "seeds")
-        for k in ("robots_per_process", "timeout", "wait_timeout", "pictures"):
+        for k in ("robots_per_process", "timeout", "wait_timeout", "pictures", "group"):
             if d.get(k) is not None:
                 kw[k] = d[k]
+        if d.get("sensor_range") is not None:
+            kw["sensor_range"] = _ranges(d["sensor_range"])
+        if d.get("strategy_params") is not None:
+            kw["strategy_params"] = _param_sets(d["strategy_params"], source)
         if not isinstance(kw.get("pictures", False), bool):
             raise UserError(f"{source}: pictures must be true or false, got {kw['pictures']!r}")
         return replace(s, **kw)
@@ -228,15 +289,30 @@ class SweepSpec:
                     hs = (0,) if strat in IGNORES_BACKTRACK else self.backtrack
                     for h in hs:
                         for seed in self.seeds:
-                            p = Point(mp, n, strat, h, seed, self.wait_timeout)
-                            if p.key not in seen:
-                                seen.add(p.key)
-                                out.append(p)
+                            for r in self.sensor_range:
+                                for params in self.strategy_params:
+                                    p = Point(
+                                        mp,
+                                        n,
+                                        strat,
+                                        h,
+                                        seed,
+                                        self.wait_timeout,
+                                        sensor_range=r,
+                                        params=tuple(sorted(params.items())),
+                                        group=self.group,
+                                        picture=self.pictures,
+                                    )
+                                    if p.key not in seen:
+                                        seen.add(p.key)
+                                        out.append(p)
         return out
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["maps"] = [m.label for m in self.maps]
+        d["sensor_range"] = list(self.sensor_range)
+        d["strategy_params"] = [dict(p) for p in self.strategy_params]
         return d
 
 
@@ -324,6 +400,8 @@ async def run_point(
             seed=point.seed,
             robots_per_process=robots_per_process,
             wait_timeout=point.wait_timeout,
+            sensor_range=point.sensor_range,
+            strategy_params=dict(point.params),
             name=point.key,
             out=str(out),
         )
@@ -418,7 +496,7 @@ async def run_sweep(
                     robots_per_process=spec.robots_per_process,
                     timeout=spec.timeout,
                     env=env,
-                    picture=spec.pictures,
+                    picture=spec.pictures or p.picture,
                 )
         table.append(row)
         r = PointResult(p, row)

@@ -109,6 +109,16 @@ def latest_by_key(rows: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
     return list(out.values())
 
 
+def _blank(v: Any) -> bool:
+    return v is None or v == ""
+
+
+def is_baseline(row: Mapping[str, Any]) -> bool:
+    """A run of a plan's main sweep: no experiment group, an unbounded sensor and the
+    strategy's default parameters (older tables have none of these columns)."""
+    return all(_blank(row.get(k)) for k in ("group", "sensor_range", "params"))
+
+
 def number(v: Any) -> float | None:
     """A finite float, or None."""
     if isinstance(v, bool) or v is None:

@@ -21,10 +21,9 @@ from circumnav.deploy.findings.rules import (
     TOLERANCE,
     Finding,
     completed,
-    is_baseline,
     verdict_of,
 )
-from circumnav.deploy.table import latest_by_key
+from circumnav.deploy.table import is_baseline, latest_by_key
 
 #: Checks over the main plan's completed runs, in the paper's order.
 PLAN_CHECKS = distinguishable.CHECKS + indistinguishable.CHECKS

@@ -7,8 +7,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from circumnav.deploy.findings.rules import TOLERANCE, Finding, fmt, is_baseline, no_data
-from circumnav.deploy.table import number
+from circumnav.deploy.findings.rules import TOLERANCE, Finding, fmt, no_data
+from circumnav.deploy.table import is_baseline, number
 
 Rows = Sequence[Mapping[str, Any]]
 

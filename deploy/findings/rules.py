@@ -140,15 +140,6 @@ def fmt(x: float) -> str:
 # --- selecting rows -------------------------------------------------------------------------
 
 
-def _blank(v: Any) -> bool:
-    return v is None or v == ""
-
-
-def is_baseline(r: Mapping[str, Any]) -> bool:
-    """A run of the main plan: no experiment group, unbounded sensor, default strategy params."""
-    return _blank(r.get("group")) and _blank(r.get("sensor_range")) and _blank(r.get("params"))
-
-
 def completed(rows: Iterable[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
     return [r for r in rows if r.get("status") == "ok"]
 

@@ -12,8 +12,18 @@ from circumnav.deploy.table import ResultsTable
 
 
 def test_full_plan_uses_the_papers_settings() -> None:
-    dist, indist = paper_plan(seeds=3)
+    dist, indist, video1, video2, ranged, *_ablations = paper_plan(seeds=3)
     assert dist.robots == PAPER_ROBOTS == (5, 10, 20, 50, 100, 200, 500)
+    assert (video1.group, video1.maps[0].label, video1.robots, video1.backtrack) == (
+        "video1",
+        "grid:225",
+        (200,),
+        (1,),
+    )
+    assert (video2.group, video2.maps[0].label, video2.robots) == ("video2", "grid:144", (576,))
+    assert video2.strategy == ("distinguishable", "indistinguishable") and video2.pictures
+    assert ranged.group == "range" and None in ranged.sensor_range and len(ranged.sensor_range) > 4
+    assert all(p.group == "range" for p in ranged.points())
     assert dist.backtrack == (0, 1, 2, 3)
     assert [m.kind for m in dist.maps] == ["grid", "few", "chain", "world"]
     assert dist.maps[0].obstacles == 144
@@ -60,3 +70,40 @@ def test_report_states_figures_and_computed_findings(tmp_path: Path) -> None:
     assert "![Fig 9a](fig9a_distance_distinguishable_grid-36.png)" in report
     assert "mean ± 95% CI" in report
     assert (tmp_path / "fig17_compare_few-12.png").exists()
+
+
+def test_report_shows_the_video_experiments_and_fig22(tmp_path: Path) -> None:
+    plan = paper_plan(seeds=2, quick=True)
+    table = ResultsTable(tmp_path / "results.csv")
+    for spec in plan:
+        if not spec.group:
+            continue
+        for p in spec.points():
+            r = p.sensor_range
+            reach = 36 if r is None or r >= 4 else 6
+            table.append(
+                {
+                    "key": p.key,
+                    **p.settings(),
+                    "status": "ok",
+                    "coverage": 1.0 if r is None else min(1.0, r / 10),
+                    "obstacles": 36,
+                    "obstacles_reachable": reach,
+                    "obstacles_circumnavigated": reach,
+                    "execution_time": 100.0 if p.strategy == "distinguishable" else 300.0,
+                    "cumulative_distance": 1000.0,
+                    "longest_bitangent_traveled": min(r or 9.0, 9.0),
+                }
+            )
+            if p.picture and p.seed == 0:
+                (tmp_path / "runs" / p.key).mkdir(parents=True)
+                (tmp_path / "runs" / p.key / "final.png").write_bytes(b"\x89PNG fake")
+    report = write_report(tmp_path, plan=plan, quick=True).read_text()
+    assert "## The video's experiments 1 and 2 (Sec 6.4)" in report
+    assert "![video2 indistinguishable, seed 0](video2_indistinguishable_final.png)" in report
+    assert (tmp_path / "video1_distinguishable_final.png").read_bytes() == b"\x89PNG fake"
+    assert "## Bounded sensor range (Sec 6.4, Fig 22)" in report
+    assert (tmp_path / "fig22_range_grid-36.png").exists()
+    assert "### video2: holds" in report and "### 22-reach: holds" in report
+    assert "### 22-coverage: holds" in report  # coverage 0.4 and 0.8 where every obstacle was
+    assert "| distinguishable | 2 | 2 of 2 | 6.000 |" in report  # reached; at R 2 only 6 were

@@ -19,7 +19,7 @@ from circumnav.deploy.sweep import (
     run_sweep,
 )
 from circumnav.deploy.table import ResultsTable, latest_by_key, read_rows
-from circumnav.protocol.errors import UserError
+from circumnav.protocol.errors import ScenarioError, UserError
 
 
 def test_map_spec_parse_and_label() -> None:
@@ -199,3 +199,31 @@ def test_light_points_share_the_jobs_and_heavy_points_run_alone(tmp_path: Path) 
     assert max(len(s) for s in seen) == 2  # light points do run two at a time
     assert all(len(s) == 1 for s in seen if HEAVY_ROBOTS in s)
     assert len(read_rows(tmp_path / "results.csv")) == 5
+
+
+def test_range_params_and_group_enter_the_points_and_keys() -> None:
+    base = Point(MapSpec("grid", 9), 5, "distinguishable", 1, 0)
+    # The settings added later are hashed only when set: an older table's key stays valid
+    # (docs/paper-report/results.csv has grid-144_disti_r5_h0_s0_28dcd861 from before them).
+    assert base.key == "grid-9_disti_r5_h1_s0_13b310ad"
+    spec = SweepSpec.from_mapping(
+        {
+            "robots": 5,
+            "backtrack": 1,
+            "strategy": "distinguishable",
+            "maps": "grid:9",
+            "seeds": 1,
+            "sensor_range": [None, 2, 4.5],
+            "strategy_params": [{}, {"gather": "subtree"}],
+            "group": "range",
+        }
+    )
+    points = spec.points()
+    assert len(points) == 6 and len({p.key for p in points}) == 6
+    assert {p.sensor_range for p in points} == {None, 2.0, 4.5}
+    assert {p.settings()["params"] for p in points} == {"", "gather=subtree"}
+    assert all(p.key.startswith("range_grid-9") and p.group == "range" for p in points)
+    assert base.key not in {p.key for p in points}
+    for bad in ({"sensor_range": [-1]}, {"strategy_params": ["gather"]}):
+        with pytest.raises((UserError, ScenarioError)):
+            SweepSpec.from_mapping(bad)

@@ -1,0 +1,137 @@
+"""The report's sections for the plan's experiment groups: the video experiments (with each one's
+final.png), Fig 22's bounded sensor, and the switchable behaviours (ablations).
+
+Everything here is computed from the results table (and the run folders' pictures); nothing is
+judged here -- the verdicts are :mod:`circumnav.deploy.findings`'.
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from circumnav.deploy.table import latest_by_key, number
+
+VIDEOS = (
+    ("video1", "Experiment 1: distinguishable obstacles, h = 1, 200 robots, 225 obstacles"),
+    (
+        "video2",
+        "Experiment 2: distinguishable against indistinguishable, 576 robots, 144 obstacles",
+    ),
+)
+
+_COLUMNS = (
+    ("status", "status"),
+    ("execution_time", "execution time"),
+    ("time_all_obstacles_circumnavigated", "all circumnavigated at"),
+    ("cumulative_distance", "cumulative distance"),
+    ("coverage", "coverage"),
+)
+
+
+def _num(v: Any) -> str:
+    x = number(v)
+    return "" if x is None else (f"{x:.3f}" if abs(x) < 10 else f"{x:.0f}")
+
+
+def _table(rows: Sequence[Mapping[str, Any]], first: Sequence[tuple[str, str]]) -> list[str]:
+    cols = [*first, *_COLUMNS]
+    lines = ["| " + " | ".join(h for _, h in cols) + " |", "|" + "---|" * len(cols)]
+    for r in rows:
+        cells = [
+            str(r.get(k, "")) if k in ("status", "strategy", "seed") else _num(r.get(k))
+            for k, _ in cols
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def _picture(row: Mapping[str, Any], out: Path, name: str) -> str | None:
+    """Copy the run's final.png next to the report; its relative path, or None without one."""
+    src = out / "runs" / str(row.get("key")) / "final.png"
+    if not src.exists():
+        return None
+    dst = out / name
+    shutil.copyfile(src, dst)
+    return name
+
+
+def video_sections(rows: Sequence[Mapping[str, Any]], out: Path) -> list[str]:
+    """One section per video experiment: its runs and the final.png of its first seed."""
+    lines: list[str] = []
+    for group, title in VIDEOS:
+        runs = sorted(
+            (r for r in rows if r.get("group") == group),
+            key=lambda r: (str(r.get("strategy")), int(r.get("seed") or 0)),
+        )
+        if not runs:
+            continue
+        first = runs[0]
+        lines += [
+            f"### {title}",
+            "",
+            f"Map {first.get('map')}, {first.get('robots')} robots, h = {first.get('backtrack')}.",
+            "",
+            *_table(runs, (("strategy", "strategy"), ("seed", "seed"))),
+            "",
+        ]
+        for strategy in sorted({str(r.get("strategy")) for r in runs}):
+            r = next(x for x in runs if x.get("strategy") == strategy)
+            pic = _picture(r, out, f"{group}_{strategy}_final.png")
+            if pic:
+                lines += [f"![{group} {strategy}, seed {r.get('seed')}]({pic})", ""]
+    if lines:
+        lines = ["## The video's experiments 1 and 2 (Sec 6.4)", "", *lines]
+    return lines
+
+
+def range_section(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Fig 22's runs: per strategy and range, reachable and circumnavigated obstacles, coverage
+    and the longest bitangent traveled (means over seeds of every run, complete or not)."""
+    runs = [r for r in rows if r.get("group") == "range"]
+    if not runs:
+        return []
+    acc: dict[tuple[str, float], list[Mapping[str, Any]]] = {}
+    for r in runs:
+        rr = number(r.get("sensor_range"))
+        acc.setdefault((str(r.get("strategy")), rr if rr is not None else float("inf")), []).append(
+            r
+        )
+
+    def mean(rs: Sequence[Mapping[str, Any]], k: str) -> str:
+        vals = [v for v in (number(r.get(k)) for r in rs) if v is not None]
+        return _num(sum(vals) / len(vals)) if vals else ""
+
+    lines = [
+        "## Bounded sensor range (Sec 6.4, Fig 22)",
+        "",
+        f"Map {runs[0].get('map')}, {runs[0].get('robots')} robots, h = "
+        f"{runs[0].get('backtrack')}. The sensor reports only bitangents of length ≤ R and sees "
+        "only within R; reachable = connected to the start by bitangents ≤ R. Means over seeds.",
+        "",
+        "| strategy | R | runs complete | obstacles reachable | circumnavigated | coverage | "
+        "longest bitangent traveled | cumulative distance |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for (strategy, rr), rs in sorted(acc.items()):
+        ok = sum(r.get("status") == "ok" for r in rs)
+        lines.append(
+            f"| {strategy} | {'∞' if rr == float('inf') else f'{rr:g}'} | {ok} of {len(rs)} | "
+            f"{mean(rs, 'obstacles_reachable')} | {mean(rs, 'obstacles_circumnavigated')} | "
+            f"{mean(rs, 'coverage')} | {mean(rs, 'longest_bitangent_traveled')} | "
+            f"{mean(rs, 'cumulative_distance')} |"
+        )
+    return [
+        *lines,
+        "",
+        "![Fig 22](fig22_range_" + str(runs[0].get("map")).replace(":", "-") + ".png)",
+        "",
+    ]
+
+
+def experiment_sections(rows: Sequence[Mapping[str, Any]], out: Path) -> list[str]:
+    """Every experiment section the table has runs for, as markdown lines."""
+    latest = latest_by_key(rows)
+    return video_sections(latest, out) + range_section(latest)
