@@ -28,12 +28,12 @@ def range_series(
 ) -> dict[str, tuple[dict[float, Stat], Stat | None]]:
     """``{strategy: ({R: Stat}, unbounded Stat)}`` of ``metric`` over the range group's runs
     (``metric`` ``"circumnavigated"`` is the share of obstacles circumnavigated)."""
-    rows = [dict(r) for r in usable(rows) if r.get("group") == RANGE_GROUP]
+    runs: list[dict[str, Any]] = [dict(r) for r in usable(rows) if r.get("group") == RANGE_GROUP]
     if metric == "circumnavigated":
-        for r in rows:
+        for r in runs:
             r["circumnavigated"] = _circ_share(r)
     out: dict[str, tuple[dict[float, Stat], Stat | None]] = {}
-    data = group(rows, ("strategy", "sensor_range"), metric)
+    data = group(runs, ("strategy", "sensor_range"), metric)
     for strategy in sorted({k[0] for k in data}):
         bounded = {float(k[1]): s for k, s in data.items() if k[0] == strategy and number(k[1])}
         free = next((s for k, s in data.items() if k[0] == strategy and number(k[1]) is None), None)
