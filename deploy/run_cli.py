@@ -86,6 +86,14 @@ KillOpt = Annotated[
 FaultSeedOpt = Annotated[
     int | None, typer.Option("--fault-seed", help="Seed of the faults (default: run seed).", min=0)
 ]
+GatherOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--gather",
+        help="Sec 3.5's reading: root (gather at the start, the default) or subtree (at the "
+        "round's root, which then moves down); the strategy parameter gather.",
+    ),
+]
 ParamOpt = Annotated[
     list[str] | None,
     typer.Option("--param", help="KEY=VALUE strategy parameter (repeatable; strategy_params)."),
@@ -213,6 +221,7 @@ def run_cmd(
     kill_process: KillOpt = None,
     fault_seed: FaultSeedOpt = None,
     param: ParamOpt = None,
+    gather: GatherOpt = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
 ) -> None:
     """Run the oracle and the agents as separate processes over Zenoh; write DIR/metrics.json,
@@ -234,7 +243,7 @@ def run_cmd(
         wait_timeout=wait_timeout,
         sensor_range=sensor_range,
         out=str(out) if out is not None else None,
-        strategy_params=parse_params(param) or None,
+        strategy_params=with_gather(parse_params(param), gather) or None,
         faults=_fault_flags(
             fault_plan,
             radio_loss,
@@ -450,6 +459,11 @@ def _agents_setup(
         transport=TransportSection(endpoint="tcp/127.0.0.1:7447"),
     )
     return resolved, parse_ids(ids)
+
+
+def with_gather(params: dict[str, Any], gather: str | None) -> dict[str, Any]:
+    """``--gather`` is the strategy parameter ``gather`` (checked with the others)."""
+    return {**params, "gather": gather} if gather is not None else params
 
 
 def parse_params(items: list[str] | None) -> dict[str, Any]:

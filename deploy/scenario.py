@@ -30,6 +30,8 @@ import yaml
 from circumnav.protocol.errors import MapError, ScenarioError
 
 BUNDLED = Path(__file__).parent / "scenarios"
+#: Strategies whose parameters are checked here (circumnav.agents.strategies.options).
+BUILTIN_STRATEGIES = ("distinguishable", "indistinguishable")
 DEFAULT_SCENARIO = BUNDLED / "default.yaml"
 
 _KEYS = {
@@ -126,6 +128,14 @@ def check(s: Scenario, *, source: str) -> Scenario:
     params = s.strategy_params
     if not isinstance(params, dict) or not all(isinstance(k, str) for k in params):
         raise ScenarioError(f"{source}: strategy_params must be a mapping of names to values")
+    if s.strategy in BUILTIN_STRATEGIES:
+        from circumnav.agents.strategies.options import Options
+        from circumnav.protocol.errors import UserError
+
+        try:
+            Options.parse(params)
+        except UserError as exc:
+            raise ScenarioError(f"{source}: strategy_params: {exc}") from None
     if s.faults is not None:
         from circumnav.deploy.faults import parse_fault_plan
 

@@ -12,9 +12,13 @@ together since they were formed. At each obstacle:
 3. each new team walks its route to its obstacle and starts again.
 
 With backtracking height ``h > 0`` (Sec 3.5) a team that has explored an obstacle at depth ``h`` of
-the current round (or has nothing left to explore) walks back to the root and waits there for
-every robot that left the root with it; they merge their stacks and a new round starts from the
-root. A robot finishes when it knows of no unexplored obstacle. See ``docs/algorithms.md``.
+the current round (or has nothing left to explore) walks back to the round's root and waits there
+for every robot that left it with it; they merge their stacks and a new round starts. The round's
+root is the start vertex (``gather: root``, the default), or with ``gather: subtree`` the deepest
+node all of the round's targets hang from. A scout shares its stack with its team and, by
+default (``share_met``), with every robot of another team on its vertex (Sec 3.2). A robot
+finishes when it knows of no unexplored obstacle. See ``docs/algorithms.md`` and
+:mod:`.options`.
 """
 
 from __future__ import annotations
@@ -24,8 +28,11 @@ import logging
 from circumnav.agents.robot import ActionRefused, Robot
 from circumnav.agents.strategies import share
 from circumnav.agents.strategies.assignment import select_targets, split_evenly, team_of
+from circumnav.agents.strategies.options import Options
 from circumnav.agents.strategies.registry import StrategyConfig, register_strategy
 from circumnav.agents.strategies.rendezvous import (
+    Accept,
+    Want,
     ack,
     hear,
     listen,
@@ -34,8 +41,16 @@ from circumnav.agents.strategies.rendezvous import (
     tell,
     tell_acked,
 )
-from circumnav.agents.strategies.route import ROOT, Node, NodeId, RouteError, Travel, plan
-from circumnav.agents.strategies.scout import DEFAULT_LIMIT, Circuit, circumnavigate
+from circumnav.agents.strategies.route import (
+    ROOT,
+    Node,
+    NodeId,
+    RouteError,
+    Travel,
+    common_ancestor,
+    plan,
+)
+from circumnav.agents.strategies.scout import Circuit, circumnavigate
 from circumnav.agents.strategies.stack import Stack
 from circumnav.agents.strategies.walk import Position, execute
 from circumnav.protocol.messages import Observation
@@ -55,11 +70,19 @@ class Explorer:
         # shares, a gathering also at h = 0, a new leader when the leader never comes.
         self.ft = config.wait_timeout is not None
         self.longest = 0.0  # the longest circumnavigation this robot has seen (virtual s)
-        self.limit = int(config.params.get("max_circuit", DEFAULT_LIMIT))
+        options = Options.parse(config.params)
+        self.limit = options.max_circuit
+        # Sec 3.5's two readings (options.py): gather at the start, or at the round's own root.
+        self.subtree = options.gather == "subtree"
+        # Sec 3.2: a scout shares D_i with every robot on its vertex, not only its team.
+        self.share_met = options.share_met
         self.stack = Stack.rooted(colour)
         self.pos = Position(ROOT, 0)
         # Sec 3.5: the robots that left the root with this one, who it waits for at the gathering.
         self.group = sorted(team)
+        # Where this round's group gathers: the start, or with ``gather: subtree`` the deepest
+        # node all of the round's targets hang from.
+        self.round_root: NodeId = ROOT
         self.round = 0
         self.travels = 0  # bitangents travelled this round: the team's shared token
         self.depth = 0  # depth of the current node in this round's tree
@@ -112,7 +135,7 @@ class Explorer:
                 )
 
             started = self.robot.time
-            msg = await hear(self.robot, from_scout, self.patience(), sent_by(scout))
+            msg = await self._hear_scout(team, from_scout, sent_by(scout))
             if isinstance(msg, share.Explored):
                 if self.ft:
                     self.longest = max(self.longest, self.robot.time - started)
@@ -124,6 +147,22 @@ class Explorer:
             log.warning("robot %d: scout %d did not report; carrying on without it", self.me, scout)
             team = team[1:]
 
+    async def _hear_scout(
+        self, team: list[int], from_scout: Accept, want: Want
+    ) -> share.Message | None:
+        """The scout's report (``hear``); with ``share_met`` the reports of other teams' scouts
+        heard meanwhile on this vertex are merged into our stack (Sec 3.2) and the wait goes on."""
+        if not self.share_met:
+            return await hear(self.robot, from_scout, self.patience(), want)
+        members = set(team)
+
+        def foreign(sender: int, msg: share.Message) -> bool:
+            if sender not in members and isinstance(msg, share.Explored):
+                self.stack.merge(msg.stack)
+            return from_scout(sender, msg)
+
+        return await hear(self.robot, foreign, self.patience())
+
     async def _scout(self, team: list[int]) -> share.Assignment:
         obs = self.robot.observation or await self.robot.observe()
         colour = self._here_colour(obs)
@@ -133,9 +172,16 @@ class Explorer:
         self._record(circuit, colour)
         assignment = self._split(team)
         others = [r for r in team if r != self.me]
+        msg = share.Explored(self.round, self.travels, self.stack, assignment)
         if others:
-            msg = share.Explored(self.round, self.travels, self.stack, assignment)
             await self._say(msg, others, (share.EXPLORED, self.round, self.travels))
+        if self.share_met:
+            # Sec 3.2: "shares D_i with the rest of the robots located at the same obstacle" --
+            # those of other teams standing on this vertex now hear it too (they merge it).
+            obs = await self.robot.observe()
+            met = sorted(set(obs.robots) - set(team))
+            if met:
+                await self.robot.send(share.encode(msg), to=met)
         return assignment
 
     async def _say(self, msg: share.Message, to: list[int], token: tuple[int, int, int]) -> None:
@@ -209,8 +255,8 @@ class Explorer:
     # ---- backtracking (Sec 3.5) ----------------------------------------------------------------
 
     async def gather(self) -> share.Assignment:
-        """Return to the root, merge with everybody of the group, and get the next split."""
-        await self.go_to(ROOT)
+        """Return to the round's root, merge with everybody of the group, get the next split."""
+        await self.go_to(self.round_root)
         leader = self.group[0]
         others = [r for r in self.group if r != self.me]
         if others:
@@ -260,7 +306,7 @@ class Explorer:
                     if self.me not in msg.group:
                         return await self._lead([])
                     self.stack = msg.stack
-                    self._new_round(sorted(msg.group))
+                    self._new_round(sorted(msg.group), msg.assignment)
                     return msg.assignment
 
     async def _lead(self, expected: list[int]) -> share.Assignment:
@@ -302,10 +348,10 @@ class Explorer:
         # that is missing: in both cases it is safe (complete) to assign it afresh -- and a robot
         # missing because it crashed has its obstacles taken over here.
         self.stack.assigned.clear()
-        self.stack.prune(ROOT)
+        self.stack.prune(self.round_root)
         old_round = self.round
-        self._new_round(sorted(here))
-        assignment = self._assign(self.group, ROOT)
+        assignment = self._assign(sorted(here), self.round_root)
+        self._new_round(sorted(here), assignment)
         if len(self.group) > 1:
             go = share.Go(old_round, self.stack, assignment, self.group)
             to = [r for r in self.group if r != self.me]
@@ -315,11 +361,15 @@ class Explorer:
                 await self.robot.send(share.encode(go), to=to)
         return assignment
 
-    def _new_round(self, group: list[int]) -> None:
+    def _new_round(self, group: list[int], assignment: share.Assignment) -> None:
         self.group = group
         self.round += 1
         self.travels = 0
         self.depth = 0
+        if self.subtree and assignment:
+            # The deepest node every new target hangs from: the new root (Sec 3.5, "subtree").
+            parents = {self.stack.nodes[t].parent or t for t in assignment.values()}
+            self.round_root = common_ancestor(self.stack.nodes, parents)
 
 
 @register_strategy("distinguishable")

@@ -9,8 +9,9 @@ that obstacle it was given (Sec 4.2). At an obstacle:
    circumnavigates, recording every bitangent ``(offset from the arrival vertex, rank)`` in
    ``N_c``, the arrival bitangent excluded;
 2. case 2 (Sec 4.3): if it sees a generic marker, or a starting marker of a lower id, the obstacle
-   is (being) explored by someone else: it says so and the team travels back over the arrival
-   bitangent and goes on with its schedules (lines 4-10);
+   is (being) explored by someone else: it says so, and every robot of the team that still has
+   unexplored bitangents travels back over the arrival bitangent and goes on with its schedule;
+   the others stop there (lines 4-10; ``return_when_needed: false`` returns always);
 3. case 1: it picks its marker up, leaves a generic marker, and tells the team ``N_c``; the
    bitangents are spread over the team (:func:`~assignment.distribute`, Sec 4.4, lines 14-19) and
    subteams never merge again.
@@ -31,9 +32,10 @@ from dataclasses import dataclass, field
 from circumnav.agents.robot import ActionRefused, Robot
 from circumnav.agents.strategies import share
 from circumnav.agents.strategies.assignment import distribute
+from circumnav.agents.strategies.options import Options
 from circumnav.agents.strategies.registry import StrategyConfig, register_strategy
 from circumnav.agents.strategies.rendezvous import ack, hear, muster, sent_by, tell, tell_acked
-from circumnav.agents.strategies.scout import DEFAULT_LIMIT, circumnavigate
+from circumnav.agents.strategies.scout import circumnavigate
 from circumnav.agents.strategies.walk import follow, travel
 from circumnav.protocol.messages import MarkerView
 
@@ -77,7 +79,10 @@ class Scheduler:
         # Robots known to have crashed: team mates given up on, owners of starting markers that
         # stayed put. Their starting markers are no reason to abandon an obstacle.
         self.dead: set[int] = set()
-        self.limit = int(config.params.get("max_circuit", DEFAULT_LIMIT))
+        options = Options.parse(config.params)
+        self.limit = options.max_circuit
+        # Algorithm 1, line 5: after case 2, go back only when there is something left to do.
+        self.return_when_needed = options.return_when_needed
         self.frames: list[Frame] = []
         self.travels = 0  # bitangents travelled: equal for all members of a team (the token)
 
@@ -133,6 +138,8 @@ class Scheduler:
             outcome = await self.explore(team, back)
             if isinstance(outcome, Frame):
                 self.frames.append(outcome)
+            elif self.return_when_needed and not self._work_left():
+                return  # lines 8-9: nothing left to explore, stop here
             elif not await self._return(back):
                 return
             nxt = await self._next()
@@ -221,6 +228,10 @@ class Scheduler:
         return Frame(report.size, deque(mine), teams, 0, back)
 
     # ---- moving on the tree ----------------------------------------------------------------------
+
+    def _work_left(self) -> bool:
+        """Algorithm 1, line 5: this robot still has unexplored bitangents in its schedule."""
+        return any(f.schedule for f in self.frames)
 
     async def _return(self, back: int | None) -> bool:
         """Travel back over the arrival bitangent to the parent (case 2); False if impossible."""

@@ -85,6 +85,16 @@ def ancestors(nodes: Mapping[NodeId, Node], node: NodeId) -> list[NodeId]:
     return chain
 
 
+def common_ancestor(nodes: Mapping[NodeId, Node], ids: Iterable[NodeId]) -> NodeId:
+    """The deepest node that is ``ids``' common ancestor (or one of them: a node is its own
+    ancestor). Raises :class:`RouteError` for no ids or a broken chain."""
+    chains = [ancestors(nodes, n) for n in ids]
+    if not chains:
+        raise RouteError("no nodes to find a common ancestor of")
+    common = set(chains[0]).intersection(*chains[1:])
+    return next(n for n in chains[0] if n in common)
+
+
 def hops(nodes: Mapping[NodeId, Node], a: NodeId, b: NodeId) -> int:
     """Number of bitangents on the route between nodes ``a`` and ``b``."""
     up, down = _split(nodes, a, b)

@@ -104,5 +104,11 @@ def test_scenario_key_strategy_params_is_checked(tmp_path: Path) -> None:
     path.write_text(yaml.safe_dump({"strategy_params": [1, 2]}))
     with pytest.raises(ScenarioError, match="strategy_params must be a mapping"):
         load_scenario(path)
-    path.write_text(yaml.safe_dump({"strategy_params": {"steps": 3}}))
+    # A user's own strategy takes any parameters; the built-in ones check theirs (options.py).
+    path.write_text(yaml.safe_dump({"strategy": "my.pkg:run", "strategy_params": {"steps": 3}}))
     assert load_scenario(path).strategy_params == {"steps": 3}
+    path.write_text(yaml.safe_dump({"strategy_params": {"steps": 3}}))
+    with pytest.raises(ScenarioError, match="'steps' is unknown"):
+        load_scenario(path)
+    path.write_text(yaml.safe_dump({"strategy_params": {"gather": "subtree"}}))
+    assert load_scenario(path).strategy_params == {"gather": "subtree"}

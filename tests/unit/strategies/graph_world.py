@@ -385,10 +385,10 @@ async def run_world(
     *,
     backtrack: int = 0,
     wait_timeout: float | None = None,
+    params: dict[str, Any] | None = None,
 ) -> RunResult:
     """Run ``strategy`` with robots ``1..robots`` (or the given ids) on ``world``."""
     ids = list(range(1, robots + 1)) if isinstance(robots, int) else list(robots)
     oracle = FakeOracle(world, ids)
-    return await oracle.run(
-        strategy, StrategyConfig(backtrack=backtrack, wait_timeout=wait_timeout)
-    )
+    config = StrategyConfig(backtrack=backtrack, wait_timeout=wait_timeout, params=params or {})
+    return await oracle.run(strategy, config)
