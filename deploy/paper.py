@@ -89,7 +89,49 @@ def paper_plan(
         sensor_range=QUICK_RANGES if quick else PAPER_RANGES,
         **common,
     )
-    return [dist, indist, video1, video2, ranged]
+    return [dist, indist, video1, video2, ranged, *ablations(maps, quick=quick, common=common)]
+
+
+#: The switchable readings measured against the default (agents/strategies/options.py):
+#: (group, strategy, map kinds, heights, parameters).
+ABLATIONS: tuple[tuple[str, str, tuple[str, ...], tuple[int, ...], dict[str, Any]], ...] = (
+    (
+        "gather-subtree",
+        "distinguishable",
+        ("chain", "grid", "world"),
+        (1, 2, 3),
+        {"gather": "subtree"},
+    ),
+    (
+        "share-off",
+        "distinguishable",
+        ("grid", "few", "chain", "world"),
+        (0, 1),
+        {"share_met": False},
+    ),
+    ("return-always", "indistinguishable", ("grid", "few"), (0,), {"return_when_needed": False}),
+)
+ABLATION_ROBOTS = (5, 20, 100)
+
+
+def ablations(
+    maps: Sequence[MapSpec], *, quick: bool, common: Mapping[str, Any]
+) -> list[SweepSpec]:
+    """One sweep per switchable reading, with the other setting, on the main plan's maps (robots
+    5, 20, 100; quick: 5, 20): the default's runs are the main sweep's."""
+    robots = QUICK_ROBOTS[:2] if quick else ABLATION_ROBOTS
+    return [
+        SweepSpec(
+            group=group,
+            strategy=(strategy,),
+            maps=tuple(m for m in maps if m.kind in kinds),
+            robots=robots,
+            backtrack=hs,
+            strategy_params=(params,),
+            **common,
+        )
+        for group, strategy, kinds, hs, params in ABLATIONS
+    ]
 
 
 def run_paper(

@@ -12,7 +12,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from circumnav.deploy.table import latest_by_key, number
+from circumnav.deploy.table import is_baseline, latest_by_key, number
 
 VIDEOS = (
     ("video1", "Experiment 1: distinguishable obstacles, h = 1, 200 robots, 225 obstacles"),
@@ -131,7 +131,75 @@ def range_section(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     ]
 
 
+ABLATION_TEXT = {
+    "gather-subtree": "Sec 3.5 read as gathering at the round's own root (`gather: subtree`) "
+    "against the start vertex (`gather: root`, the default)",
+    "share-off": "Sec 3.2 without sharing D_i with robots of other teams met on a vertex "
+    "(`share_met: false`) against with it (the default)",
+    "return-always": "Algorithm 1 with the return over the arrival bitangent always "
+    "(`return_when_needed: false`) against only with work left (the default)",
+}
+
+
+def _mean(rs: Sequence[Mapping[str, Any]], k: str) -> float | None:
+    vals = [v for v in (number(r.get(k)) for r in rs) if v is not None]
+    return sum(vals) / len(vals) if vals else None
+
+
+def ablation_section(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Per switchable reading: its runs against the main sweep's runs of the same settings
+    (map, strategy, robots, h, seeds), as ratios of the means of cumulative distance and
+    execution time (completed runs; a ratio below 1 means the alternative costs less)."""
+    lines: list[str] = []
+    main = [r for r in rows if is_baseline(r) and r.get("status") == "ok"]
+    for group, text in ABLATION_TEXT.items():
+        alt = [r for r in rows if r.get("group") == group]
+        if not alt:
+            continue
+        lines += [
+            f"### {group}: {text}",
+            "",
+            "| map | robots | h | distance default | distance alternative | ratio | "
+            "time default | time alternative | ratio | alternative complete |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        keys = sorted({(str(r["map"]), int(r["robots"]), int(r["backtrack"])) for r in alt})
+        strategy = alt[0].get("strategy")
+        for mp, n, h in keys:
+            point = (mp, strategy, n, h)
+
+            def same(r: Mapping[str, Any], point: tuple[Any, ...] = point) -> bool:
+                return (
+                    r.get("map"),
+                    r.get("strategy"),
+                    r.get("robots"),
+                    r.get("backtrack"),
+                ) == point
+
+            a = [r for r in alt if same(r)]
+            b = [r for r in main if same(r)]
+            ok = [r for r in a if r.get("status") == "ok"]
+            cells = [mp, str(n), str(h)]
+            for metric in ("cumulative_distance", "execution_time"):
+                d, x = _mean(b, metric), _mean(ok, metric)
+                ratio = f"{x / d:.3g}" if d and x is not None else ""
+                cells += [_num(d), _num(x), ratio]
+            cells.append(f"{len(ok)} of {len(a)}")
+            lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+    if lines:
+        lines = [
+            "## Ablations: the switchable readings (docs/algorithms.md)",
+            "",
+            "Each reading's other setting, run on part of the plan, against the main sweep's "
+            "runs with the default (the paper's) setting; means over seeds.",
+            "",
+            *lines,
+        ]
+    return lines
+
+
 def experiment_sections(rows: Sequence[Mapping[str, Any]], out: Path) -> list[str]:
     """Every experiment section the table has runs for, as markdown lines."""
     latest = latest_by_key(rows)
-    return video_sections(latest, out) + range_section(latest)
+    return video_sections(latest, out) + range_section(latest) + ablation_section(latest)

@@ -107,3 +107,40 @@ def test_report_shows_the_video_experiments_and_fig22(tmp_path: Path) -> None:
     assert "### video2: holds" in report and "### 22-reach: holds" in report
     assert "### 22-coverage: holds" in report  # coverage 0.4 and 0.8 where every obstacle was
     assert "| distinguishable | 2 | 2 of 2 | 6.000 |" in report  # reached; at R 2 only 6 were
+
+
+def test_report_measures_each_ablation_against_the_main_sweep(tmp_path: Path) -> None:
+    plan = paper_plan(seeds=1, quick=True)
+    assert {s.group for s in plan} >= {"gather-subtree", "share-off", "return-always"}
+    table = ResultsTable(tmp_path / "results.csv")
+    subtree = next(s for s in plan if s.group == "gather-subtree")
+    main = plan[0]
+    wanted = {(p.map.label, p.robots, p.backtrack) for p in subtree.points()}
+    for p in main.points():
+        if (p.map.label, p.robots, p.backtrack) in wanted:
+            table.append(
+                {
+                    "key": p.key,
+                    **p.settings(),
+                    "status": "ok",
+                    "cumulative_distance": 1000.0,
+                    "execution_time": 50.0,
+                }
+            )
+    for p in subtree.points():
+        assert p.settings()["params"] == "gather=subtree"
+        table.append(
+            {
+                "key": p.key,
+                **p.settings(),
+                "status": "ok",
+                "cumulative_distance": 250.0,
+                "execution_time": 60.0,
+            }
+        )
+    report = write_report(tmp_path, plan=plan, quick=True).read_text()
+    assert "## Ablations: the switchable readings" in report
+    assert "### gather-subtree:" in report
+    assert "| chain:8 | 5 | 1 | 1000 | 250 | 0.25 | 50 | 60 | 1.2 | 1 of 1 |" in report
+    # The ablation's own runs never enter the main findings (9a-h1 etc. see the main sweep only).
+    assert "### share-off" not in report  # no runs of it in this table
