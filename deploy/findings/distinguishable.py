@@ -107,6 +107,7 @@ def deeper_backtracking_costs(rows: Rows) -> Finding:
         "Increasing h beyond 1 increases the distance (obstacles visited by more than one team)."
     )
     parts, agree, units = [], 0, 0
+    ratios: list[float] = []
     for kind in ("grid", "few"):
         mp = pick_map(rows, kind, DIST)
         data = by_robots_h(rows, mp, "cumulative_distance") if mp else {}
@@ -114,6 +115,7 @@ def deeper_backtracking_costs(rows: Rows) -> Finding:
             hs = sorted(h for h in data[n] if h >= 1)
             for a, b in itertools.pairwise(hs):
                 units += 1
+                ratios.append(data[n][b].mean / data[n][a].mean)
                 up = higher(data[n][b], data[n][a])
                 agree += up
                 parts.append(
@@ -123,7 +125,10 @@ def deeper_backtracking_costs(rows: Rows) -> Finding:
     if not units:
         return no_data(code, ref, claim, "grid or few runs with two heights h >= 1")
     here = f"the distance rises with h at {agree} of {units} steps h → h + 1 (h ≥ 1)"
-    return Finding(code, ref, claim, agree, units, here, "; ".join(parts))
+    why = ""
+    if failed_share(agree, units):
+        why = f"the distance ratio h + 1 over h ranges {min(ratios):.3g}–{max(ratios):.3g}"
+    return Finding(code, ref, claim, agree, units, here, "; ".join(parts), why)
 
 
 def many_bitangents_cheaper(rows: Rows) -> Finding:
@@ -305,7 +310,7 @@ def chain_time_flat(rows: Rows) -> Finding:
 
 
 def _best_time_h(rows: Rows, kinds: Sequence[str], wanted: set[int]) -> tuple[int, int, list[str]]:
-    agree, units, parts = 0, 0, []
+    agree, units, parts = 0, 0, list[str]()
     for kind in kinds:
         mp = pick_map(rows, kind, DIST)
         data = by_robots_h(rows, mp, "execution_time") if mp else {}
@@ -330,7 +335,7 @@ def time_best_h12_on_grid_few(rows: Rows) -> Finding:
     if not units:
         return no_data(code, ref, claim, "grid or few runs with several h")
     here = f"best time at h = 1 or 2 at {agree} of {units} (map, robots)"
-    return Finding(code, ref, claim, agree, units, here, "; ".join(parts))
+    return Finding(code, ref, claim, agree, units, here, "; ".join(parts), _best_tally(parts))
 
 
 def time_best_h0_on_world_chain(rows: Rows) -> Finding:
@@ -341,7 +346,21 @@ def time_best_h0_on_world_chain(rows: Rows) -> Finding:
     if not units:
         return no_data(code, ref, claim, "world or chain runs with several h")
     here = f"best time at h = 0 at {agree} of {units} (map, robots)"
-    return Finding(code, ref, claim, agree, units, here, "; ".join(parts))
+    return Finding(code, ref, claim, agree, units, here, "; ".join(parts), _best_tally(parts))
+
+
+def _best_tally(parts: Sequence[str]) -> str:
+    """How often each h was the fastest, per map (from :func:`_best_time_h`'s lines)."""
+    tally: dict[str, dict[str, int]] = {}
+    for p in parts:
+        mp, _, rest = p.partition(" ")
+        h = rest.rsplit("h = ", 1)[-1]
+        tally.setdefault(mp, {}).setdefault(h, 0)
+        tally[mp][h] += 1
+    return "; ".join(
+        f"{mp}: fastest at " + ", ".join(f"h = {h} {k}×" for h, k in sorted(t.items()))
+        for mp, t in tally.items()
+    )
 
 
 def series_shape(series: Mapping[int, Stat]) -> tuple[bool, bool]:
@@ -386,7 +405,16 @@ def time_levels_off(rows: Rows) -> Finding:
     if not units:
         return no_data(code, ref, claim, "series with three or more robot counts")
     here = f"{agree} of {units} series fall, then level off"
-    return Finding(code, ref, claim, agree, units, here, "; ".join(parts))
+    return Finding(
+        code,
+        ref,
+        claim,
+        agree,
+        units,
+        here,
+        "; ".join(parts),
+        why="; ".join(p for p in parts if not p.endswith("(falls, levels off)")),
+    )
 
 
 CHECKS = (

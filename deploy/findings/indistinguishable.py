@@ -41,7 +41,27 @@ def _grid_vs_few(
     word = "higher" if grid_higher else "lower"
     here = f"{g} is {word} than {f} at {agree} of {len(counts)} robot counts"
     ev = "; ".join(f"{n} robots: {g} {fmt(sg[n].mean)}, {f} {fmt(sf[n].mean)}" for n in counts)
-    return Finding(code, ref, claim, agree, len(counts), here, ev)
+    ratios = [sg[n].mean / sf[n].mean for n in counts if sf[n].mean]
+    why = _map_facts(rows, g, f) + f"; {g}/{f} ratio {min(ratios):.3g}–{max(ratios):.3g}"
+    return Finding(code, ref, claim, agree, len(counts), here, ev, why)
+
+
+def _span(mp: str | None, s: dict[int, Stat]) -> str:
+    lo, hi = min(v.mean for v in s.values()), max(v.mean for v in s.values())
+    return f"{mp}: from {fmt(lo)} to {fmt(hi)} over the robot counts ({hi / lo - 1:.1%} apart)"
+
+
+def _map_facts(rows: Rows, *maps: str) -> str:
+    """Bitangents per obstacle and total perimeter of each map (their first seed)."""
+    facts = []
+    for mp in maps:
+        r = next((r for r in rows if r.get("map") == mp), {})
+        b, o, p = r.get("bitangents"), r.get("obstacles"), r.get("lower_bounds.perimeters")
+        if isinstance(b, (int, float)) and isinstance(o, (int, float)) and o:
+            facts.append(f"{mp}: {o:g} obstacles, {b / o:.3g} bitangents per obstacle")
+            if isinstance(p, (int, float)):
+                facts[-1] += f", perimeter {p:.4g}"
+    return "; ".join(facts) or "no map facts in the table"
 
 
 def first_visit_higher_on_grid(rows: Rows) -> Finding:
@@ -76,8 +96,10 @@ def _pairs_finding(
     rows: Rows, metric: str, up: bool, code: str, ref: str, claim: str, what: str
 ) -> Finding:
     parts, agree, units = [], 0, 0
+    spans: list[tuple[str | None, dict[int, Stat]]] = []
     for kind in ("grid", "few"):
         mp, s = _series(rows, kind, metric)
+        spans.append((mp, s))
         ps = pairs(s)
         k = sum((higher if up else lower)(s[b], s[a]) for a, b in ps)
         agree, units = agree + k, units + len(ps)
@@ -86,7 +108,8 @@ def _pairs_finding(
     if not units:
         return no_data(code, ref, claim, "indistinguishable series with two robot counts")
     here = f"a larger team {what} in {agree} of {units} pairs of robot counts"
-    return Finding(code, ref, claim, agree, units, here, "; ".join(parts))
+    why = "; ".join(_span(mp, s) for mp, s in spans if s)
+    return Finding(code, ref, claim, agree, units, here, "; ".join(parts), why)
 
 
 def distance_grows_with_robots(rows: Rows) -> Finding:
