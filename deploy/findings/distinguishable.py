@@ -152,6 +152,16 @@ def many_bitangents_cheaper(rows: Rows) -> Finding:
     if failed_share(agree, len(pairs)):
         lose = [f"{n} robots h{h}" for n, h in pairs if not higher(df[n][h], dg[n][h])]
         why = f"{f} is not dearer at {', '.join(lose[:8])}" + (" …" if len(lose) > 8 else "")
+        # How far each map's runs are from their lower bound (perimeters + spanning tree):
+        # the share of the distance that is travel beyond circumnavigating once.
+        rg, rf = by_robots_h(rows, g, "distance_ratio"), by_robots_h(rows, f, "distance_ratio")
+        mg = [rg[n][h].mean for n, h in pairs if n in rg and h in rg[n]]
+        mf = [rf[n][h].mean for n, h in pairs if n in rf and h in rf[n]]
+        if mg and mf:
+            why += (
+                f"; distance over its lower bound: {g} {min(mg):.3g}–{max(mg):.3g}, "
+                f"{f} {min(mf):.3g}–{max(mf):.3g}"
+            )
     return Finding(code, ref, claim, agree, len(pairs), here, ev, why)
 
 
