@@ -22,7 +22,7 @@ import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import msgpack
 
@@ -94,19 +94,35 @@ def _event(record: Record) -> dict[str, Any] | None:
     return data if isinstance(data, dict) else None
 
 
+class ReplayWatcher(Protocol):
+    """Looks at a replay as it goes (the live view's frames are taken this way)."""
+
+    def start(self, session: WorldSession) -> None:
+        """The fresh session, before any record is fed to it."""
+
+    def before(self, record: Record) -> None:
+        """``record`` is next: the session holds the state of every record before it."""
+
+
 def replay_world(
-    run: RecordedRun, on_reply: Callable[[int, bytes], None] | None = None
+    run: RecordedRun,
+    on_reply: Callable[[int, bytes], None] | None = None,
+    watcher: ReplayWatcher | None = None,
 ) -> WorldSession:
     """A fresh session that has been fed the recorded commands and crashes, in file order."""
     if run.settings.clock == "realtime":
-        return _replay_realtime(run, on_reply)
+        return _replay_realtime(run, on_reply, watcher)
     if run.settings.clock != "virtual":
         raise UserError(f"{run.folder}: cannot replay a run of clock {run.settings.clock!r}")
     session = WorldSession(
         run.map, run.settings, send=on_reply or (lambda _rid, _p: None), faults=run.faults
     )
     oracle = session.oracle
+    if watcher is not None:
+        watcher.start(session)
     for record in run.records:
+        if watcher is not None:
+            watcher.before(record)
         if record.kind == "rx":
             oracle.on_command(record.key, record.payload)
         elif record.kind == "event":
@@ -117,7 +133,9 @@ def replay_world(
 
 
 def _replay_realtime(
-    run: RecordedRun, on_reply: Callable[[int, bytes], None] | None
+    run: RecordedRun,
+    on_reply: Callable[[int, bytes], None] | None,
+    watcher: ReplayWatcher | None = None,
 ) -> WorldSession:
     """Replay a realtime-clock run: the recording says when each command was applied and which
     events were released together, so the world's rules are re-run in exactly that order.
@@ -142,6 +160,8 @@ def _replay_realtime(
     core = session.core
     batch: list[int] = []
     batch_time: float | None = None
+    if watcher is not None:
+        watcher.start(session)
 
     def release() -> None:
         nonlocal batch_time
@@ -153,6 +173,8 @@ def _replay_realtime(
         batch_time = None
 
     for record in run.records:
+        if watcher is not None:
+            watcher.before(record)
         if record.kind == "tx":
             try:
                 reply = codec.decode(record.payload, m.Reply)
@@ -365,6 +387,7 @@ def check_agent(run: RecordedRun, robot: int) -> AgentCheck:
 
     from circumnav.agents.robot import Robot
     from circumnav.agents.strategies import StrategyConfig, get_strategy
+    from circumnav.agents.strategies.registry import parse_wait_timeout
 
     if robot not in range(run.settings.robots):
         raise UserError(f"--agent: no robot {robot} in this run (0..{run.settings.robots - 1})")
@@ -374,8 +397,11 @@ def check_agent(run: RecordedRun, robot: int) -> AgentCheck:
     if (run.folder / RUN_FILE).exists():
         config = strategy_config(read_run_config(run.folder / RUN_FILE))
     else:  # a run started by hand (`circumnav oracle`): the recorded settings
+        wait = run.settings.wait_timeout  # None: waiting forever (also in older recordings)
         config = StrategyConfig(
-            backtrack=run.settings.backtrack, wait_timeout=run.settings.wait_timeout
+            backtrack=run.settings.backtrack,
+            wait_timeout=None if wait in (None, "none") else parse_wait_timeout(wait),
+            tolerant=run.settings.tolerant,
         )
     divergence = None
     quiet = logging.getLogger("circumnav.agents")

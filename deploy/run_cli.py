@@ -39,7 +39,11 @@ PerProcOpt = Annotated[
     typer.Option("--robots-per-process", help="Robots hosted by one agent process.", min=1),
 ]
 WaitOpt = Annotated[
-    float | None, typer.Option("--wait-timeout", help="Longest wait for team mates (virtual s).")
+    str | None,
+    typer.Option(
+        "--wait-timeout",
+        help="Waits for team mates: adaptive (default), a floor in virtual s, or none (forever).",
+    ),
 ]
 RangeOpt = Annotated[
     float | None,
@@ -48,6 +52,17 @@ RangeOpt = Annotated[
     ),
 ]
 OutOpt = Annotated[Path | None, typer.Option("--out", help="Run folder.")]
+RadioOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--radio",
+        help="rendezvous or line-of-sight (default: line of sight for discs, else rendezvous).",
+    ),
+]
+CommRangeOpt = Annotated[
+    float | None,
+    typer.Option("--comm-range", help="Line of sight: longest line a message travels (map units)."),
+]
 # Fault injection (see circumnav.deploy.faults).
 FaultPlanOpt = Annotated[
     Path | None, typer.Option("--fault-plan", help="Fault plan YAML file (faults: mapping).")
@@ -195,6 +210,14 @@ def _logging(verbose: bool) -> None:
     )
 
 
+ViewRateOpt = Annotated[
+    float | None,
+    typer.Option(
+        "--view-rate", help="Publish live-view frames, at most this many per wall second."
+    ),
+]
+
+
 def run_cmd(
     scenario: ScenarioArg = None,
     map_file: MapOpt = None,
@@ -209,6 +232,8 @@ def run_cmd(
     robots_per_process: PerProcOpt = None,
     wait_timeout: WaitOpt = None,
     sensor_range: RangeOpt = None,
+    radio: RadioOpt = None,
+    comm_range: CommRangeOpt = None,
     out: OutOpt = None,
     fault_plan: FaultPlanOpt = None,
     radio_loss: RadioLossOpt = None,
@@ -223,10 +248,24 @@ def run_cmd(
     param: ParamOpt = None,
     gather: GatherOpt = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
+    view: Annotated[
+        bool, typer.Option("--view", help="Watch the run in a web page (prints its URL).")
+    ] = False,
+    port: Annotated[
+        int | None, typer.Option("--port", help="Port of the --view page (default 8765).")
+    ] = None,
+    open_browser: Annotated[
+        bool, typer.Option("--open", help="With --view: open the page in a browser.")
+    ] = False,
+    view_rate: ViewRateOpt = None,
 ) -> None:
     """Run the oracle and the agents as separate processes over Zenoh; write DIR/metrics.json,
     DIR/recording.mcap and DIR/final.png."""
-    from circumnav.deploy.run_main import run_scenario
+    from circumnav.deploy.run_main import ViewRequest, run_scenario
+
+    if not view and (port is not None or open_browser or view_rate is not None):
+        raise UserError("--port, --open and --view-rate go with --view")
+    watch = ViewRequest.checked(port, open_browser, view_rate) if view else None
 
     s = build_scenario(
         scenario,
@@ -242,6 +281,8 @@ def run_cmd(
         robots_per_process=robots_per_process,
         wait_timeout=wait_timeout,
         sensor_range=sensor_range,
+        radio=radio,
+        comm_range=comm_range,
         out=str(out) if out is not None else None,
         strategy_params=with_gather(parse_params(param), gather) or None,
         faults=_fault_flags(
@@ -257,7 +298,7 @@ def run_cmd(
             kill_process=kill_process,
         ),
     )
-    run_scenario(s, progress=not quiet)
+    run_scenario(s, progress=not quiet, view=watch, judge=True)
 
 
 def oracle_cmd(
@@ -281,6 +322,8 @@ def oracle_cmd(
     join_timeout: Annotated[
         float, typer.Option("--join-timeout", help="Wall s to wait for robots.")
     ] = 60.0,
+    radio: RadioOpt = None,
+    comm_range: CommRangeOpt = None,
     out: OutOpt = None,
     fault_plan: FaultPlanOpt = None,
     radio_loss: RadioLossOpt = None,
@@ -294,6 +337,15 @@ def oracle_cmd(
     picture: Annotated[
         bool, typer.Option("--picture/--no-picture", help="Draw final.png at the end.")
     ] = True,
+    view_rate: ViewRateOpt = None,
+    watchdog: Annotated[
+        float,
+        typer.Option(
+            "--watchdog",
+            envvar="CIRCUMNAV_WATCHDOG",
+            help="End the run after this many wall s without progress (0: never).",
+        ),
+    ] = 30.0,
     verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
 ) -> None:
     """Start the world oracle alone (runs across hosts); agents join with `circumnav agents`.
@@ -306,7 +358,17 @@ def oracle_cmd(
     _logging(verbose)
     if config is not None:
         _only_config(
-            "oracle", scenario, map_file, generate, robots, strategy, out, run_id, sensor_range
+            "oracle",
+            scenario,
+            map_file,
+            generate,
+            robots,
+            strategy,
+            out,
+            run_id,
+            sensor_range,
+            radio,
+            comm_range,
         )
         resolved = read_run_config(config)
     else:
@@ -322,6 +384,8 @@ def oracle_cmd(
             clock=clock,
             realtime_scale=realtime_scale,
             sensor_range=sensor_range,
+            radio=radio,
+            comm_range=comm_range,
             out=str(out) if out is not None else None,
             faults=_fault_flags(
                 fault_plan,
@@ -342,7 +406,14 @@ def oracle_cmd(
     cfg = transport_cfg(
         mode or resolved.transport.mode, tuple(listen), tuple(connect), zenoh_config
     )
-    serve_oracle(resolved, cfg=cfg, join_timeout=join_timeout, picture=picture)
+    serve_oracle(
+        resolved,
+        cfg=cfg,
+        join_timeout=join_timeout,
+        picture=picture,
+        view_rate=view_rate,
+        watchdog=watchdog if watchdog > 0 else None,
+    )
 
 
 def agents_cmd(
@@ -362,6 +433,10 @@ def agents_cmd(
     strategy: Annotated[str | None, typer.Option("--strategy")] = None,
     backtrack: Annotated[int | None, typer.Option("--backtrack", min=0)] = None,
     wait_timeout: WaitOpt = None,
+    tolerant: Annotated[
+        bool | None,
+        typer.Option("--tolerant", help="Fault-tolerant protocol from the start (no --config)."),
+    ] = None,
     param: ParamOpt = None,
     oracle_timeout: Annotated[
         float, typer.Option("--oracle-timeout", help="Wall s to wait for the oracle.")
@@ -380,7 +455,7 @@ def agents_cmd(
 
     _logging(verbose)
     resolved, ids_list = _agents_setup(
-        config, process, ids, run_id, strategy, backtrack, wait_timeout, param
+        config, process, ids, run_id, strategy, backtrack, wait_timeout, param, tolerant
     )
     agents = resolved.agents
     if no_batch:
@@ -403,9 +478,21 @@ def agents_cmd(
 
 def register(app: typer.Typer) -> None:
     """Attach the three commands to the main app."""
-    app.command("run")(run_cmd)
+    app.command(
+        "run",
+        epilog="Exit status: 0 complete, 3 ended incomplete (one line says why), "
+        "2 bad input, 130 interrupted.",
+    )(run_cmd)
     app.command("oracle")(oracle_cmd)
     app.command("agents")(agents_cmd)
+
+
+def _wait_spelling(text: str | None) -> float | str:
+    """``--wait-timeout`` as run.yaml spells it (a bad value is one line, exit 2)."""
+    from circumnav.agents.strategies.registry import parse_wait_timeout
+
+    parsed = parse_wait_timeout(text)
+    return "none" if parsed is None else parsed
 
 
 def _only_config(command: str, *flags: Any) -> None:
@@ -420,8 +507,9 @@ def _agents_setup(
     run_id: str | None,
     strategy: str | None,
     backtrack: int | None,
-    wait_timeout: float | None,
+    wait_timeout: str | None,
     param: list[str] | None,
+    tolerant: bool | None = None,
 ) -> tuple[Any, list[int]]:
     """The run configuration an agent process works from, and the robots it hosts."""
     from circumnav.deploy.run_config import (
@@ -434,7 +522,7 @@ def _agents_setup(
     from circumnav.world.settings import RunSettings
 
     if config is not None:
-        _only_config("agents", run_id, strategy, backtrack, wait_timeout, param)
+        _only_config("agents", run_id, strategy, backtrack, wait_timeout, param, tolerant)
         resolved = read_run_config(config)
         if (process is None) == (ids is None):
             raise UserError("agents: with --config give --process K or --ids, one of them")
@@ -447,7 +535,8 @@ def _agents_setup(
     agents = AgentsSection(
         strategy=name,
         backtrack=backtrack or 0,
-        wait_timeout=wait_timeout,
+        wait_timeout=_wait_spelling(wait_timeout),
+        tolerant=bool(tolerant),
         strategy_params=parse_params(param),
     )
     resolved = RunConfig(

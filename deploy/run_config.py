@@ -18,14 +18,14 @@ says, and the file is the record of the run (``circumnav replay --verify`` rerun
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from circumnav.protocol.errors import ScenarioError
-from circumnav.world.settings import RunSettings
+from circumnav.world.settings import RunSettings, radio_problem
 
 FILE_NAME = "run.yaml"
 
@@ -36,7 +36,10 @@ class AgentsSection:
 
     strategy: str
     backtrack: int = 0
-    wait_timeout: float | None = None
+    #: ``adaptive`` (default), ``none`` (wait forever) or virtual seconds: StrategyConfig's.
+    wait_timeout: float | str | None = "adaptive"
+    #: The fault-tolerant protocol from the start: the run injects faults (StrategyConfig).
+    tolerant: bool = False
     strategy_params: dict[str, Any] = field(default_factory=dict)
     #: Inclusive robot-id ranges, one per agent process.
     processes: tuple[tuple[int, int], ...] = ()
@@ -127,6 +130,9 @@ def read_run_config(path: Path) -> RunConfig:
         raise ScenarioError(f"{source}: world: needs a map and no run_id of its own")
     run_id = str(data["run_id"])
     settings = _section(RunSettings, {**world, "run_id": run_id}, f"{source}: world")
+    problem = radio_problem(settings)
+    if problem is not None:
+        raise ScenarioError(f"{source}: world: {problem}")
     return RunConfig(
         run_id=run_id,
         out=str(data["out"]),
@@ -157,22 +163,13 @@ def check_faults(scenario: Any) -> Any:
     return plan
 
 
-def resolve_run(
-    scenario: Any, map_path: Path, *, run_id: str, endpoint: str, out: Path
-) -> RunConfig:
-    """What ``scenario`` comes to for one run on ``map_path`` (written already), at
-    ``endpoint``, in folder ``out``. The fault plan is checked here, before anything starts."""
+def world_settings(scenario: Any, run_id: str, *, tolerant: bool = False) -> RunSettings:
+    """The oracle's settings of ``scenario``, with the radio resolved (the record names the
+    radio the run had). Checked: called before anything is written, it costs a bad setting no
+    half-made run folder. ``tolerant``: the run injects faults, so the robots expect them."""
     from circumnav.deploy.sim import default_distinguishable
-    from circumnav.deploy.split import agent_ranges
 
     s = scenario
-    plan = check_faults(s)
-    ranges = tuple(agent_ranges(s.robots, s.robots_per_process))
-    retransmit = None
-    if plan is not None and plan.link_active:
-        # Lost commands stall the virtual clock's barrier until a robot retransmits: sooner
-        # than the fault-free default.
-        retransmit = plan.retransmit if plan.retransmit is not None else 0.25
     world = RunSettings(
         robots=s.robots,
         seed=s.seed,
@@ -184,12 +181,38 @@ def resolve_run(
         speed=s.speed,
         sensor_range=s.sensor_range,
         wait_timeout=s.wait_timeout,
+        tolerant=tolerant,
         run_id=run_id,
+        radio=s.radio,
+        comm_range=s.comm_range,
     )
+    problem = radio_problem(world)
+    if problem is not None:
+        raise ScenarioError(problem)
+    return replace(world, radio=world.radio_kind)
+
+
+def resolve_run(
+    scenario: Any, map_path: Path, *, run_id: str, endpoint: str, out: Path
+) -> RunConfig:
+    """What ``scenario`` comes to for one run on ``map_path`` (written already), at
+    ``endpoint``, in folder ``out``. The fault plan is checked here, before anything starts."""
+    from circumnav.deploy.split import agent_ranges
+
+    s = scenario
+    plan = check_faults(s)
+    ranges = tuple(agent_ranges(s.robots, s.robots_per_process))
+    retransmit = None
+    if plan is not None and plan.link_active:
+        # Lost commands stall the virtual clock's barrier until a robot retransmits: sooner
+        # than the fault-free default.
+        retransmit = plan.retransmit if plan.retransmit is not None else 0.25
+    world = world_settings(s, run_id, tolerant=plan is not None and plan.active)
     agents = AgentsSection(
         strategy=s.strategy,
         backtrack=s.backtrack,
         wait_timeout=s.wait_timeout,
+        tolerant=plan is not None and plan.active,  # the run injects faults: expect them
         strategy_params=dict(s.strategy_params),
         processes=ranges,
         retransmit=retransmit,
@@ -207,9 +230,17 @@ def resolve_run(
 
 def strategy_config(config: RunConfig) -> Any:
     """The :class:`~circumnav.agents.strategies.StrategyConfig` every robot of ``config`` gets."""
-    from circumnav.agents.strategies import StrategyConfig
+    return agents_strategy_config(config.agents)
 
-    a = config.agents
+
+def agents_strategy_config(a: AgentsSection) -> Any:
+    """The :class:`~circumnav.agents.strategies.StrategyConfig` of an agents section."""
+    from circumnav.agents.strategies import StrategyConfig
+    from circumnav.agents.strategies.registry import parse_wait_timeout
+
     return StrategyConfig(
-        backtrack=a.backtrack, wait_timeout=a.wait_timeout, params=dict(a.strategy_params)
+        backtrack=a.backtrack,
+        wait_timeout=parse_wait_timeout(a.wait_timeout),
+        tolerant=a.tolerant,
+        params=dict(a.strategy_params),
     )

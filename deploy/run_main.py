@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -12,11 +13,12 @@ from circumnav.deploy.run_config import (
     AgentsSection,
     RunConfig,
     resolve_run,
+    world_settings,
 )
 from circumnav.deploy.scenario import Scenario, resolve_map
 from circumnav.protocol import event_loop
 from circumnav.protocol import messages as m
-from circumnav.protocol.errors import UserError
+from circumnav.protocol.errors import Incomplete, UserError
 from circumnav.protocol.transport import TransportConfig
 
 
@@ -34,6 +36,20 @@ def transport_cfg(
     )
 
 
+#: "1" or "0" in the environment forces the oracle's recorder process on or off (tests, and
+#: measuring it on small machines); unset, the oracle decides by team size and cores.
+RECORDER_PROCESS_ENV = "CIRCUMNAV_RECORDER_PROCESS"
+
+
+def _recorder_process() -> bool | None:
+    value = os.environ.get(RECORDER_PROCESS_ENV)
+    if value is None:
+        return None
+    if value not in ("0", "1"):
+        raise UserError(f"{RECORDER_PROCESS_ENV} must be 0 or 1, got {value!r}")
+    return value == "1"
+
+
 def _out_dir(s: Scenario) -> Path:
     if s.out:
         return Path(s.out)
@@ -47,6 +63,7 @@ def oracle_config(s: Scenario, *, run_id: str, endpoint: str) -> RunConfig:
     from circumnav.world.maps.io import save_map
 
     keys.check_run_id(run_id)
+    world_settings(s, run_id)
     map_ = resolve_map(s)
     out = _out_dir(s)
     out.mkdir(parents=True, exist_ok=True)
@@ -63,8 +80,11 @@ def serve_oracle(
     cfg: TransportConfig,
     join_timeout: float,
     picture: bool = True,
+    view_rate: float | None = None,
+    watchdog: float | None = 30.0,
 ) -> dict[str, Any]:
-    """Run the oracle process of ``config`` until the run ends (``picture``: draw final.png)."""
+    """Run the oracle process of ``config`` until the run ends (``picture``: draw final.png;
+    ``view_rate``: publish live-view frames at most that often per wall second)."""
     from circumnav.deploy.faults import parse_fault_plan, plan_yaml
     from circumnav.protocol import keys
     from circumnav.world.maps.io import load_map
@@ -74,7 +94,15 @@ def serve_oracle(
     map_ = load_map(Path(config.map))
     out = Path(config.out)
     plan = parse_fault_plan(config.faults) if config.faults is not None else None
-    options = ServiceOptions(join_timeout=join_timeout, picture=picture)
+    if view_rate is not None and not view_rate > 0:
+        raise UserError(f"--view-rate must be positive, got {view_rate}")
+    options = ServiceOptions(
+        join_timeout=join_timeout,
+        picture=picture,
+        view_rate=view_rate,
+        watchdog=watchdog,
+        recorder_process=_recorder_process(),
+    )
     if plan is not None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "faults.yaml").write_text(plan_yaml(plan))
@@ -96,17 +124,14 @@ def host_agents(
 ) -> None:
     """Run an agent process hosting the robots ``ids`` as ``agents`` says."""
     from circumnav.agents.host import LinkFaults, host_robots
-    from circumnav.agents.strategies import StrategyConfig, get_strategy
+    from circumnav.agents.strategies import get_strategy
     from circumnav.deploy.faults import parse_fault_plan
+    from circumnav.deploy.run_config import agents_strategy_config
     from circumnav.protocol import keys
 
     keys.check_run_id(run_id)
     get_strategy(agents.strategy)  # a bad name is a user error before anything starts
-    config = StrategyConfig(
-        backtrack=agents.backtrack,
-        wait_timeout=agents.wait_timeout,
-        params=dict(agents.strategy_params),
-    )
+    config = agents_strategy_config(agents)
     plan = parse_fault_plan(faults) if faults is not None else None
     link = None
     if plan is not None and plan.link_active:
@@ -131,8 +156,34 @@ def host_agents(
         ) from None
 
 
-def run_scenario(s: Scenario, *, progress: bool = True) -> dict[str, Any]:
-    """``circumnav run``: resolve the map, launch the processes, show progress, print a summary."""
+@dataclasses.dataclass(frozen=True)
+class ViewRequest:
+    """``circumnav run --view``: where to serve the page and how often the oracle publishes."""
+
+    port: int
+    open_browser: bool = False
+    rate: float = 10.0
+
+    @classmethod
+    def checked(cls, port: int | None, open_browser: bool, rate: float | None) -> ViewRequest:
+        """The flags, checked (one-line user errors); the port must be free right now."""
+        from circumnav.deploy.view_server import DEFAULT_PORT, ensure_free
+
+        port = DEFAULT_PORT if port is None else port
+        if rate is not None and not rate > 0:
+            raise UserError(f"--view-rate must be positive, got {rate}")
+        ensure_free(port)
+        return cls(port, open_browser, 10.0 if rate is None else rate)
+
+
+def run_scenario(
+    s: Scenario, *, progress: bool = True, view: ViewRequest | None = None, judge: bool = False
+) -> dict[str, Any]:
+    """``circumnav run``: resolve the map, launch the processes, show progress, print a summary;
+    with ``view``, serve the live view while the run goes.
+
+    ``judge``: raise :class:`~circumnav.protocol.errors.Incomplete` (exit status 3, one line
+    saying why) when the run did not complete (:mod:`circumnav.deploy.outcome`)."""
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -144,6 +195,7 @@ def run_scenario(s: Scenario, *, progress: bool = True) -> dict[str, Any]:
 
     get_strategy(s.strategy)
     check_faults(s)
+    world_settings(s, "")
     map_ = resolve_map(s)
     out = _out_dir(s)
     out.mkdir(parents=True, exist_ok=True)
@@ -151,9 +203,20 @@ def run_scenario(s: Scenario, *, progress: bool = True) -> dict[str, Any]:
     save_map(map_, map_path)
     console = Console(stderr=True)
     n_obstacles = len(map_.obstacles)
+    live = None
+    if view is not None:
+        from circumnav.deploy.view_live import LiveView
+
+        live = LiveView(
+            view.port,
+            rate=view.rate,
+            open_browser=view.open_browser,
+            announce=lambda url: console.print(f"live view: {url}"),
+            title=f"{s.name}: {s.strategy}, {s.robots} robots",
+        )
 
     if not progress:
-        result = asyncio.run(launch(s, map_path, out))
+        result = asyncio.run(launch(s, map_path, out, view=live))
     else:
         with Progress(
             TextColumn("[bold]{task.description}"),
@@ -179,7 +242,14 @@ def run_scenario(s: Scenario, *, progress: bool = True) -> dict[str, Any]:
                     finished=st.robots_finished,
                 )
 
-            result = asyncio.run(launch(s, map_path, out, on_status=on_status))
+            result = asyncio.run(launch(s, map_path, out, on_status=on_status, view=live))
             bar.update(task, completed=result.metrics.get("obstacles_circumnavigated", 0))
     Console().print(summary_table(result.metrics, out))
+    if judge:
+        from circumnav.deploy.outcome import INCOMPLETE, incomplete_line
+        from circumnav.deploy.outcome import judge as judge_run
+
+        outcome = judge_run(result.metrics)
+        if outcome.status == INCOMPLETE:
+            raise Incomplete(incomplete_line(outcome, out / "metrics.json"))
     return result.metrics

@@ -57,6 +57,10 @@ from circumnav.protocol.messages import Observation
 
 log = logging.getLogger(__name__)
 
+#: A gathering waits for the group at least this many times as long as the round has lasted
+#: (see :meth:`Explorer.gathering_patience`; measured in docs/algorithms.md, "Waiting").
+GATHER_FACTOR = 4.0
+
 
 class Explorer:
     """One robot's state for the distinguishable strategy."""
@@ -65,10 +69,12 @@ class Explorer:
         self.robot = robot
         self.me = robot.id
         self.h = max(0, int(config.backtrack))
-        self.timeout = config.wait_timeout
-        # Fault tolerance (docs/algorithms.md, "Faults") is on when waits are bounded: acked
-        # shares, a gathering also at h = 0, a new leader when the leader never comes.
-        self.ft = config.wait_timeout is not None
+        self.floor = config.patience_floor
+        self.adaptive = config.adaptive
+        # Fault tolerance (docs/algorithms.md, "Faults"): acked shares, a gathering also at
+        # h = 0, a new leader when the leader never comes. On from the start when the run
+        # expects faults, else from this robot's first timeout (StrategyConfig).
+        self.ft = config.tolerant_from_start
         self.longest = 0.0  # the longest circumnavigation this robot has seen (virtual s)
         options = Options.parse(config.params)
         self.limit = options.max_circuit
@@ -77,29 +83,53 @@ class Explorer:
         # Sec 3.2: a scout shares D_i with every robot on its vertex, not only its team.
         self.share_met = options.share_met
         self.stack = Stack.rooted(colour)
+        # Sec 3.5: what the group knew when the round began; arrivals say only what is new.
+        self.base = self.stack.snapshot()
         self.pos = Position(ROOT, 0)
         # Sec 3.5: the robots that left the root with this one, who it waits for at the gathering.
         self.group = sorted(team)
         # Where this round's group gathers: the start, or with ``gather: subtree`` the deepest
         # node all of the round's targets hang from.
         self.round_root: NodeId = ROOT
+        self.team = self.group
         self.round = 0
         self.travels = 0  # bitangents travelled this round: the team's shared token
         self.depth = 0  # depth of the current node in this round's tree
+        self.round_started = 0.0  # when this round left the root (virtual s)
         self._serial = 0
 
     # ---- the main loop -----------------------------------------------------------------------
 
     def patience(self) -> float | None:
-        """How long to wait for a team mate: ``wait_timeout``, but at least twice the longest
-        circumnavigation this robot has seen (a scout on a big obstacle is slow, not dead)."""
-        if self.timeout is None:
+        """How long to wait for a team mate: the floor (``StrategyConfig.patience_floor``), but
+        at least twice the longest circumnavigation this robot has seen (a scout on a big
+        obstacle is slow, not dead)."""
+        if self.floor is None:
             return None
-        return max(self.timeout, 2.0 * self.longest)
+        return max(self.floor, 2.0 * self.longest)
+
+    def gathering_patience(self, since: float) -> float | None:
+        """How long to wait at the gathering, counted from ``since`` (the last arrival heard, or
+        this robot's own): :meth:`patience`, but at least ``GATHER_FACTOR`` times as long as the
+        round had lasted by then (with the adaptive default only: a number given is the rule
+        as it was). Team mates of a round come back after trips of their own (down to depth h
+        and back), not after a circumnavigation: one that has been away for a long time is on a
+        long trip, not dead."""
+        patience = self.patience()
+        if patience is None or not self.adaptive:
+            return patience
+        return max(patience, GATHER_FACTOR * (since - self.round_started))
+
+    def timed_out(self) -> None:
+        """A wait for a team mate ran out: a fault happened, so tolerate faults from now on."""
+        if not self.ft:
+            log.warning("robot %d: a team mate is missing; fault-tolerant from now on", self.me)
+        self.ft = True
 
     async def run(self) -> None:
         team = self.group
         while True:
+            self.team = team  # who this robot moves with (they gather together, Sec 3.5)
             assignment = await self.explore(team)
             target = assignment.get(self.me)
             if target is None:
@@ -137,14 +167,15 @@ class Explorer:
             started = self.robot.time
             msg = await self._hear_scout(team, from_scout, sent_by(scout))
             if isinstance(msg, share.Explored):
+                self.longest = max(self.longest, self.robot.time - started)
                 if self.ft:
-                    self.longest = max(self.longest, self.robot.time - started)
                     await ack(self.robot, scout, share.EXPLORED, *token)
                 self.stack.merge(msg.stack)
                 members = set(team)
                 return {r: t for r, t in msg.assignment.items() if r in members}
             # The scout did not come back in time: carry on without it, the next id scouts.
             log.warning("robot %d: scout %d did not report; carrying on without it", self.me, scout)
+            self.timed_out()
             team = team[1:]
 
     async def _hear_scout(
@@ -264,7 +295,7 @@ class Explorer:
             # answer it. (Telling the whole group woke every waiting robot for every arrival:
             # n^2/2 deliveries of a stack, most of them to robots still away and so dropped.)
             to = others if leader == self.me else [leader]
-            await self.robot.send(share.encode(share.Arrive(self.round, self.stack)), to=to)
+            await self.robot.send(share.encode(self._arrival()), to=to)
         if leader == self.me:
             return await self._lead(others)
         # With fault tolerance any lower id of the group may have taken the lead (see below).
@@ -273,12 +304,10 @@ class Explorer:
         while True:
             # Only the leader's messages matter here: the others' arrivals are not even decoded.
             want = (lambda s, _d: s in lower) if self.ft else sent_by(leader)
-            batch = await listen(self.robot, self.patience(), want)
+            batch = await listen(self.robot, self.gathering_patience(self.robot.time), want)
             if batch is None:
-                if not self.ft:
-                    log.warning("robot %d: leader %d did not come; going on alone", self.me, leader)
-                    return await self._lead([])
                 # The leader has crashed (or is very late): the lowest id here takes the lead.
+                self.timed_out()
                 gone.add(leader)
                 obs = await self.robot.observe()
                 here = sorted(
@@ -288,8 +317,7 @@ class Explorer:
                 leader = here[0]
                 if leader == self.me:
                     if len(here) > 1:
-                        ask = share.Arrive(self.round, self.stack)
-                        await self.robot.send(share.encode(ask), to=here[1:])
+                        await self.robot.send(share.encode(self._arrival()), to=here[1:])
                     return await self._lead(here[1:])
                 continue
             for sender, msg in batch:
@@ -298,7 +326,7 @@ class Explorer:
                 if isinstance(msg, share.Arrive) and msg.round == self.round:
                     # The leader came after us and did not hear our arrival: tell it again.
                     leader = sender
-                    reply = share.Arrive(self.round, self.stack)
+                    reply = self._arrival(own=msg.same == share.TELL_OWN)
                     await self.robot.send(share.encode(reply), to=[leader])
                 elif isinstance(msg, share.Go) and msg.round == self.round:
                     if self.ft:
@@ -307,15 +335,49 @@ class Explorer:
                         return await self._lead([])
                     self.stack = msg.stack
                     self._new_round(sorted(msg.group), msg.assignment)
+                    self.base = self.stack.snapshot()
                     return msg.assignment
 
     async def _lead(self, expected: list[int]) -> share.Assignment:
-        pending = set(expected)
         here = [self.me]
+        # Merged summaries: team mates who came back together say "same as" their lowest; the
+        # deltas heard (and our own) by digest, and who referred to one not heard.
+        known = {share.digest(self.stack.since(self.base))}
+        referred: dict[int, int] = {}
+        await self._hear_group(set(expected), here, known, referred)
+        ask = sorted(r for r, d in referred.items() if d not in known)
+        if ask:
+            log.info("robot %d: asking %s for their own news", self.me, ask)
+            call = share.Arrive(self.round, Stack(), share.TELL_OWN)
+            await self.robot.send(share.encode(call), to=ask)
+            await self._hear_group(set(ask), [], known, {})
+        # Everything assigned in the last round was explored by the robots now here, or by one
+        # that is missing: in both cases it is safe (complete) to assign it afresh -- and a robot
+        # missing because it crashed has its obstacles taken over here.
+        self.stack.assigned.clear()
+        self.stack.prune(self.round_root)
+        old_round = self.round
+        assignment = self._assign(sorted(here), self.round_root)
+        self._new_round(sorted(here), assignment)
+        self.base = self.stack.snapshot()  # what the Go below tells the group
+        if len(self.group) > 1:
+            go = share.Go(old_round, self.stack, assignment, self.group)
+            to = [r for r in self.group if r != self.me]
+            if self.ft:
+                await self._say(go, to, (share.GO, old_round, 0))
+            else:
+                await self.robot.send(share.encode(go), to=to)
+        return assignment
+
+    async def _hear_group(
+        self, pending: set[int], here: list[int], known: set[int], referred: dict[int, int]
+    ) -> None:
+        """Hear the arrivals of ``pending`` (merging each delta), until all came or patience
+        ran out; add them to ``here``."""
         last = self.robot.time  # the last arrival heard (fault tolerance: the wait counts from it)
         while pending:
             if self.ft:
-                patience = self.patience()
+                patience = self.gathering_patience(last)
                 assert patience is not None
                 remaining = last + patience - self.robot.time
                 if remaining <= 0:
@@ -330,39 +392,44 @@ class Explorer:
                         obs = await self.robot.observe()
                         ask = sorted(pending & set(obs.robots))
                         if ask:
-                            call = share.Arrive(self.round, self.stack)
-                            await self.robot.send(share.encode(call), to=ask)
+                            await self.robot.send(share.encode(self._arrival()), to=ask)
                         continue
             else:
-                batch = await listen(self.robot, self.timeout, lambda s, _: s in pending)
+                wait = self.gathering_patience(self.robot.time)
+                batch = await listen(self.robot, wait, lambda s, _: s in pending)
             if batch is None:
                 log.warning("robot %d: %s did not come back to the root", self.me, sorted(pending))
+                self.timed_out()
                 break
             for sender, msg in batch:
                 if isinstance(msg, share.Arrive) and msg.round == self.round and sender in pending:
-                    self.stack.merge(msg.stack)
+                    if msg.same < 0:
+                        self.stack.merge(msg.stack)
+                        known.add(share.digest(msg.stack))
+                    else:
+                        referred[sender] = msg.digest
                     pending.discard(sender)
                     here.append(sender)
                     last = self.robot.time
-        # Everything assigned in the last round was explored by the robots now here, or by one
-        # that is missing: in both cases it is safe (complete) to assign it afresh -- and a robot
-        # missing because it crashed has its obstacles taken over here.
-        self.stack.assigned.clear()
-        self.stack.prune(self.round_root)
-        old_round = self.round
-        assignment = self._assign(sorted(here), self.round_root)
-        self._new_round(sorted(here), assignment)
-        if len(self.group) > 1:
-            go = share.Go(old_round, self.stack, assignment, self.group)
-            to = [r for r in self.group if r != self.me]
-            if self.ft:
-                await self._say(go, to, (share.GO, old_round, 0))
-            else:
-                await self.robot.send(share.encode(go), to=to)
-        return assignment
+
+    def _arrival(self, *, own: bool = False) -> share.Arrive:
+        """This robot's arrival at the gathering: what it learnt since the round began.
+
+        A team that comes back together learnt the same (its members merged the same reports):
+        only the lowest of them present tells it, the others refer to it (a merged summary),
+        unless ``own`` is asked for or faults are tolerated (a referred-to robot may be gone)."""
+        delta = self.stack.since(self.base)
+        if not own and not self.ft:
+            obs = self.robot.observation
+            present = set(obs.robots) if obs is not None else set()
+            speaker = min(r for r in self.team if r == self.me or r in present)
+            if speaker != self.me:
+                return share.Arrive(self.round, Stack(), speaker, share.digest(delta))
+        return share.Arrive(self.round, delta)
 
     def _new_round(self, group: list[int], assignment: share.Assignment) -> None:
         self.group = group
+        self.round_started = self.robot.time
         self.round += 1
         self.travels = 0
         self.depth = 0

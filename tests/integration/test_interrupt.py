@@ -8,12 +8,14 @@ to the launcher alone.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
 import subprocess
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import psutil
@@ -27,21 +29,45 @@ ROOT = Path(__file__).resolve().parents[2]
 CLI = [sys.executable, "-m", "circumnav.deploy.cli"]
 
 
-def _left_behind(out: Path) -> list[str]:
-    found = []
-    for p in psutil.process_iter(["cmdline"]):
-        cmd = " ".join(p.info["cmdline"] or [])
-        if str(out) in cmd:
-            found.append(cmd)
-    return found
+def _descendants(pid: int) -> dict[int, psutil.Process]:
+    try:
+        return {p.pid: p for p in psutil.Process(pid).children(recursive=True)}
+    except psutil.NoSuchProcess:
+        return {}
 
 
-@pytest.mark.parametrize("target", ["group", "launcher"])
-def test_ctrl_c_keeps_partial_metrics_and_a_closed_recording(tmp_path: Path, target: str) -> None:
+def _role(p: psutil.Process) -> str:
+    """What a process of the run is: the oracle, an agent process, or a named helper."""
+    try:
+        name, cmd = p.name(), p.cmdline()
+    except (psutil.NoSuchProcess, psutil.AccessDenied):
+        return "gone"
+    if name in ("cn-coverage", "cn-recorder"):
+        return name
+    for role in ("oracle", "agents"):
+        if role in cmd:
+            return role
+    return name  # e.g. multiprocessing's resource tracker
+
+
+@pytest.mark.parametrize(
+    ("target", "starve"), [("group", False), ("launcher", True)], ids=["group", "launcher"]
+)
+def test_ctrl_c_keeps_partial_metrics_and_a_closed_recording(
+    tmp_path: Path, target: str, starve: bool
+) -> None:
+    """With ``starve``, the coverage worker is stopped (SIGSTOP) before the Ctrl-C: the state a
+    busy machine leaves an idle-priority process in. The final coverage must not wait on it."""
     out = tmp_path / "run"
-    # Robots that walk for a very long time: the run is interrupted long before it ends.
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "CIRCUMNAV_BENCH_STEPS": "1000000"}
-    args = ["run", "--generate", "grid", "--obstacles", "9", "--robots", "6"]
+    # Robots that walk for a very long time: the run is interrupted long before it ends. Grid 64
+    # has 256 vertices: coverage goes to its worker process; the recorder is forced into its own.
+    env = {
+        **os.environ,
+        "PYTHONPATH": str(ROOT),
+        "CIRCUMNAV_BENCH_STEPS": "1000000",
+        "CIRCUMNAV_RECORDER_PROCESS": "1",
+    }
+    args = ["run", "--generate", "grid", "--obstacles", "64", "--robots", "6"]
     args += ["--robots-per-process", "3", "--strategy", "bench.walkers:walk"]
     proc = subprocess.Popen(
         [*CLI, *args, "--out", str(out), "--quiet"],
@@ -51,13 +77,26 @@ def test_ctrl_c_keeps_partial_metrics_and_a_closed_recording(tmp_path: Path, tar
         stderr=subprocess.PIPE,
         text=True,
     )
+    children: dict[int, psutil.Process] = {}
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 90
         recording = out / "recording.mcap"
-        while not (recording.exists() and recording.stat().st_size > 20_000):
+        wanted = Counter({"oracle": 1, "agents": 2, "cn-coverage": 1, "cn-recorder": 1})
+        # Wait until every process of the run is up and the run is under way.
+        while True:
             assert proc.poll() is None, proc.communicate()
-            assert time.monotonic() < deadline, "the run did not get going"
+            assert time.monotonic() < deadline, ("the run did not get going", children)
+            children.update(_descendants(proc.pid))
+            roles = Counter(_role(p) for p in children.values() if p.is_running())
+            under_way = recording.exists() and recording.stat().st_size > 20_000
+            if roles & wanted == wanted and under_way:
+                break
             time.sleep(0.1)
+        children.update(_descendants(proc.pid))
+        if starve:
+            for p in children.values():
+                if _role(p) == "cn-coverage":
+                    p.suspend()
         if target == "group":
             os.killpg(proc.pid, signal.SIGINT)
         else:
@@ -66,10 +105,17 @@ def test_ctrl_c_keeps_partial_metrics_and_a_closed_recording(tmp_path: Path, tar
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
+    # Every process the run started must be gone: agents, oracle, coverage worker, recorder.
+    _, alive = psutil.wait_procs(list(children.values()), timeout=30)
+    left = [(p.pid, _role(p)) for p in alive]
+    for p in alive:  # a failing run must not leave them behind for the next test either
+        with contextlib.suppress(psutil.Error):
+            p.kill()
     assert proc.returncode == 130, err
     assert err.strip().splitlines() == [
         f"circumnav: interrupted; what was measured so far is in {out / 'metrics.json'}"
     ]
+    assert left == []
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["interrupted"] is True and metrics["complete"] is False
     assert metrics["actions"] > 100
@@ -81,5 +127,3 @@ def test_ctrl_c_keeps_partial_metrics_and_a_closed_recording(tmp_path: Path, tar
         [*CLI, "replay", str(out)], capture_output=True, text=True, timeout=120, env=env
     )
     assert replay.returncode == 0 and "measures match" in replay.stdout, replay.stdout
-    time.sleep(1.0)
-    assert _left_behind(out) == []

@@ -4,7 +4,6 @@ that the paper-faithful setting is the default."""
 from __future__ import annotations
 
 import pytest
-from graph_world import GraphWorld, run_world
 
 from circumnav.agents.strategies.distinguishable import distinguishable
 from circumnav.agents.strategies.indistinguishable import indistinguishable
@@ -13,6 +12,7 @@ from circumnav.agents.strategies.route import ROOT, Node, common_ancestor
 from circumnav.deploy.sim import simulate
 from circumnav.protocol.errors import UserError
 from circumnav.world.maps.generators import generate
+from tests.helpers.graph_world import GraphEnvironment, explore
 
 
 def test_defaults_are_the_papers() -> None:
@@ -37,24 +37,26 @@ def test_common_ancestor() -> None:
     assert common_ancestor(nodes, [(1, 2), (1, 4)]) == ROOT
 
 
-def triangle() -> GraphWorld:
+def triangle() -> GraphEnvironment:
     """0 - 1 - 2 - 0, indistinguishable: one robot meets the explored obstacle 0 from 2, and
     last of all obstacle 2 again from 0, with nothing left to do."""
     edges = [((0, 0), (1, 0)), ((1, 1), (2, 0)), ((2, 1), (0, 1))]
-    return GraphWorld([3, 3, 3], edges, distinguishable=False)
+    return GraphEnvironment([3, 3, 3], edges)
 
 
-async def test_return_only_when_something_is_left_to_do() -> None:
-    faithful = await run_world(triangle(), 1, indistinguishable)
-    always = await run_world(triangle(), 1, indistinguishable, params={"return_when_needed": False})
+def test_return_only_when_something_is_left_to_do() -> None:
+    faithful = explore(triangle(), 1, indistinguishable, distinguishable=False)
+    always_return = {"return_when_needed": False}
+    always = explore(triangle(), 1, indistinguishable, distinguishable=False, params=always_return)
     for r in (faithful, always):
-        assert not r.hung and not r.errors and r.explored() == {0, 1, 2}
+        assert not r.hung and not r.errors and r.metrics["strategy_failures"] == 0
+        assert r.explored() == {0, 1, 2}
     # Always returning costs exactly one bitangent more: back from 2 to 0 at the very end.
-    assert always.distance[1] - faithful.distance[1] == pytest.approx(2.0)
-    assert sum(always.travels[1].values()) == sum(faithful.travels[1].values()) + 1
+    assert always.distance[0] - faithful.distance[0] == pytest.approx(2.0)
+    assert sum(always.travels[0].values()) == sum(faithful.travels[0].values()) + 1
 
 
-def two_teams_meet() -> GraphWorld:
+def two_teams_meet() -> GraphEnvironment:
     """Obstacle 0 sees 1 and 2; both see 3 at the same vertex (3, 0), so the two teams sent to 1
     and 2 arrive at 3 on one vertex; 3 sees 4, 4 sees 5."""
     edges = [
@@ -65,14 +67,15 @@ def two_teams_meet() -> GraphWorld:
         ((3, 1), (4, 0)),
         ((4, 1), (5, 0)),
     ]
-    return GraphWorld([3, 3, 3, 4, 3, 3], edges)
+    return GraphEnvironment([3, 3, 3, 4, 3, 3], edges)
 
 
-async def test_scouts_share_with_robots_met_on_their_vertex() -> None:
-    met = await run_world(two_teams_meet(), 4, distinguishable)
-    alone = await run_world(two_teams_meet(), 4, distinguishable, params={"share_met": False})
+def test_scouts_share_with_robots_met_on_their_vertex() -> None:
+    met = explore(two_teams_meet(), 4, distinguishable)
+    alone = explore(two_teams_meet(), 4, distinguishable, params={"share_met": False})
     for r in (met, alone):
-        assert not r.hung and not r.errors and r.explored() == {0, 1, 2, 3, 4, 5}
+        assert not r.hung and not r.errors and r.metrics["strategy_failures"] == 0
+        assert r.explored() == {0, 1, 2, 3, 4, 5}
     # Both teams reach obstacle 3 on one vertex at once: with Sec 3.2's sharing each scout's
     # report also reaches the other team's member there (one more delivery per shared report
     # at 3, 4 and 5), and what they learn never makes anyone explore more.

@@ -20,8 +20,8 @@ from typing import NamedTuple
 
 import pytest
 
-generators = pytest.importorskip("circumnav.world.maps.generators")
-sim = pytest.importorskip("circumnav.deploy.sim")
+from circumnav.deploy import sim
+from circumnav.world.maps import generators
 
 
 class P(NamedTuple):
@@ -70,6 +70,7 @@ def test_same_runs_as_recorded(p: P) -> None:
         map_, p.strategy, p.robots, backtrack=p.backtrack, seed=p.seed, params=BEFORE_OPTIONS
     )
     assert m["complete"]
+    assert m["strategy_failures"] == 0
     msgs = m["messages"]
     got = P(
         p.kind,
