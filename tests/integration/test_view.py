@@ -219,11 +219,18 @@ def test_the_live_page_gets_the_scene_then_frames_that_advance_then_the_end(tmp_
         text=True,
     )
     try:
+        # A realtime run on a loaded machine (CI shares its cores) can take minutes of wall time;
+        # the run's own watchdog and patience bound it, so the page waits as long as they do.
         got = asyncio.run(
-            _read(f"ws://127.0.0.1:{port}/ws", lambda g: g and g[-1]["type"] == "end")
+            _read(f"ws://127.0.0.1:{port}/ws", lambda g: g and g[-1]["type"] == "end", limit=240)
         )
+    except TimeoutError:
+        proc.kill()
+        _stdout, stderr = proc.communicate(timeout=30)
+        pytest.fail(f"no end frame within 240 s; the run said: {stderr[-2000:]}")
     finally:
-        _stdout, stderr = proc.communicate(timeout=120)
+        if proc.returncode is None:  # not yet read (the page saw the end, or failed otherwise)
+            _stdout, stderr = proc.communicate(timeout=240)
     assert proc.returncode == 0, stderr
     assert f"live view: http://127.0.0.1:{port}/" in stderr
     assert got[0]["type"] == "hello" and got[0]["mode"] == "live"

@@ -10,6 +10,7 @@ import time
 
 import pytest
 
+from circumnav.world import coverage_worker
 from circumnav.world.coverage_worker import CoverageWorker
 from circumnav.world.geometry.coverage import CoverageTracker
 from circumnav.world.geometry.environment import build_environment
@@ -27,7 +28,14 @@ def _order(n: int, seed: int) -> list[int]:
     return vs
 
 
-def test_exact_coverage_matches_the_in_process_tracker(env) -> None:  # type: ignore[no-untyped-def]
+def test_exact_coverage_matches_the_in_process_tracker(  # type: ignore[no-untyped-def]
+    env, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The worker runs at idle priority, which a loaded machine (a shared CI runner) serves only
+    # a few per cent of a core: the oracle would rightly give it up and compute in-process
+    # (test_a_starved_worker_is_given_up), but this test is about the worker's own figure, so it
+    # waits for it however slow it is (pytest-timeout bounds the wait).
+    monkeypatch.setattr(coverage_worker, "STARVED_SHARE", 0.0)
     order = _order(env.n_vertices, 1)[: env.n_vertices // 3]
     worker = CoverageWorker(env.layout)
     local = CoverageTracker(env)
@@ -109,8 +117,6 @@ def test_close_stops_the_process_and_is_idempotent(env) -> None:  # type: ignore
 def test_a_starved_worker_is_given_up(env, monkeypatch: pytest.MonkeyPatch) -> None:  # type: ignore[no-untyped-def]
     """At idle priority a busy machine may give the worker no CPU at all: the exact figure then
     comes from the oracle's own process instead of never."""
-    from circumnav.world import coverage_worker
-
     monkeypatch.setattr(coverage_worker, "EXACT_PATIENCE", 0.5)
     order = _order(env.n_vertices, 4)[:25]
     worker = CoverageWorker(env.layout)
