@@ -215,7 +215,9 @@ class CoverageWorker:
             proc.join(timeout=2.0)
             if proc.is_alive():
                 proc.kill()
-                proc.join(timeout=2.0)
+                # A killed process still has to be scheduled to exit, and one at idle priority
+                # on a busy machine may wait seconds for that: wait, so none is left behind.
+                proc.join(timeout=30.0)
 
     # ------------------------------------------------------------------ internals
 
