@@ -18,7 +18,9 @@ from circumnav.world.maps.generators import generate
 GOLDEN = {
     ("grid", 36): (670, "ca60083cbe462c8dc7f6ea635ae126d2a874dd2b14a29e0dfbb7528497d70742"),
     ("random", 50): (1916, "fff74e57ecc8ebf1ff24387a47bdad4dfaa295a5871d466517413b46166fa93f"),
-    ("few", 10): (160, "556af4afadb0b5205682a92406af1e86318175f1e5e94e494c948a3b373b75aa"),
+    # The few-bitangents generator of Fig 8b (corridors between Voronoi cells) since the fidelity
+    # work; checked against the reference in test_bitangents.py.
+    ("few", 10): (51, "1c9a770673703c4f5d80caa8bfa61e0db9cf3d11477b405368c03acbe9b86d6d"),
     ("room", None): (330, "b4704f171908495bce4cbf1fce2469b6ed2ed3dc3ab20ac94ab36235e4bfc53c"),
 }
 

@@ -314,10 +314,10 @@ def test_matches_reference_on_random_maps(m: Map) -> None:
     check_against_reference(m)
 
 
-@pytest.mark.parametrize(("kind", "n"), [("grid", 36), ("random", 50)])
+@pytest.mark.parametrize(("kind", "n"), [("grid", 36), ("random", 50), ("few", 10)])
 def test_matches_reference_on_the_golden_maps(kind: str, n: int) -> None:
     """The maps whose bitangent sets test_bitangent_golden.py pins (by digest) are right, too:
-    670 and 1916 bitangents, every one checked against the definition (about 2 s)."""
+    670, 1916 and 51 bitangents, every one checked against the definition (about 2 s)."""
     check_against_reference(generate(kind, obstacles=n, seed=0))
 
 

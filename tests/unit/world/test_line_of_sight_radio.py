@@ -11,7 +11,7 @@ from typing import Any
 import msgpack
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LineString, Point
 
@@ -189,6 +189,15 @@ def test_an_obstacle_still_blocks_a_relayed_line() -> None:
     radius=st.floats(0.05, 3.0),
 )
 def test_relay_counts_agree_with_shapely(pts: list[Pt], radius: float) -> None:
+    # Bodies do not overlap (the disc motion enforces it), so neither do the scene's: a disc
+    # closer than 2R to an earlier one is left out (hypothesis had found three discs within
+    # 1e-208 of each other, a scene no run can make, on which the relay count is moot).
+    apart: list[Pt] = []
+    for p in pts:
+        if all(math.dist(p, q) >= 2 * radius for q in apart):
+            apart.append(p)
+    assume(len(apart) >= 3)
+    pts = apart
     world = FakeWorld(dict(enumerate(pts)))
     radio = radio_for(world, Map(obstacles=()), robot_radius=radius)
     heard = list(radio.audience(world.robots[0], world))
