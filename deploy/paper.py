@@ -1,9 +1,10 @@
 """``circumnav paper``: rerun the paper's Sec 6 experiments, draw them, and report.
 
-The plan is two sweeps into one folder (one results table): distinguishable obstacles with every
-backtracking height on the four map families (Figs 9-12), and indistinguishable obstacles on the
-grid and few-bitangents maps (Figs 14-17). The report states what each figure shows and whether
-each of the paper's qualitative findings holds, computed from the table by
+The plan is a set of sweeps into one folder (one results table): distinguishable obstacles with
+every backtracking height on the four map families (Figs 9-12), indistinguishable obstacles on
+the grid and few-bitangents maps (Figs 14-17), and experiments in their own ``group`` (the
+video's experiments 1 and 2, Fig 22's bounded sensor). The report states what each figure
+shows and whether each of the paper's qualitative findings holds, computed from the table by
 :mod:`circumnav.deploy.findings`. The sweep is resumable, so rerunning only draws and reports.
 """
 
@@ -18,8 +19,10 @@ from typing import Any
 
 import yaml
 
-from circumnav.deploy.findings import TOLERANCE, Finding, check_findings
+from circumnav.deploy.findings import RULES_TEXT, Finding, check_findings
+from circumnav.deploy.paper_experiments import experiment_sections
 from circumnav.deploy.plot import ERROR_BARS, Figure, plot_all
+from circumnav.deploy.plot_range import plot_range
 from circumnav.deploy.sweep import PAPER_BACKTRACK, PAPER_ROBOTS, MapSpec, SweepSpec
 from circumnav.deploy.table import latest_by_key, read_rows
 
@@ -27,29 +30,108 @@ from circumnav.deploy.table import latest_by_key, read_rows
 PAPER_MAPS = ("grid:144", "few:30", "chain:20", "world")
 QUICK_MAPS = ("grid:36", "few:12", "chain:8", "world:6")
 QUICK_ROBOTS = (5, 10, 20)
+#: Sensor ranges of Fig 22 (grid obstacles are 2 wide, 4 apart; ``None``: unbounded).
+PAPER_RANGES: tuple[float | None, ...] = (None, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0)
+QUICK_RANGES: tuple[float | None, ...] = (None, 2.0, 4.0, 8.0)
 
 
 def paper_plan(
     *, seeds: int = 3, quick: bool = False, timeout: float | None = None
 ) -> list[SweepSpec]:
-    """The sweeps of the paper's experiments (``quick``: a CI-sized subset)."""
+    """The sweeps of the paper's experiments (``quick``: a CI-sized subset): the main sweeps
+    of Figs 9-17, then the experiments with their own ``group``: the videos' experiments 1
+    (200 robots, 225 obstacles, h = 1) and 2 (576 robots, 144 obstacles, both kinds of
+    obstacles), each drawing its final.png, and Fig 22's bounded sensor ranges."""
     maps = tuple(MapSpec.parse(m) for m in (QUICK_MAPS if quick else PAPER_MAPS))
     robots = QUICK_ROBOTS if quick else PAPER_ROBOTS
     limit = timeout if timeout is not None else (300.0 if quick else 1800.0)
     common: dict[str, Any] = {
-        "robots": robots,
         "seeds": tuple(range(seeds)),
         "timeout": limit,
         "robots_per_process": None,
     }
-    dist = SweepSpec(strategy=("distinguishable",), backtrack=PAPER_BACKTRACK, maps=maps, **common)
+    dist = SweepSpec(
+        strategy=("distinguishable",), backtrack=PAPER_BACKTRACK, maps=maps, robots=robots, **common
+    )
     indist = SweepSpec(
         strategy=("indistinguishable",),
         backtrack=(0,),
         maps=tuple(m for m in maps if m.kind in ("grid", "few")),
+        robots=robots,
         **common,
     )
-    return [dist, indist]
+    both = ("distinguishable", "indistinguishable")
+    small = MapSpec.parse("grid:36")
+    video1 = SweepSpec(
+        group="video1",
+        maps=(small if quick else MapSpec.parse("grid:225"),),
+        robots=(20 if quick else 200,),
+        strategy=("distinguishable",),
+        backtrack=(1,),
+        pictures=True,
+        **common,
+    )
+    video2 = SweepSpec(
+        group="video2",
+        maps=(small if quick else MapSpec.parse("grid:144"),),
+        robots=(40 if quick else 576,),
+        strategy=both,
+        backtrack=(1,),
+        pictures=True,
+        **common,
+    )
+    ranged = SweepSpec(
+        group="range",
+        maps=(small if quick else MapSpec.parse("grid:144"),),
+        robots=(10 if quick else 20,),
+        strategy=both,
+        backtrack=(1,),
+        sensor_range=QUICK_RANGES if quick else PAPER_RANGES,
+        **common,
+    )
+    return [dist, indist, video1, video2, ranged, *ablations(maps, quick=quick, common=common)]
+
+
+#: The switchable readings measured against the default (agents/strategies/options.py):
+#: (group, strategy, map kinds, heights, parameters).
+ABLATIONS: tuple[tuple[str, str, tuple[str, ...], tuple[int, ...], dict[str, Any]], ...] = (
+    (
+        "gather-subtree",
+        "distinguishable",
+        ("chain", "grid", "world"),
+        (1, 2, 3),
+        {"gather": "subtree"},
+    ),
+    (
+        "share-off",
+        "distinguishable",
+        ("grid", "few", "chain", "world"),
+        (0, 1),
+        {"share_met": False},
+    ),
+    ("return-always", "indistinguishable", ("grid", "few"), (0,), {"return_when_needed": False}),
+)
+ABLATION_ROBOTS = (5, 20, 100)
+
+
+def ablations(
+    maps: Sequence[MapSpec], *, quick: bool, common: Mapping[str, Any]
+) -> list[SweepSpec]:
+    """One sweep per switchable reading, with the other setting, on the main plan's maps (robots
+    5, 20, 100; quick: 5, 20): the default's runs are the main sweep's."""
+    robots = QUICK_ROBOTS[:2] if quick else ABLATION_ROBOTS
+    return [
+        SweepSpec(
+            group=group,
+            strategy=(strategy,),
+            maps=tuple(m for m in maps if m.kind in kinds),
+            robots=robots,
+            backtrack=hs,
+            strategy_params=(params,),
+            **common,
+        )
+        for group, strategy, kinds, hs, params in ABLATIONS
+    ]
 
 
 def run_paper(
@@ -91,8 +173,9 @@ def write_report(
     rows = read_rows(out / "results.csv")
     keys = {p.key for s in plan for p in s.points()}
     rows = [r for r in rows if r.get("key") in keys]
-    figures = plot_all(rows, out)
+    figures = plot_all(rows, out) + plot_range(rows, out)
     findings = check_findings(rows)
+    experiments = experiment_sections(rows, out)
     text = render_report(
         rows,
         figures,
@@ -102,6 +185,7 @@ def write_report(
         sweep_wall=sweep_wall,
         runs_this_call=runs_this_call,
         base=out,
+        experiments=experiments,
     )
     path = out / "report.md"
     path.write_text(text)
@@ -111,11 +195,55 @@ def write_report(
 def _plan_lines(plan: Sequence[SweepSpec]) -> list[str]:
     lines = []
     for s in plan:
+        extra = ""
+        if s.sensor_range != (None,):
+            extra += "; sensor range " + ", ".join(
+                "∞" if r is None else f"{r:g}" for r in s.sensor_range
+            )
+        if s.strategy_params != ({},):
+            extra += "; params " + " | ".join(
+                ", ".join(f"{k}={v}" for k, v in p.items()) or "defaults" for p in s.strategy_params
+            )
         lines.append(
-            f"- {', '.join(s.strategy)}: maps {', '.join(m.label for m in s.maps)}; robots "
-            f"{', '.join(map(str, s.robots))}; h ∈ {{{', '.join(map(str, s.backtrack))}}}; "
-            f"seeds {', '.join(map(str, s.seeds))} ({len(s.points())} runs)"
+            f"- {s.group or 'main'}: {', '.join(s.strategy)}; maps "
+            f"{', '.join(m.label for m in s.maps)}; robots {', '.join(map(str, s.robots))}; "
+            f"h ∈ {{{', '.join(map(str, s.backtrack))}}}{extra}; seeds "
+            f"{', '.join(map(str, s.seeds))} ({len(s.points())} runs)"
         )
+    return lines
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def findings_section(findings: Sequence[Finding]) -> list[str]:
+    """The findings table (one row per claim) and each finding's evidence, as markdown lines."""
+    tally = Counter(f.verdict for f in findings)
+    lines = [
+        "## Findings",
+        "",
+        f"{len(findings)} claims: "
+        + ", ".join(
+            f"{k} {tally[k]}" for k in ("holds", "partly", "differs", "not enough data") if tally[k]
+        )
+        + ". "
+        + RULES_TEXT,
+        "",
+        "| finding | paper | here | verdict |",
+        "|---|---|---|---|",
+    ]
+    for f in findings:
+        lines.append(
+            f"| {f.code} ({f.ref}) | {_cell(f.claim)} | {_cell(f.here)} | **{f.verdict}** |"
+        )
+    lines.append("")
+    for f in findings:
+        lines += [f"### {f.code}: {f.verdict}", "", f"{f.ref}. {f.claim}", ""]
+        if f.evidence:
+            lines += [f"Evidence: {f.evidence.rstrip('.')}.", ""]
+        if f.verdict != "holds" and f.why:
+            lines += [f"Measured about why: {f.why.rstrip('.')}.", ""]
     return lines
 
 
@@ -129,6 +257,7 @@ def render_report(
     sweep_wall: float | None,
     runs_this_call: int | None,
     base: Path,
+    experiments: Sequence[str] = (),
 ) -> str:
     """The markdown report (pure: everything it says comes from its arguments)."""
     latest = latest_by_key(rows)
@@ -172,28 +301,9 @@ def render_report(
         if len(failed) > 30:
             lines.append(f"- … and {len(failed) - 30} more (see results.csv)")
         lines.append("")
-    lines += ["## Findings", "", "| | paper's finding | here |", "|---|---|---|"]
-    for f in findings:
-        lines.append(f"| ({f.code}) | {f.claim} | **{f.verdict}** |")
-    lines.append("")
-    for f in findings:
-        lines += [
-            f"### ({f.code}) {f.verdict}",
-            "",
-            f.claim,
-            "",
-            f"Evidence: {f.evidence.rstrip('.')}.",
-            "",
-        ]
-        if f.holds is False and f.why_different:
-            lines += [f"Why it may differ: {f.why_different}", ""]
+    lines += findings_section(findings)
+    lines += list(experiments)
     lines += [
-        "Decision rules (fixed in advance, see `circumnav.deploy.findings`): majorities over "
-        f"robot counts or series; for (b) a saving under {TOLERANCE:.0%} or with overlapping "
-        "95% CIs counts as none; for (c) a series falls if its time at the largest team is 10% "
-        "below that at the smallest, and levels off if its drop per doubling of robots over the "
-        "last step is under half that over the first.",
-        "",
         "## Figures",
         "",
     ]

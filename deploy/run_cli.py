@@ -45,6 +45,12 @@ WaitOpt = Annotated[
         help="Waits for team mates: adaptive (default), a floor in virtual s, or none (forever).",
     ),
 ]
+RangeOpt = Annotated[
+    float | None,
+    typer.Option(
+        "--sensor-range", help="Bounded sensor range (Sec 6.4; default: unbounded).", min=0.0
+    ),
+]
 OutOpt = Annotated[Path | None, typer.Option("--out", help="Run folder.")]
 RadioOpt = Annotated[
     str | None,
@@ -94,6 +100,14 @@ KillOpt = Annotated[
 ]
 FaultSeedOpt = Annotated[
     int | None, typer.Option("--fault-seed", help="Seed of the faults (default: run seed).", min=0)
+]
+GatherOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--gather",
+        help="Sec 3.5's reading: root (gather at the start, the default) or subtree (at the "
+        "round's root, which then moves down); the strategy parameter gather.",
+    ),
 ]
 ParamOpt = Annotated[
     list[str] | None,
@@ -221,6 +235,7 @@ def run_cmd(
     realtime_scale: ScaleOpt = None,
     robots_per_process: PerProcOpt = None,
     wait_timeout: WaitOpt = None,
+    sensor_range: RangeOpt = None,
     radio: RadioOpt = None,
     comm_range: CommRangeOpt = None,
     out: OutOpt = None,
@@ -235,6 +250,7 @@ def run_cmd(
     kill_process: KillOpt = None,
     fault_seed: FaultSeedOpt = None,
     param: ParamOpt = None,
+    gather: GatherOpt = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
     view: Annotated[
         bool, typer.Option("--view", help="Watch the run in a web page (prints its URL).")
@@ -273,10 +289,11 @@ def run_cmd(
         realtime_scale=realtime_scale,
         robots_per_process=robots_per_process,
         wait_timeout=wait_timeout,
+        sensor_range=sensor_range,
         radio=radio,
         comm_range=comm_range,
         out=str(out) if out is not None else None,
-        strategy_params=parse_params(param) or None,
+        strategy_params=with_gather(parse_params(param), gather) or None,
         faults=_fault_flags(
             fault_plan,
             radio_loss,
@@ -311,6 +328,7 @@ def oracle_cmd(
     seed: SeedOpt = None,
     clock: ClockOpt = None,
     realtime_scale: ScaleOpt = None,
+    sensor_range: RangeOpt = None,
     join_timeout: Annotated[
         float, typer.Option("--join-timeout", help="Wall s to wait for robots.")
     ] = 60.0,
@@ -352,8 +370,8 @@ def oracle_cmd(
     deployment = _read_plan(plan, run_id, robots)
     owners: dict[int, list[int]] | None
     if config is not None:
-        flags = (scenario, map_file, generate, robots, strategy, out, run_id, plan, radio)
-        _only_config("oracle", *flags, comm_range)
+        flags = (scenario, map_file, generate, robots, strategy, out, run_id, plan, sensor_range)
+        _only_config("oracle", *flags, radio, comm_range)
         resolved = read_run_config(config)
         zenoh_config = zenoh_config or rm.deployment_file(resolved, "oracle.json5")
         owners = rm.owners_of(resolved)
@@ -370,14 +388,13 @@ def oracle_cmd(
             seed=seed,
             clock=clock,
             realtime_scale=realtime_scale,
+            sensor_range=sensor_range,
             radio=radio,
             comm_range=comm_range,
             out=str(out) if out is not None else None,
             faults=_fault_flags(*fault_flags, reorder, crash, fault_seed),
         )
-        endpoint = (listen or connect or ["tcp/127.0.0.1:7447"])[0]
-        if deployment is not None:
-            endpoint, run_id = deployment.endpoint, deployment.run_id
+        endpoint, run_id = _where(listen, connect, run_id, deployment)
         resolved = rm.oracle_config(s, run_id=run_id or "default", endpoint=endpoint)
         owners = deployment.owners() if deployment is not None else None
     if zenoh_config is None and not listen and not connect:
@@ -393,6 +410,15 @@ def oracle_cmd(
         owners=owners,
         watchdog=watchdog if watchdog > 0 else None,
     )
+
+
+def _where(
+    listen: list[str], connect: list[str], run_id: str | None, deployment: Any
+) -> tuple[str, str | None]:
+    """The oracle's endpoint and run id: the deployment plan's, or from the flags."""
+    if deployment is not None:
+        return deployment.endpoint, deployment.run_id
+    return (listen or connect or ["tcp/127.0.0.1:7447"])[0], run_id
 
 
 def _read_plan(plan: Path | None, run_id: str | None, robots: int | None) -> Any:
@@ -587,6 +613,11 @@ def _agents_setup(
         transport=TransportSection(endpoint="tcp/127.0.0.1:7447"),
     )
     return resolved, parse_ids(ids)
+
+
+def with_gather(params: dict[str, Any], gather: str | None) -> dict[str, Any]:
+    """``--gather`` is the strategy parameter ``gather`` (checked with the others)."""
+    return {**params, "gather": gather} if gather is not None else params
 
 
 def parse_params(items: list[str] | None) -> dict[str, Any]:

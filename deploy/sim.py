@@ -45,6 +45,7 @@ def simulate(
     run_id: str = "sim",
     faults: FaultPlan | None = None,
     params: dict[str, Any] | None = None,
+    sensor_range: float | None = None,
     tolerant: bool | None = None,
     inspect: Callable[[WorldSession], None] | None = None,
     radio: str | None = None,
@@ -59,7 +60,8 @@ def simulate(
     ``circumnav run`` does; ``tolerant`` overrides that (tests of robots that must find out
     about faults themselves). ``inspect`` is called with the finished session, so that tests
     can read the oracle's truth (paths, markers, counters). ``radio``, ``comm_range``: as
-    :class:`RunSettings` has them (``None``: the default radio)."""
+    :class:`RunSettings` has them (``None``: the default radio). ``sensor_range``: a bounded
+    sensor (Sec 6.4)."""
     if tolerant is None:
         tolerant = faults is not None and faults.active
     name = strategy if isinstance(strategy, str) else getattr(strategy, "__name__", "custom")
@@ -72,6 +74,7 @@ def simulate(
         if distinguishable is None
         else distinguishable,
         wait_timeout=wait_timeout,
+        sensor_range=sensor_range,
         tolerant=tolerant,
         clock=clock,
         run_id=run_id,

@@ -300,13 +300,14 @@ def explore(
     wait_timeout: float | None = None,
     distinguishable: bool = True,
     seed: int = 0,
+    params: dict[str, Any] | None = None,
 ) -> RunResult:
     """Run ``strategy`` (one for all, or one per id) with robots ``0..robots-1`` (or the given
     ids) on ``world`` through the real oracle; read back what happened.
 
     The oracle numbers robots ``0..n-1``; with explicit ids, the robots not listed finish at
     once, at time 0, before anyone has sensed anything -- so the others never meet them, as if
-    those processes had never started.
+    those processes had never started. ``params``: the strategy's (``StrategyConfig.params``).
     """
     ids = list(range(robots)) if isinstance(robots, int) else sorted(robots)
     table = strategy if isinstance(strategy, dict) else dict.fromkeys(ids, strategy)
@@ -332,6 +333,7 @@ def explore(
         wait_timeout=wait_timeout,
         recorder=recorder,
         inspect=sessions.append,
+        params=params,
     )
     core = sessions[0].core
     exchanges = recorder.exchanges()
