@@ -11,6 +11,7 @@ barrier) with no strategy logic in the way.
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import os
 import random
 from typing import Any
@@ -48,8 +49,10 @@ class _Late:
 async def slow_distinguishable(robot: Robot, config: StrategyConfig) -> None:
     """The distinguishable strategy, each action ``params["pause"]`` wall seconds late (default
     0.02): under the virtual clock the run is the same run, only longer in wall time -- long
-    enough for a test to do things while it goes on."""
+    enough for a test to do things while it goes on. The other parameters go to the strategy
+    (which refuses ones it does not know, so ``pause`` is taken out)."""
     from circumnav.agents.strategies import get_strategy
 
-    robot._link = _Late(robot._link, float(config.params.get("pause", 0.02)))
-    await get_strategy("distinguishable")(robot, config)
+    params = dict(config.params)
+    robot._link = _Late(robot._link, float(params.pop("pause", 0.02)))
+    await get_strategy("distinguishable")(robot, dataclasses.replace(config, params=params))
