@@ -95,11 +95,15 @@ def solve(c: Cones, preferred: FloatArray, max_speed: float) -> tuple[FloatArray
     if not c.contains(first[None, :]).any():
         return first.copy(), True
     sides = np.stack([c.side1, c.side2], axis=1)  # (n, side, 2)
-    proj, proj_ok = _projections(c.apex, sides, preferred, vmax2)
-    circ, circ_ok = _circle_hits(c.apex, sides, vmax2)
-    if n > 1:
-        pair, pair_ok, pi, pj = _pair_hits(c.apex, sides, vmax2)
-    else:
+    # Nearly parallel sides cross far away, where squares overflow to inf (and inf - inf is
+    # NaN): such candidates fail the speed test below and are dropped, so the warnings say
+    # nothing a caller could act on (hypothesis met them with sensed values near 1e12).
+    with np.errstate(over="ignore", invalid="ignore"):
+        proj, proj_ok = _projections(c.apex, sides, preferred, vmax2)
+        circ, circ_ok = _circle_hits(c.apex, sides, vmax2)
+        if n > 1:
+            pair, pair_ok, pi, pj = _pair_hits(c.apex, sides, vmax2)
+    if n <= 1:
         pair, pair_ok = np.zeros((0, 2)), np.zeros(0, dtype=bool)
         pi = pj = np.zeros(0, dtype=np.intp)
     ar = np.arange(n)
