@@ -13,9 +13,14 @@ from typing import Any, Protocol
 
 import msgpack
 
+from circumnav.agents.steering import BodySpec, Steerer
 from circumnav.protocol import messages as m
 
 log = logging.getLogger(__name__)
+
+
+def _is_move(action: m.Action) -> bool:
+    return isinstance(action, (m.FollowBoundary, m.TravelBitangent))
 
 
 class Link(Protocol):
@@ -110,7 +115,7 @@ class Robot:
     latest reply. ``actions`` counts requests, for the robot's own bookkeeping.
     """
 
-    def __init__(self, robot_id: int, link: Link):
+    def __init__(self, robot_id: int, link: Link, body: BodySpec | None = None):
         self.id = robot_id
         self._link = link
         self.time = 0.0
@@ -119,9 +124,24 @@ class Robot:
         self.actions = 0
         self.finished = False
         self.fragments = Fragments()
+        #: A disc robot's body (``None``: a point robot). Its moves are steered below this
+        #: API: the strategy sees one request and one observation per move, as for points.
+        self.body = body
+        self._steerer = Steerer(robot_id, body) if body is not None else None
+        self._declared = False
+        #: Control steps this robot chose a velocity for.
+        self.control_steps = 0
 
     async def _do(self, action: m.Action) -> m.Result:
+        if self._steerer is not None and not self._declared and _is_move(action):
+            assert self.body is not None
+            await self._link.request(m.Steering(self.body.attention()))
+            self._declared = True
         reply = await self._link.request(action)
+        while isinstance(reply.result, m.Steer) and self._steerer is not None:
+            vx, vy = self._steerer.velocity(reply.result)
+            self.control_steps += 1
+            reply = await self._link.request(m.Velocity(vx, vy))
         self.actions += 1
         self.time = reply.time
         result = reply.result

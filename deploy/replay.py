@@ -419,7 +419,9 @@ def check_agent(run: RecordedRun, robot: int) -> AgentCheck:
     level = quiet.level
     quiet.setLevel(logging.CRITICAL)  # the replayed strategy's own complaints are not news
     try:
-        asyncio.run(_drive(Robot(robot, link), fn, config))
+        from circumnav.deploy.sim import body_spec
+
+        asyncio.run(_drive(Robot(robot, link, body_spec(run.settings)), fn, config))
     except _Diverged as exc:
         divergence = exc.divergence
     except _EndOfRecording:

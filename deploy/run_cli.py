@@ -62,6 +62,16 @@ RadioOpt = Annotated[
 CommRangeOpt = Annotated[
     float | None,
     typer.Option("--comm-range", help="Line of sight: longest line a message travels (map units)."),
+# Disc robots (Sec 5.1, 6.3).
+RadiusOpt = Annotated[
+    float | None,
+    typer.Option("--robot-radius", help="Disc robots of this radius (map units; 0: points)."),
+]
+MaxSpeedOpt = Annotated[
+    float | None, typer.Option("--max-speed", help="Discs' top speed (map units per s).")
+]
+ControlStepOpt = Annotated[
+    float | None, typer.Option("--control-step", help="Discs' control step (virtual s).")
 ]
 # Fault injection (see circumnav.deploy.faults).
 FaultPlanOpt = Annotated[
@@ -251,6 +261,9 @@ def run_cmd(
     fault_seed: FaultSeedOpt = None,
     param: ParamOpt = None,
     gather: GatherOpt = None,
+    robot_radius: RadiusOpt = None,
+    max_speed: MaxSpeedOpt = None,
+    control_step: ControlStepOpt = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
     view: Annotated[
         bool, typer.Option("--view", help="Watch the run in a web page (prints its URL).")
@@ -294,6 +307,9 @@ def run_cmd(
         comm_range=comm_range,
         out=str(out) if out is not None else None,
         strategy_params=with_gather(parse_params(param), gather) or None,
+        robot_radius=robot_radius,
+        max_speed=max_speed,
+        control_step=control_step,
         faults=_fault_flags(
             fault_plan,
             radio_loss,
@@ -344,6 +360,9 @@ def oracle_cmd(
     reorder: ReorderOpt = None,
     crash: CrashOpt = None,
     fault_seed: FaultSeedOpt = None,
+    robot_radius: RadiusOpt = None,
+    max_speed: MaxSpeedOpt = None,
+    control_step: ControlStepOpt = None,
     picture: Annotated[
         bool, typer.Option("--picture/--no-picture", help="Draw final.png at the end.")
     ] = True,
@@ -392,6 +411,9 @@ def oracle_cmd(
             radio=radio,
             comm_range=comm_range,
             out=str(out) if out is not None else None,
+            robot_radius=robot_radius,
+            max_speed=max_speed,
+            control_step=control_step,
             faults=_fault_flags(*fault_flags, reorder, crash, fault_seed),
         )
         endpoint, run_id = _where(listen, connect, run_id, deployment)
@@ -478,6 +500,7 @@ def agents_cmd(
     flags and --run-id, for a run started elsewhere. With a host's --zenoh-config from
     `circumnav deploy keys` the run id and the host id default to the file's."""
     from circumnav.deploy.run_main import deployment_file, host_agents, transport_cfg
+    from circumnav.deploy.sim import body_spec
 
     _logging(verbose)
     meta = _zenoh_metadata(zenoh_config)
@@ -513,6 +536,7 @@ def agents_cmd(
         oracle_timeout=oracle_timeout,
         faults=resolved.faults,
         run_seed=resolved.world.seed,
+        body=body_spec(resolved.world),
     )
 
 

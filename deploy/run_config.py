@@ -190,6 +190,9 @@ def world_settings(scenario: Any, run_id: str, *, tolerant: bool = False) -> Run
         run_id=run_id,
         radio=s.radio,
         comm_range=s.comm_range,
+        robot_radius=float(s.robot_radius),
+        max_speed=float(s.max_speed),
+        control_step=float(s.control_step),
     )
     problem = radio_problem(world)
     if problem is not None:

@@ -162,11 +162,13 @@ def host_agents(
     oracle_timeout: float,
     faults: dict[str, Any] | None = None,
     run_seed: int = 0,
+    body: Any = None,
 ) -> None:
     """Run an agent process (host ``host``) hosting the robots ``ids`` as ``agents`` says.
 
     Robots the oracle would not let join (not this host's, not in the run, joined by another
-    process already) end the process with one line and status 2 once the others are done."""
+    process already) end the process with one line and status 2 once the others are done.
+    ``body``: disc robots' :class:`~circumnav.agents.steering.BodySpec`."""
     from circumnav.agents.host import LinkFaults, host_robots
     from circumnav.agents.strategies import get_strategy
     from circumnav.deploy.faults import parse_fault_plan
@@ -193,6 +195,7 @@ def host_agents(
                 batch=agents.batch,
                 link_faults=link,
                 retransmit=agents.retransmit if agents.retransmit is not None else 1.0,
+                body=body,
             )
         )
     except TimeoutError:

@@ -56,6 +56,9 @@ _KEYS = {
     "strategy_params",
     "radio",
     "comm_range",
+    "robot_radius",
+    "max_speed",
+    "control_step",
 }
 
 
@@ -86,6 +89,10 @@ class Scenario:
     #: for points); ``comm_range``: the line of sight's range (``None``: unbounded).
     radio: str | None = None
     comm_range: float | None = None
+    #: Disc robots (0: points), their top speed and control step (Sec 5.1, 6.3).
+    robot_radius: float = 0.0
+    max_speed: float = 1.0
+    control_step: float = 0.1
     base_dir: str = "."
 
     def with_overrides(self, **kw: Any) -> Scenario:
@@ -138,6 +145,9 @@ def check(s: Scenario, *, source: str) -> Scenario:
     _num(d, "comm_range", source, positive=True, optional=True)
     if s.comm_range is not None and s.radio == RENDEZVOUS:
         raise ScenarioError(f"{source}: comm_range is a setting of the line-of-sight radio")
+    _num(d, "robot_radius", source, positive=False)
+    _num(d, "max_speed", source, positive=True)
+    _num(d, "control_step", source, positive=True)
     if s.clock not in ("virtual", "realtime"):
         raise ScenarioError(f"{source}: clock must be 'virtual' or 'realtime', got {s.clock!r}")
     if not isinstance(s.strategy, str) or not s.strategy:

@@ -17,12 +17,20 @@ import numpy as np
 from circumnav.agents.link import ReliableLink
 from circumnav.agents.robot import Robot
 from circumnav.agents.runtime import run_robot
+from circumnav.agents.steering import BodySpec
 from circumnav.agents.strategies import Strategy, StrategyConfig, get_strategy
 from circumnav.agents.strategies.registry import ADAPTIVE, WaitTimeout
 from circumnav.protocol import keys
 from circumnav.world.clock.lookahead import StraightLineBound, UniformBound
 from circumnav.world.faults import FaultPlan
 from circumnav.world.session import RunSettings, WorldSession
+
+
+def body_spec(settings: RunSettings) -> BodySpec | None:
+    """The robots' body, from a run's world settings (``None``: point robots)."""
+    if not settings.discs:
+        return None
+    return BodySpec(settings.robot_radius, settings.max_speed, settings.control_step)
 
 
 def default_distinguishable(strategy: str) -> bool:
@@ -50,6 +58,10 @@ def simulate(
     inspect: Callable[[WorldSession], None] | None = None,
     radio: str | None = None,
     comm_range: float | None = None,
+    robot_radius: float = 0.0,
+    max_speed: float = 1.0,
+    control_step: float = 0.1,
+    session_out: list[Any] | None = None,
 ) -> dict[str, Any]:
     """Run ``strategy`` (a name or a coroutine function) with ``robots`` robots on ``map_`` in
     this process; return the metrics. ``lookahead`` overrides the virtual clock's (tests).
@@ -64,6 +76,9 @@ def simulate(
     sensor (Sec 6.4)."""
     if tolerant is None:
         tolerant = faults is not None and faults.active
+    parameters (``StrategyConfig.params``, a scenario's ``strategy_params``).
+    ``robot_radius`` > 0: disc robots (with ``max_speed`` and ``control_step``).
+    ``session_out``: a list that receives the :class:`WorldSession` (tests, pictures)."""
     name = strategy if isinstance(strategy, str) else getattr(strategy, "__name__", "custom")
     settings = RunSettings(
         robots=robots,
@@ -80,12 +95,17 @@ def simulate(
         run_id=run_id,
         radio=radio,
         comm_range=comm_range,
+        robot_radius=robot_radius,
+        max_speed=max_speed,
+        control_step=control_step,
     )
     fn = get_strategy(strategy) if isinstance(strategy, str) else strategy
     config = StrategyConfig(
         backtrack=backtrack, wait_timeout=wait_timeout, tolerant=tolerant, params=dict(params or {})
     )
-    return asyncio.run(_simulate(map_, settings, fn, config, recorder, lookahead, faults, inspect))
+    return asyncio.run(
+        _simulate(map_, settings, fn, config, recorder, lookahead, faults, inspect, session_out)
+    )
 
 
 async def _simulate(
@@ -97,6 +117,7 @@ async def _simulate(
     lookahead: float | str | None,
     faults: FaultPlan | None = None,
     inspect: Callable[[WorldSession], None] | None = None,
+    session_out: list[Any] | None = None,
 ) -> dict[str, Any]:
     links: dict[int, ReliableLink] = {}
     session = WorldSession(
@@ -113,14 +134,17 @@ async def _simulate(
         session.clock.bound = StraightLineBound(xy, settings.speed)
     elif lookahead is not None:
         session.clock.bound = UniformBound(max(0.0, float(lookahead)))
+    if session_out is not None:
+        session_out.append(session)
     run = oracle.run_id
     # No loss in memory: the links need no retransmitter.
     for rid in range(settings.robots):
         key = keys.robot_cmd(run, rid)
         links[rid] = ReliableLink(rid, (lambda k: lambda p: oracle.on_command(k, p))(key), run=run)
     t0 = time.perf_counter()
+    body = body_spec(settings)
     results = await asyncio.gather(
-        *(run_robot(Robot(rid, links[rid]), fn, config) for rid in range(settings.robots))
+        *(run_robot(Robot(rid, links[rid], body), fn, config) for rid in range(settings.robots))
     )
     metrics = session.metrics(wall_seconds=time.perf_counter() - t0)
     metrics["strategy_failures"] = sum(1 for ok in results if not ok)

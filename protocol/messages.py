@@ -107,8 +107,40 @@ class Finish:
     TAG: ClassVar[int] = 8
 
 
+@dataclass(frozen=True, slots=True)
+class Steering:
+    """A disc robot's steering rule for its moves (Sec 6.3), declared once before it moves.
+
+    While another robot is within ``attention`` of me on a free-space leg of a move, ask me for
+    my velocity every control step (:class:`Steer`); otherwise my velocity is my preferred one
+    -- along my path at my speed, back onto it by pure pursuit -- until that changes.
+    """
+
+    TAG: ClassVar[int] = 9
+    attention: float = field(metadata=NONNEG)
+
+
+@dataclass(frozen=True, slots=True)
+class Velocity:
+    """A disc robot's velocity for the next control step, in its own axes (answers
+    :class:`Steer`)."""
+
+    TAG: ClassVar[int] = 10
+    vx: float
+    vy: float
+
+
 Action = (
-    Observe | FollowBoundary | TravelBitangent | PlaceMarker | PickMarker | Send | Wait | Finish
+    Observe
+    | FollowBoundary
+    | TravelBitangent
+    | PlaceMarker
+    | PickMarker
+    | Send
+    | Wait
+    | Finish
+    | Steering
+    | Velocity
 )
 
 
@@ -204,7 +236,37 @@ class Finished:
     TAG: ClassVar[int] = 27
 
 
-Result = Observation | Done | Messages | Refused | Finished
+@dataclass(frozen=True, slots=True)
+class Steer:
+    """What a disc robot senses during one control step of a move, to choose its velocity.
+
+    Every vector is relative to the robot's centre and in the robot's own axes (a rotation the
+    oracle never reveals): no world coordinate. ``goal``: the point of its path it steers for;
+    ``velocity``: its own velocity over the last step; ``destination``: the vertex its
+    bitangent leads to (empty when there is none to keep in sight). Neighbours (robots within
+    its attention and line of sight) come in columns: relative position, velocity over the
+    ground, radius, whether it keeps its course (a boundary follower or a standing robot: it
+    never gives way), id. Reflex vertices of the free space near it: relative position and an
+    obstacle label equal for vertices of one obstacle within this message.
+    """
+
+    TAG: ClassVar[int] = 28
+    goal: tuple[float, ...]
+    velocity: tuple[float, ...]
+    destination: tuple[float, ...]
+    nx: tuple[float, ...]
+    ny: tuple[float, ...]
+    nvx: tuple[float, ...]
+    nvy: tuple[float, ...]
+    nradius: tuple[float, ...]
+    nkeeps: tuple[bool, ...]
+    nid: tuple[int, ...]
+    rx: tuple[float, ...]
+    ry: tuple[float, ...]
+    rlabel: tuple[int, ...]
+
+
+Result = Observation | Done | Messages | Refused | Finished | Steer
 
 
 # --------------------------------------------------------------------------------------------
@@ -303,5 +365,7 @@ ACTIONS: tuple[type, ...] = (
     Send,
     Wait,
     Finish,
+    Steering,
+    Velocity,
 )
-RESULTS: tuple[type, ...] = (Observation, Done, Messages, Refused, Finished)
+RESULTS: tuple[type, ...] = (Observation, Done, Messages, Refused, Finished, Steer)

@@ -104,7 +104,15 @@ class WorldCore:
         self._views: dict[int, tuple[m.BitangentView, ...]] = {}
         n = env.n_obstacles
         self._walked: list[set[int]] = [set() for _ in range(n)]
-        self._sizes = [len(env.obstacle_vertices(i)) for i in range(n)]
+        # An obstacle is circumnavigated when every boundary step along it has been walked:
+        # for points its vertices; for discs the stations whose steps follow its grown
+        # boundary (several obstacles may share a step where their grown versions overlap).
+        steps = getattr(env, "obstacle_steps", None)
+        self._steps_of = getattr(env, "step_obstacles", None)
+        self._sizes = [
+            len(steps(i)) if steps is not None else len(env.obstacle_vertices(i))
+            for i in range(n)
+        ]
         self.circumnavigated_at: dict[int, float] = {}
         self.bitangents_traveled: set[tuple[int, int]] = set()
         self.visited: set[int] = set()
@@ -186,8 +194,9 @@ class WorldCore:
             return
         if self.motion.handles(action):
             self.motion.depart(robot, p, action, t)
-            self._leave(robot)
-            robot.moving = True
+            if not isinstance(p.result, m.Done):  # a declaration (disc steering) is no move
+                self._leave(robot)
+                robot.moving = True
             return
         if isinstance(action, m.PlaceMarker):
             self._place(robot, action.kind, v)
@@ -205,12 +214,33 @@ class WorldCore:
         elif isinstance(action, m.Wait):
             if not robot.inbox:  # with messages waiting it completes now, with them
                 p.due = None if action.timeout is None else t + action.timeout
+                self._rest(robot, t, action.timeout)
         elif isinstance(action, m.Finish):
             robot.finish_time = t
             self._leave(robot)
+            self._rest(robot, t, None)
             p.result = m.Finished()
         else:
             raise Refusal("unknown_action", type(action).__name__)
+
+    def _rest(self, robot: RobotState, t: float, timeout: float | None) -> None:
+        # A body that stops for a while may make room (disc robots step off the boundary).
+        rest = getattr(self.motion, "rest", None)
+        if rest is not None:
+            rest(robot, t, timeout)
+
+    def wake(self, robot_id: int, t: float, result: m.Result | None = None) -> None:
+        """Make ``robot_id``'s open-ended pending action (a disc move between control steps)
+        due at ``t``, with ``result`` if it is already known; the clock schedules it."""
+        p = self.robots[robot_id].pending
+        if p is None or p.due is not None:
+            return
+        self._token += 1
+        p.token = self._token
+        p.due = t
+        p.result = result
+        if self.on_wake is not None:
+            self.on_wake(robot_id, p)
 
     def _leave(self, robot: RobotState) -> None:
         here = self.at_vertex.get(robot.vertex)
@@ -322,8 +352,14 @@ class WorldCore:
         self._visit(arrival.vertex)
 
     def _walk(self, origin: int, t: float) -> None:
-        obstacle = self.env.obstacle_of(origin)
-        if obstacle == BOUNDARY:
+        if self._steps_of is None:
+            self._walk_one(self.env.obstacle_of(origin), origin, t)
+            return
+        for obstacle in sorted(self._steps_of(origin)):
+            self._walk_one(obstacle, origin, t)
+
+    def _walk_one(self, obstacle: int, origin: int, t: float) -> None:
+        if obstacle == BOUNDARY or self._sizes[obstacle] == 0:
             return
         walked = self._walked[obstacle]
         if len(walked) < self._sizes[obstacle]:

@@ -37,12 +37,31 @@ from circumnav.world.settings import RENDEZVOUS, RunSettings, radio_problem
 log = logging.getLogger(__name__)
 
 
-def _build_environment(map_: Any) -> Environment:
+def _build_environment(map_: Any, settings: RunSettings) -> Environment:
     if hasattr(map_, "bitangents_at"):
         return map_  # already an environment
+    if settings.discs:
+        from circumnav.world.geometry.cspace.environment import build_disc_environment
+
+        return build_disc_environment(map_, settings.robot_radius)  # type: ignore[return-value]
     from circumnav.world.geometry.environment import build_environment
 
     return build_environment(map_)  # type: ignore[return-value]
+
+
+def _motion(env: Any, settings: RunSettings) -> MotionModel:
+    """The run's robot bodies: discs integrated in control steps, or points hopping."""
+    if settings.discs:
+        from circumnav.world.motion.disc.motion import DiscMotion
+
+        return DiscMotion(
+            env,
+            robots=settings.robots,
+            max_speed=settings.max_speed,
+            control_step=settings.control_step,
+            seed=settings.seed,
+        )
+    return PointMotion(env, settings.speed)
 
 
 def default_run_id(settings: RunSettings, map_name: str) -> str:
@@ -81,12 +100,14 @@ class WorldSession:
         self.faults = faults
         self.map = map_
         # Sec 6.4: a bounded sensor reports only the bitangents in range.
-        self.env = with_sensor_range(_build_environment(map_), settings.sensor_range)
+        self.env = with_sensor_range(_build_environment(map_, settings), settings.sensor_range)
         if coverage_worker is None:
             coverage_worker = self.env.n_vertices >= COVERAGE_WORKER_VERTICES
+        if settings.discs:
+            coverage_worker = False  # disc coverage is from station points, in this process
         self.coverage = _coverage_tracker(self.env, settings.sensor_range, coverage_worker)
         self.scheduler = Scheduler()
-        motion = PointMotion(self.env, settings.speed)
+        self.motion = motion = _motion(self.env, settings)
         self.radio = _radio(settings, self.env, motion)
         radio: Radio = self.radio
         radio_faults = None
@@ -103,6 +124,9 @@ class WorldSession:
             radio=radio,
             on_visit=self.coverage.visit if self.coverage is not None else None,
         )
+        bind = getattr(motion, "bind", None)
+        if bind is not None:
+            bind(self.core, self.scheduler)
         crashes = CrashSchedule(faults, self.core, self.scheduler) if faults is not None else None
         self.clock = make_clock(
             settings.clock,
@@ -190,8 +214,13 @@ class WorldSession:
             more["radio"] = radio_metrics()
         if self.fault_log is not None:
             more["faults"] = self.fault_log.as_dict()
+        reachable = None
+        if s.discs:
+            more.update(self._disc_metrics())
+            reachable = _disc_reachable
         if extra:
             more.update(extra)
+        kw: dict[str, Any] = {"reachable": reachable} if reachable is not None else {}
         return compute_metrics(
             self.core,
             coverage=self.coverage_now(),
@@ -209,7 +238,29 @@ class WorldSession:
             },
             lower_bounds=self.lower_bounds(),
             extra=more,
+            **kw,
         )
+
+    def _disc_metrics(self) -> dict[str, Any]:
+        from circumnav.world.geometry.cspace.space import cspace_components
+
+        env: Any = self.env
+        motion: Any = self.motion
+        s = self.settings
+        reach = env.reachable_obstacles()
+        out: dict[str, Any] = dict(motion.metrics())
+        out["cspace_components"] = cspace_components(env.cspace)
+        out["obstacles_unreachable"] = sorted(
+            o for o in range(env.n_obstacles) if o not in reach
+        )
+        out["robot_radius"] = s.robot_radius
+        out["max_speed"] = s.max_speed
+        out["control_step"] = s.control_step
+        return out
+
+
+def _disc_reachable(env: Any) -> set[int]:
+    return set(env.reachable_obstacles())
 
 
 def _radio(settings: RunSettings, env: Environment, motion: MotionModel) -> Radio:
@@ -246,6 +297,10 @@ def _coverage_tracker(env: Environment, sensor_range: float | None, worker: bool
     except ImportError:
         log.warning("coverage is not available: circumnav.world.geometry.coverage is missing")
         return None
+    if hasattr(env, "touched_vertex"):  # discs sense from their centres at the stations
+        from circumnav.world.geometry.coverage import StationCoverage
+
+        return StationCoverage(env, sensor_range=sensor_range)
     if worker:
         from circumnav.world.coverage_worker import CoverageWorker
 

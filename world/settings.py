@@ -29,13 +29,21 @@ class RunSettings:
     #: The robots run the fault-tolerant protocol from the start (the run injects faults).
     tolerant: bool = False
     run_id: str = ""
-    #: The robots' radius in map units (0: points, Sec 2; > 0: discs, Sec 5).
-    robot_radius: float = 0.0
     #: ``rendezvous`` or ``line-of-sight`` (:data:`RADIOS`); ``None``: by the body
     #: (:attr:`radio_kind`).
     radio: str | None = None
     #: With line of sight, the longest line a message travels (``None``: unbounded).
     comm_range: float | None = None
+    #: Disc robots (Sec 5, 6.3): radius in map units (0: points, as in Sec 2), top speed
+    #: (map units per virtual second) and control step (virtual seconds).
+    robot_radius: float = 0.0
+    max_speed: float = 1.0
+    control_step: float = 0.1
+
+    @property
+    def discs(self) -> bool:
+        """The robots are discs (``robot_radius > 0``)."""
+        return self.robot_radius > 0.0
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready view."""

@@ -189,3 +189,25 @@ def _subtract(unseen: BaseGeometry, seen: BaseGeometry) -> BaseGeometry:
         return a.difference(b)
     except shapely.errors.GEOSException:
         return a.buffer(0).difference(b.buffer(0))
+
+
+class StationCoverage(CoverageTracker):
+    """Coverage for disc robots: what is seen from the disc centres where robots stood.
+
+    Vertices are the disc environment's stations; the visibility polygon of a visit is the one of
+    the station's centre point (not of the map vertex it touches), and Theorem 2's shortcut
+    does not apply (a disc's centre is not at the vertex).
+    """
+
+    def __init__(self, env: object, sensor_range: float | None = None):
+        layout = env.layout  # type: ignore[attr-defined]
+        super().__init__(layout, sensor_range, theorem2=False)
+        self._env = env
+
+    def visibility(self, vertex: int) -> Polygon:
+        poly = self._cache.get(vertex)
+        if poly is None:
+            x, y = self._env.position(vertex)  # type: ignore[attr-defined]
+            poly = self._index.polygon((float(x), float(y)), sensor_range=self.sensor_range)
+            self._cache[vertex] = poly
+        return poly

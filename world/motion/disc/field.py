@@ -1,0 +1,195 @@
+"""Where a disc robot stands while it waits: a clearance grid and the line formation's slots.
+
+A robot that stops for a while at a vertex (it waits or finishes) steps off the boundary so that
+robots circumnavigating the obstacle can pass and the vertex stays free for arrivals (Sec 6.3
+item 3, docs/algorithms.md). Its *slot* is the free spot nearest the station, measured along
+free space, that keeps a lane of one diameter between it and the walls and one gap between it
+and every other standing robot; the walk there follows free space.
+
+The grid: cells of ``R / 2`` over the map (grown by room for the crowd), each with its distance
+to the nearest wall (scipy's exact Euclidean distance transform of the rasterised obstacles, so
+within half a cell). Slots are searched breadth-first from the station over cells a disc can
+stand on; in a corridor that gives a line along the corridor, in the open a tight cluster.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Iterable
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from scipy.ndimage import distance_transform_edt
+from shapely.geometry import Polygon
+
+from circumnav.world.environment import BOUNDARY
+from circumnav.world.geometry.layout import VertexLayout
+
+Point = tuple[float, float]
+
+#: Cells of the grid at most (the cell grows beyond R / 2 on very large maps).
+MAX_CELLS = 400_000
+#: Cells a slot search may visit before giving up.
+MAX_VISITS = 60_000
+
+
+class NoRoom(Exception):
+    """No slot is free near a station (the map is too crowded for the team)."""
+
+
+class SlotField:
+    """Clearance grid and slot search for discs of radius ``radius``.
+
+    ``gap``: free space left between a standing robot and others (and, beyond one diameter,
+    the walls); ``robots`` sizes the margin around maps without an outer boundary.
+    """
+
+    def __init__(self, layout: VertexLayout, radius: float, gap: float, robots: int):
+        self.radius = radius
+        self.gap = gap
+        pts = layout.points
+        lo = pts.min(axis=0)
+        hi = pts.max(axis=0)
+        size = float(max(hi[0] - lo[0], hi[1] - lo[1], 1.0))
+        pitch = 2.0 * radius + gap
+        margin = 0.1 * size + pitch * (2.0 + math.sqrt(robots))
+        if layout.has_boundary:
+            margin = 2.0 * radius
+        lo = lo - margin
+        hi = hi + margin
+        cell = radius / 2.0
+        while ((hi[0] - lo[0]) / cell + 1) * ((hi[1] - lo[1]) / cell + 1) > MAX_CELLS:
+            cell *= 1.25
+        self.cell = cell
+        self.origin = (float(lo[0]), float(lo[1]))
+        nx = int(math.ceil((hi[0] - lo[0]) / cell)) + 1
+        ny = int(math.ceil((hi[1] - lo[1]) / cell)) + 1
+        self.shape = (nx, ny)
+        xs = lo[0] + cell * np.arange(nx)
+        ys = lo[1] + cell * np.arange(ny)
+        gx, gy = np.meshgrid(xs, ys, indexing="ij")
+        solid = np.zeros((nx, ny), dtype=bool)
+        for o in range(layout.n_obstacles):
+            ring = pts[list(layout.polygon_vertices(o))]
+            solid |= shapely.contains_xy(Polygon(ring), gx, gy)
+        if layout.has_boundary:
+            ring = pts[list(layout.polygon_vertices(BOUNDARY))]
+            solid |= ~shapely.contains_xy(Polygon(ring), gx, gy)
+        # Distance from each free cell to the nearest solid cell, less half a cell: a lower
+        # bound (within a cell) of the distance to the walls.
+        if solid.any():
+            dist = distance_transform_edt(~solid) * cell - 0.5 * cell
+        else:
+            dist = np.full((nx, ny), np.inf)
+        self.clear = np.where(solid, -1.0, dist)
+
+    # ------------------------------------------------------------------ cells
+
+    def cell_of(self, p: Point) -> tuple[int, int]:
+        i = int(round((p[0] - self.origin[0]) / self.cell))
+        j = int(round((p[1] - self.origin[1]) / self.cell))
+        return min(max(i, 0), self.shape[0] - 1), min(max(j, 0), self.shape[1] - 1)
+
+    def centre(self, c: tuple[int, int]) -> Point:
+        return (self.origin[0] + c[0] * self.cell, self.origin[1] + c[1] * self.cell)
+
+    def clear_line(self, a: Point, b: Point, need: float) -> bool:
+        """Every grid sample along ``a -> b`` has at least ``need`` clearance."""
+        length = math.hypot(b[0] - a[0], b[1] - a[1])
+        n = max(1, int(math.ceil(length / (0.5 * self.cell))))
+        for k in range(n + 1):
+            f = k / n
+            c = self.cell_of((a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])))
+            if self.clear[c] < need:
+                return False
+        return True
+
+    # ------------------------------------------------------------------ slots
+
+    def find_slot(
+        self,
+        station: Point,
+        normal: Point,
+        taken: Iterable[Point],
+        *,
+        start: Point | None = None,
+        avoid: Iterable[Point] = (),
+    ) -> tuple[Point, list[Point]]:
+        """The nearest free slot from ``station`` and the walk there (station excluded).
+
+        ``normal``: the outward direction at the station (the search starts just off the
+        boundary that way). ``taken``: centres of standing robots and reserved slots.
+        Raises :class:`NoRoom` when no slot is found.
+        """
+        r = self.radius
+        pitch = 2.0 * r + self.gap
+        stand = 3.0 * r + 0.5 * self.gap  # a lane of one diameter to the walls, plus half a gap
+        walk = r + 0.5 * self.cell
+        others = np.asarray(list(taken), dtype=np.float64).reshape(-1, 2)
+        # Bodies the walk must pass (moving ones too, when a blocked walk is planned again).
+        passing = np.vstack([others, np.asarray(list(avoid), dtype=np.float64).reshape(-1, 2)])
+        seed = self._seed(station, normal, walk) if start is None else self.cell_of(start)
+        origin = station if start is None else start
+        if seed is None:
+            raise NoRoom("no free cell next to the station")
+        parent: dict[tuple[int, int], tuple[int, int] | None] = {seed: None}
+        queue = deque([seed])
+        visits = 0
+        nx, ny = self.shape
+        while queue and visits < MAX_VISITS:
+            c = queue.popleft()
+            visits += 1
+            p = self.centre(c)
+            if self.clear[c] >= stand and self._apart(p, passing, pitch):
+                return p, self._walk(origin, c, parent, walk)
+            i, j = c
+            for d in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+                n = (i + d[0], j + d[1])
+                if 0 <= n[0] < nx and 0 <= n[1] < ny and n not in parent:
+                    if self.clear[n] >= walk and self._apart(self.centre(n), passing, 2.0 * r):
+                        parent[n] = c
+                        queue.append(n)
+        raise NoRoom(f"no slot within {visits} cells of the station")
+
+    def _seed(self, station: Point, normal: Point, walk: float) -> tuple[int, int] | None:
+        for k in range(1, 17):
+            d = k * 0.25 * self.radius
+            c = self.cell_of((station[0] + d * normal[0], station[1] + d * normal[1]))
+            if self.clear[c] >= walk:
+                return c
+        return None
+
+    @staticmethod
+    def _apart(p: Point, others: NDArray[np.float64], gap: float) -> bool:
+        if others.shape[0] == 0:
+            return True
+        d = np.hypot(others[:, 0] - p[0], others[:, 1] - p[1])
+        return bool(d.min() >= gap)
+
+    def _walk(
+        self,
+        station: Point,
+        end: tuple[int, int],
+        parent: dict[tuple[int, int], tuple[int, int] | None],
+        need: float,
+    ) -> list[Point]:
+        chain: list[Point] = []
+        c: tuple[int, int] | None = end
+        while c is not None:
+            chain.append(self.centre(c))
+            c = parent[c]
+        chain.reverse()
+        # Shortcut the cell chain where a straight line keeps the clearance.
+        out: list[Point] = []
+        here = station
+        i = 0
+        while i < len(chain):
+            j = len(chain) - 1
+            while j > i and not self.clear_line(here, chain[j], need):
+                j -= 1
+            out.append(chain[j])
+            here = chain[j]
+            i = j + 1
+        return out

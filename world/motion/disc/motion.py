@@ -1,0 +1,396 @@
+"""Disc robots moving in continuous time, integrated in control steps (Sec 5.1, 6.3).
+
+:class:`DiscMotion` is the :class:`~circumnav.world.motion.base.MotionModel` of discs of radius R
+over a :class:`~circumnav.world.geometry.cspace.environment.DiscEnvironment`. A move is a list of
+legs (:mod:`.legs`): contact curves followed at the robot's speed, free segments where the robot
+steers. Every control step ``dt`` a world event (the *tick*) integrates every moving body over
+the step just ended, enforces non-penetration (:mod:`.resolve`), measures (:mod:`.measure`) and
+then, for each robot in a move:
+
+* the move is complete: the robot's reply (the observation at the new vertex) is due now;
+* it is on a free leg and another robot is within its declared attention: it is sent a
+  :class:`~circumnav.protocol.messages.Steer` and answers with a
+  :class:`~circumnav.protocol.messages.Velocity` for the next step;
+* otherwise it keeps its declared preferred velocity, and nothing is sent.
+
+So motion starts and ends on the grid of control-step times, and the robots that steer in one
+step are released together (the clock's ``TIES_ONLY`` bound). A robot that stops for a while
+(waits, finishes) walks off the boundary to a slot (:mod:`.field`); a move starting there first
+walks back to the station.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from circumnav.protocol import messages as m
+from circumnav.world.geometry.cspace.curves import Arc
+from circumnav.world.clock.lookahead import TIES_ONLY, InfluenceBound
+from circumnav.world.motion.base import Arrival, Refusal
+from circumnav.world.motion.disc.bodies import Body
+from circumnav.world.motion.disc.field import NoRoom, SlotField
+from circumnav.world.motion.disc.frames import Frames
+from circumnav.world.motion.disc.legs import path_legs, walk_legs
+from circumnav.world.motion.disc.measure import Measure
+from circumnav.world.motion.disc.sensing import build_steer, neighbours_of
+from circumnav.world.motion.disc.stepper import Stepper
+from circumnav.world.motion.disc.walls import Walls
+from circumnav.world.robots import Pending, RobotState
+
+Point = tuple[float, float]
+
+#: A move that makes no progress for this long (virtual s) is given up: refused as "blocked".
+JAM_SECONDS = 120.0
+#: A walk to a slot blocked this long (virtual s) is planned again round the others.
+REPLAN_SECONDS = 1.0
+#: ... at most this many times for one rest; then it stands where it got to.
+MAX_REPLANS = 10
+#: Waits shorter than this do not send the robot to a slot (acknowledgement windows).
+REST_MIN_WAIT = 1.0
+
+
+class DiscMotion:
+    """Disc bodies of radius ``env.radius`` at ``max_speed``, stepped every ``control_step``."""
+
+    def __init__(
+        self,
+        env: Any,
+        *,
+        robots: int,
+        max_speed: float,
+        control_step: float,
+        seed: int,
+    ):
+        self.env = env
+        self.radius = float(env.radius)
+        self.max_speed = max_speed
+        self.dt = control_step
+        self.walls = Walls(env.layout)
+        self.field = SlotField(env.layout, self.radius, self.radius, robots)
+        self.frames = Frames(seed, robots)
+        self.measure = Measure(self.radius)
+        self.bodies: dict[int, Body] = {}
+        self.steps = 0
+        self.steer_requests = 0
+        self.jams = 0
+        self.replans = 0
+        self._core: Any = None
+        self._scheduler: Any = None
+        self._ticking = False
+        self._stepper = Stepper(self)
+        self._place_start(robots)
+
+    # ------------------------------------------------------------------ set-up
+
+    def _station(self, v: int) -> tuple[Point, Point]:
+        """Station ``v``'s centre and the outward direction there."""
+        p = self.env.position(v)
+        q = self.env.layout.points[self.env.touched_vertex(v)]
+        dx, dy = p[0] - float(q[0]), p[1] - float(q[1])
+        n = math.hypot(dx, dy) or 1.0
+        return p, (dx / n, dy / n)
+
+    def _place_start(self, robots: int) -> None:
+        start = self.env.start_vertex
+        station, normal = self._station(start)
+        for rid in range(robots):
+            try:
+                slot, walk = self.field.find_slot(station, normal, self._taken(rid))
+            except NoRoom:
+                from circumnav.protocol.errors import UserError
+
+                raise UserError(
+                    f"the start has room for only {rid} discs of radius {self.radius:g}"
+                ) from None
+            body = Body(rid, slot[0], slot[1], slot=slot, walk=walk, reached=len(walk))
+            self.bodies[rid] = body
+
+    def bind(self, core: Any, scheduler: Any) -> None:
+        """Attach the world's rules (for waking robots) and the event heap (for ticks)."""
+        self._core = core
+        self._scheduler = scheduler
+
+    def _taken(self, rid: int) -> list[Point]:
+        out = []
+        for b in self.bodies.values():
+            if b.rid == rid:
+                continue
+            out.append(b.slot if b.slot is not None and (b.aside or not b.moving) else b.pos)
+        return out
+
+    # ------------------------------------------------------------------ MotionModel
+
+    def handles(self, action: m.Action) -> bool:
+        return isinstance(
+            action, (m.FollowBoundary, m.TravelBitangent, m.Steering, m.Velocity)
+        )
+
+    def depart(self, robot: RobotState, pending: Pending, action: m.Action, t: float) -> None:
+        body = self.bodies[robot.id]
+        if isinstance(action, m.Steering):
+            body.attention = float(action.attention)
+            pending.result = m.Done()
+            return
+        if isinstance(action, m.Velocity):
+            self._velocity(body, pending, action)
+            return
+        self._start_move(robot, body, pending, action, t)
+
+    def _velocity(self, body: Body, pending: Pending, action: m.Velocity) -> None:
+        if not body.owes:
+            raise Refusal("not_steering", "no velocity was asked for")
+        v = self.frames.to_world(body.rid, (action.vx, action.vy))
+        speed = math.hypot(v[0], v[1])
+        if speed > self.max_speed:  # the body cannot go faster, whatever it is told
+            v = (v[0] * self.max_speed / speed, v[1] * self.max_speed / speed)
+        body.steer = v
+        body.owes = False
+        pending.vertex = body.target
+        pending.due = None
+
+    def _start_move(
+        self, robot: RobotState, body: Body, pending: Pending, action: m.Action, t: float
+    ) -> None:
+        env = self.env
+        v = robot.vertex
+        if isinstance(action, m.TravelBitangent):
+            bts = env.bitangents_at(v)
+            if action.rank >= len(bts):
+                raise Refusal("no_bitangent", f"rank {action.rank} of {len(bts)} at this vertex")
+            target = bts[action.rank].target
+            path = env.bitangent_path(v, action.rank)
+            body.bitangent = True
+        else:
+            target = env.next_vertex(v)
+            path = env.boundary_path(v)
+            body.bitangent = False
+        station, _ = self._station(v)
+        back = list(reversed(body.walk[: body.reached])) + [station]
+        legs = walk_legs(body.pos, back) if body.pos != station else []
+        legs += path_legs(path, bitangent=body.bitangent)
+        body.legs, body.leg, body.s, body.on_path = legs, 0, 0.0, True
+        body.moving, body.aside = True, False
+        body.slot, body.walk, body.reached = None, [], 0
+        body.origin, body.target = v, target
+        body.depart_time = t
+        body.travelled = 0.0
+        body.nominal = sum(leg.curve.length for leg in legs)
+        body.progress_time = t
+        body.best = -1.0
+        body.steer, body.owes = None, False
+        pending.origin = v
+        pending.vertex = target
+        pending.bitangent_target = body.bitangent
+        pending.due = None
+        k = self._grid(t)
+        body.start_k = k
+        if not legs:
+            body.legs = []
+        on_grid = abs(k * self.dt - t) <= 1e-9 * max(1.0, t)
+        if on_grid and legs and self._wants_steer(body, k):
+            pending.result = self._steer(body)
+            pending.due = t
+        self._ensure_tick(k)
+
+    def arrive(self, robot: RobotState, pending: Pending) -> Arrival:
+        body = self.bodies[robot.id]
+        body.moving = False
+        body.legs = []
+        body.vx = body.vy = 0.0
+        robot.vertex = body.target
+        robot.distance += body.travelled
+        pending.length = body.travelled
+        due = pending.due or 0.0
+        robot.path.append((due, body.target))
+        robot.moves.append((body.depart_time, due, body.travelled))
+        if body.bitangent:
+            robot.arrival_rank = self.env.rank_back(body.origin, body.target)
+            a, b = sorted((body.origin, body.target))
+            return Arrival(body.target, None, (a, b))
+        robot.arrival_rank = None
+        return Arrival(body.target, body.origin, None)
+
+    def rest(self, robot: RobotState, t: float, timeout: float | None) -> None:
+        """``robot`` stops for a while at its vertex: its body walks to a slot off the
+        boundary (Sec 6.3 item 3), unless it stands at one already."""
+        if timeout is not None and timeout < REST_MIN_WAIT:
+            return
+        body = self.bodies[robot.id]
+        if body.moving or body.aside or body.slot is not None:
+            return
+        station, normal = self._station(robot.vertex)
+        try:
+            slot, walk = self.field.find_slot(station, normal, self._taken(robot.id))
+        except NoRoom:
+            return  # it stays where it is, in the way: the others' avoidance must cope
+        body.slot, body.walk, body.reached = slot, walk, 0
+        body.legs = walk_legs(body.pos, walk)
+        body.leg, body.s, body.on_path = 0, 0.0, True
+        body.aside = bool(body.legs)
+        body.replans = 0
+        body.start_k = self._grid(t)
+        body.progress_time = t
+        body.best = -1.0
+        if body.aside:
+            self._ensure_tick(body.start_k)
+
+    def _replan(self, body: Body, t: float) -> None:
+        """A walk to a slot that is blocked (someone stands or follows the boundary in its way)
+        is planned again from where the body is, round every other body: a robot making room
+        must not itself block the way."""
+        others = [b.pos for b in self.bodies.values() if b.rid != body.rid]
+        station, normal = self._station(self._core.robots[body.rid].vertex)
+        try:
+            slot, walk = self.field.find_slot(
+                station, normal, self._taken(body.rid), start=body.pos, avoid=others
+            )
+        except NoRoom:
+            body.progress_time = t  # try again later
+            return
+        self.replans += 1
+        body.slot, body.walk = slot, walk
+        body.legs = walk_legs(body.pos, walk)
+        body.leg, body.s, body.on_path, body.reached = 0, 0.0, True, 0
+        body.progress_time, body.best = t, -1.0
+        body.aside = bool(body.legs)
+
+    def position(self, robot: RobotState, t: float) -> tuple[float, float]:
+        return self.bodies[robot.id].pos
+
+    def influence_bound(self) -> InfluenceBound:
+        return TIES_ONLY
+
+    # ------------------------------------------------------------------ ticking
+
+    def _grid(self, t: float) -> int:
+        return int(math.ceil(t / self.dt - 1e-9))
+
+    def _ensure_tick(self, k: int) -> None:
+        if not self._ticking and self._scheduler is not None:
+            self._ticking = True
+            self._scheduler.at(max(k, 0) * self.dt + self.dt * 0.0, self._tick)
+
+    def _tick(self, t: float) -> list[m.Reply]:
+        k = int(round(t / self.dt))
+        self.steps += 1
+        self._stepper.step(k, t)
+        self._events(k, t)
+        if any(b.moving or b.aside for b in self.bodies.values()):
+            self._scheduler.at((k + 1) * self.dt, self._tick)
+        else:
+            self._ticking = False
+        return []
+
+    def _events(self, k: int, t: float) -> None:
+        core = self._core
+        for rid in sorted(self.bodies):
+            body = self.bodies[rid]
+            if body.aside and t - body.progress_time > REPLAN_SECONDS:
+                body.replans += 1
+                if body.replans > MAX_REPLANS:
+                    self.jams += 1  # it stands where it got to
+                    body.aside, body.legs = False, []
+                else:
+                    self._replan(body, t)
+            if not body.moving or body.start_k > k:
+                continue
+            robot = core.robots[rid]
+            if not robot.live:
+                body.moving = body.aside = False
+                continue
+            p = robot.pending
+            if p is None or p.due is not None:
+                continue  # still computing (realtime clock): it stands this step
+            if self._done(body):
+                core.wake(rid, t)
+            elif t - body.progress_time > JAM_SECONDS:
+                self.jams += 1
+                import logging
+                near = [(o.rid, round(o.x, 2), round(o.y, 2), o.moving, o.aside, o.slot is not None)
+                        for o in self.bodies.values()
+                        if o.rid != rid and math.hypot(o.x - body.x, o.y - body.y) < 1.0]
+                logging.getLogger(__name__).warning(
+                    "jam %d at %s leg %d/%d %s free=%s near %s", rid, body.pos, body.leg,
+                    len(body.legs), type(body.legs[body.leg].curve).__name__,
+                    body.legs[body.leg].free, near)
+                body.moving = False
+                robot.moving = False
+                core.wake(rid, t, m.Refused("blocked", "no progress for a long time"))
+            elif self._wants_steer(body, k):
+                core.wake(rid, t, self._steer(body))
+
+    def _done(self, body: Body) -> bool:
+        if not body.legs:
+            return True
+        return body.on_path and body.leg == len(body.legs) - 1 and (
+            body.s >= body.legs[-1].curve.length
+        )
+
+    # ------------------------------------------------------------------ steering
+
+    def _wants_steer(self, body: Body, k: int) -> bool:
+        if not body.current_free() or body.attention <= 0.0:
+            return False
+        ids, pos = self._positions()
+        return bool(neighbours_of(body, ids, pos, body.attention, self.walls))
+
+    def _positions(self) -> tuple[list[int], np.ndarray]:
+        ids = sorted(self.bodies)
+        pos = np.array([self.bodies[i].pos for i in ids], dtype=np.float64).reshape(-1, 2)
+        return ids, pos
+
+    def _steer(self, body: Body) -> m.Steer:
+        self.steer_requests += 1
+        ids, pos = self._positions()
+        near = neighbours_of(body, ids, pos, body.attention, self.walls)
+        others = [self.bodies[i] for i in near]
+        keeps = [not o.current_free() for o in others]
+        leg = body.legs[body.leg]
+        goal = self._stepper.goal(body)
+        dest = None
+        if body.bitangent and leg.free and body.leg == self._last_free(body):
+            q = self.env.layout.points[self.env.touched_vertex(body.target)]
+            dest = (float(q[0]), float(q[1]))
+        reach = 2.0 * self.radius + self.max_speed * 1.0 + self.radius
+        contact = self._contact_vertices(body)
+        pts = self.walls.layout.points
+        reflex = [
+            ((float(pts[v][0]), float(pts[v][1])), self.walls.obstacle_label(v))
+            for v in self.walls.reflex_near(body.pos, reach)
+            if (float(pts[v][0]), float(pts[v][1])) not in contact
+        ]
+        body.owes = True
+        return build_steer(body, goal, dest, others, keeps, self.radius, reflex, self.frames)
+
+    def _contact_vertices(self, body: Body) -> set[tuple[float, float]]:
+        """The corners the free leg leaves from and ends at (the rolls before and after it,
+        the vertex the move ends touching): the robot is meant to touch them, so they are no
+        obstacles to steer round there (the oracle still keeps the body out of the walls)."""
+        out: set[tuple[float, float]] = set()
+        for i in (body.leg - 1, body.leg + 1):
+            if 0 <= i < len(body.legs) and isinstance(body.legs[i].curve, Arc):
+                c = body.legs[i].curve.centre
+                out.add((float(c[0]), float(c[1])))
+        if body.leg == len(body.legs) - 1 and body.target >= 0:
+            q = self.env.layout.points[self.env.touched_vertex(body.target)]
+            out.add((float(q[0]), float(q[1])))
+        return out
+
+    @staticmethod
+    def _last_free(body: Body) -> int:
+        free = [i for i, leg in enumerate(body.legs) if leg.free]
+        return free[-1] if free else -1
+
+    # ------------------------------------------------------------------ metrics
+
+    def metrics(self) -> dict[str, Any]:
+        """The disc measures for ``metrics.json``."""
+        out: dict[str, Any] = dict(self.measure.as_dict())
+        out["control_steps"] = self.steps
+        out["steer_requests"] = self.steer_requests
+        out["jams"] = self.jams
+        out["slot_replans"] = self.replans
+        return out

@@ -1,0 +1,192 @@
+"""One control step of every moving disc: propose, resolve (non-penetration), settle, measure.
+
+A body follows its path exactly while it is on it: contact legs at the robot's speed, free legs
+too when nobody is within its attention. A steered body goes where its robot's velocity takes
+it. A body pushed off a free leg and no longer steered comes back by pure pursuit at its speed
+(the robot's declared preferred velocity). After the step a free leg hands over to the next one
+when its end is reached; a body that touches the circle of the roll after its free leg joins
+the roll there (:func:`.legs.capture_arc`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from circumnav.world.geometry.cspace.curves import Arc, Segment
+from circumnav.world.motion.disc.bodies import Body
+from circumnav.world.motion.disc.legs import advance, capture_arc, project, pursuit_point
+from circumnav.world.motion.disc.resolve import Proposal, resolve
+
+Point = tuple[float, float]
+
+#: A free leg's end is reached within this fraction of R; the body is put on it.
+LAND = 1e-4
+#: A body is back on its segment when this close to its line.
+ON_LINE = 1e-9
+#: Capture by the roll after a free leg: within this fraction of R outside its circle.
+CAPTURE = 0.02
+
+
+class Stepper:
+    """Integrates the bodies of a :class:`~.motion.DiscMotion` one control step at a time."""
+
+    def __init__(self, motion: Any):
+        self.mo = motion
+
+    def goal(self, body: Body) -> Point:
+        """The point of its free leg a body steers for."""
+        seg = body.legs[body.leg].curve
+        assert isinstance(seg, Segment)
+        return pursuit_point(seg, body.pos, self.mo.radius)
+
+    # ------------------------------------------------------------------ one step
+
+    def step(self, k: int, t: float) -> None:
+        mo = self.mo
+        bodies = mo.bodies
+        movers = [
+            b for b in bodies.values() if (b.moving or b.aside) and b.start_k <= k - 1 and b.legs
+        ]
+        movers = [b for b in movers if mo._core is None or mo._core.robots[b.rid].live]
+        first = sorted((b for b in movers if not b.current_free()), key=lambda b: b.rid)
+        then = sorted((b for b in movers if b.current_free()), key=lambda b: b.rid)
+        proposals = [self._propose(b) for b in first + then]
+        proposals = [p for p in proposals if p is not None]
+        moving = {p.rid for p in proposals}
+        standing = {rid: b.pos for rid, b in bodies.items() if rid not in moving}
+        settled = resolve(proposals, standing, mo.radius, mo.walls)
+        moved: list[int] = []
+        for b in movers:
+            if b.rid in settled:
+                f, end = settled[b.rid]
+                if self._settle(b, f, end, t):
+                    moved.append(b.rid)
+            else:
+                b.vx = b.vy = 0.0
+            b.steer = None
+        for b in bodies.values():
+            if b.rid not in moving:
+                b.vx = b.vy = 0.0
+        ids = sorted(bodies)
+        pos = np.array([bodies[i].pos for i in ids], dtype=np.float64).reshape(-1, 2)
+        mo.measure.pairs(ids, pos)
+        if moved:
+            mp = np.array([bodies[i].pos for i in moved], dtype=np.float64).reshape(-1, 2)
+            mo.measure.walls(moved, mo.walls.clearance(mp))
+
+    def _propose(self, b: Body) -> Proposal | None:
+        mo = self.mo
+        dt, vmax = mo.dt, mo.max_speed
+        if b.steer is not None:
+            sx, sy = b.steer
+            x0, y0 = b.x, b.y
+            return Proposal(
+                b.rid, b.pos, lambda f: (x0 + f * sx * dt, y0 + f * sy * dt),
+                math.hypot(sx, sy) * dt, True,
+            )
+        if b.owes:
+            return None  # asked for a velocity and did not answer in time: it stands
+        leg = b.legs[b.leg]
+        if b.on_path:
+            legs, i, s = b.legs, b.leg, b.s
+            return Proposal(
+                b.rid, b.pos, lambda f: advance(legs, i, s, f * vmax * dt)[2], vmax * dt,
+                b.aside,
+            )
+        assert isinstance(leg.curve, Segment)
+        g = pursuit_point(leg.curve, b.pos, mo.radius)
+        dx, dy = g[0] - b.x, g[1] - b.y
+        d = math.hypot(dx, dy)
+        step = min(vmax * dt, d)
+        ux, uy = (dx / d, dy / d) if d > 0 else (0.0, 0.0)
+        x0, y0 = b.x, b.y
+        return Proposal(b.rid, b.pos, lambda f: (x0 + f * step * ux, y0 + f * step * uy), step, True)
+
+    # ------------------------------------------------------------------ settling
+
+    def _settle(self, b: Body, f: float, end: Point, t: float) -> bool:
+        """Put ``b`` at ``end`` (fraction ``f`` of its proposal); True if it moved."""
+        mo = self.mo
+        x0, y0 = b.x, b.y
+        if b.on_path and b.steer is None:
+            b.leg, b.s, p = advance(b.legs, b.leg, b.s, f * mo.max_speed * mo.dt)
+            b.x, b.y = p
+            dist = f * mo.max_speed * mo.dt
+        else:
+            b.x, b.y = end
+            dist = math.hypot(end[0] - x0, end[1] - y0)
+            self._rejoin(b)
+        if b.aside:
+            b.reached = b.leg + (1 if self._at_end(b) else 0)
+            if self._at_end(b):
+                b.aside = False
+                b.legs = []
+        b.vx, b.vy = (b.x - x0) / mo.dt, (b.y - y0) / mo.dt
+        if b.legs:
+            key = self._progress(b)
+            if key > b.best + 1e-3 * mo.radius:
+                b.best = key
+                b.progress_time = t
+        if dist > 1e-12:
+            b.travelled += dist if b.moving else 0.0
+            b.trace.append((t, b.x, b.y))
+            return True
+        return False
+
+    @staticmethod
+    def _progress(b: Body) -> float:
+        """How far along its legs a body is (legs done, plus progress on the current one):
+        a jam is a long time without a new best."""
+        leg = b.legs[b.leg]
+        s = b.s if b.on_path or not isinstance(leg.curve, Segment) else project(leg.curve, b.pos)[0]
+        return sum(lg.curve.length for lg in b.legs[: b.leg]) + s
+
+    @staticmethod
+    def _at_end(b: Body) -> bool:
+        return b.on_path and b.leg == len(b.legs) - 1 and b.s >= b.legs[-1].curve.length
+
+    def _rejoin(self, b: Body) -> None:
+        """After a free move: back on the segment, at its end, or captured by the next roll."""
+        leg = b.legs[b.leg]
+        seg = leg.curve
+        if not isinstance(seg, Segment):
+            return
+        last = b.leg == len(b.legs) - 1
+        nxt = None if last else b.legs[b.leg + 1]
+        to_end = math.hypot(seg.end[0] - b.x, seg.end[1] - b.y)
+        near = LAND * self.mo.radius
+        if nxt is not None and nxt.free:
+            near = max(near, self.mo.max_speed * self.mo.dt)
+        if to_end <= near:
+            if nxt is None or not nxt.free:
+                b.x, b.y = seg.end
+            if last:
+                b.s, b.on_path = seg.length, True
+            else:
+                b.leg += 1
+                b.s, b.on_path = 0.0, nxt is None or not nxt.free
+                if nxt is not None and nxt.free:
+                    self._on_line(b)
+            return
+        if nxt is not None and isinstance(nxt.curve, Arc):
+            s = capture_arc(nxt.curve, b.pos, CAPTURE * self.mo.radius)
+            if s is not None:
+                b.leg += 1
+                b.s = s
+                b.x, b.y = nxt.curve.point_at(s)
+                b.on_path = True
+                return
+        self._on_line(b)
+
+    @staticmethod
+    def _on_line(b: Body) -> None:
+        seg = b.legs[b.leg].curve
+        assert isinstance(seg, Segment)
+        s, lateral = project(seg, b.pos)
+        if abs(lateral) <= ON_LINE:
+            b.s, b.on_path = s, True
+        else:
+            b.on_path = False

@@ -1,0 +1,131 @@
+"""The real (not grown) walls as edge arrays: distances, line of sight, nearby reflex vertices.
+
+What the disc motion model needs of the map, vectorised over the edges: how far a centre is from
+the nearest wall (non-penetration and ``min_clearance``), whether a segment between two points
+crosses a wall (line of sight), and which reflex vertices of the free space lie near a point
+(Fig 18's circles). Edges are the map's polygon edges, the outer boundary's included.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import cKDTree
+
+from circumnav.world.environment import BOUNDARY
+from circumnav.world.geometry.layout import VertexLayout
+
+FloatArray = NDArray[np.float64]
+
+
+def point_segment_distance(x: FloatArray, p: FloatArray, q: FloatArray) -> FloatArray:
+    """Distances from points ``x`` (n, 2) to segments ``p -> q`` (m, 2): an (n, m) array."""
+    d = q - p
+    dd = np.einsum("ij,ij->i", d, d)
+    dd = np.where(dd > 0.0, dd, 1.0)
+    rel = x[:, None, :] - p[None, :, :]
+    t = np.clip(np.einsum("nmk,mk->nm", rel, d) / dd[None, :], 0.0, 1.0)
+    foot = p[None, :, :] + t[:, :, None] * d[None, :, :]
+    diff = x[:, None, :] - foot
+    return np.asarray(np.sqrt(np.einsum("nmk,nmk->nm", diff, diff)), dtype=np.float64)
+
+
+def _orient(a: FloatArray, b: FloatArray, c: FloatArray) -> FloatArray:
+    return np.asarray(
+        (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1])
+        - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0]),
+        dtype=np.float64,
+    )
+
+
+def segments_cross(a: FloatArray, b: FloatArray, p: FloatArray, q: FloatArray) -> NDArray[np.bool_]:
+    """Whether segments ``a -> b`` (n, 2) meet segments ``p -> q`` (m, 2), touching included:
+    an (n, m) array."""
+    A, B = a[:, None, :], b[:, None, :]
+    P, Q = p[None, :, :], q[None, :, :]
+    d1 = _orient(P, Q, A)
+    d2 = _orient(P, Q, B)
+    d3 = _orient(A, B, P)
+    d4 = _orient(A, B, Q)
+    proper = (d1 * d2 <= 0.0) & (d3 * d4 <= 0.0)
+    # Collinear pairs meet only where their extents overlap.
+    col = (d1 == 0.0) & (d2 == 0.0)
+    if np.any(col):
+        lo_ab = np.minimum(A, B)
+        hi_ab = np.maximum(A, B)
+        lo_pq = np.minimum(P, Q)
+        hi_pq = np.maximum(P, Q)
+        overlap = np.all((lo_ab <= hi_pq) & (lo_pq <= hi_ab), axis=-1)
+        proper = np.where(col, overlap, proper)
+    return np.asarray(proper, dtype=np.bool_)
+
+
+class Walls:
+    """The map's edges, for distance and sight queries in world coordinates."""
+
+    def __init__(self, layout: VertexLayout):
+        self.layout = layout
+        p, q = layout.edge_endpoints()
+        self.p = np.ascontiguousarray(p, dtype=np.float64)
+        self.q = np.ascontiguousarray(q, dtype=np.float64)
+        self.owner = np.asarray(layout.owner, dtype=np.int64)
+        self.nxt = np.asarray(layout.nxt, dtype=np.int64)
+        self.prv = np.asarray(layout.prv, dtype=np.int64)
+        # Reflex vertices of the free space: convex obstacle corners and reflex boundary
+        # corners (Fig 18's circles sit there).
+        eligible = np.flatnonzero(layout.bitangent_eligible)
+        self.reflex_ids = eligible.astype(np.int64)
+        self.reflex_points = np.asarray(layout.points[eligible], dtype=np.float64).reshape(-1, 2)
+        self._tree = cKDTree(self.reflex_points) if len(eligible) else None
+        lo = self.p.min(axis=0) if len(self.p) else np.zeros(2)
+        hi = self.p.max(axis=0) if len(self.p) else np.zeros(2)
+        self.bbox = (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))
+
+    def clearance(self, x: FloatArray) -> FloatArray:
+        """Distance from each point of ``x`` (n, 2) to the nearest wall."""
+        if len(self.p) == 0:
+            return np.full(x.shape[0], np.inf)
+        return np.asarray(point_segment_distance(x, self.p, self.q).min(axis=1), dtype=np.float64)
+
+    def segment_clearance(self, a: FloatArray, b: FloatArray) -> FloatArray:
+        """Smallest distance from each segment ``a[i] -> b[i]`` to any wall (0 if it crosses)."""
+        if len(self.p) == 0:
+            return np.full(a.shape[0], np.inf)
+        cross = segments_cross(a, b, self.p, self.q).any(axis=1)
+        d = np.minimum(
+            point_segment_distance(a, self.p, self.q).min(axis=1),
+            point_segment_distance(b, self.p, self.q).min(axis=1),
+        )
+        # Wall end points against the moving segments.
+        ends = point_segment_distance(self.p, a, b).min(axis=0) if len(a) else d
+        return np.asarray(np.where(cross, 0.0, np.minimum(d, ends)), dtype=np.float64)
+
+    def sight(self, a: FloatArray, b: FloatArray) -> NDArray[np.bool_]:
+        """Whether each segment ``a[i] -> b[i]`` between two free points meets no wall."""
+        if len(a) == 0 or len(self.p) == 0:
+            return np.ones(len(a), dtype=np.bool_)
+        return np.asarray(~segments_cross(a, b, self.p, self.q).any(axis=1), dtype=np.bool_)
+
+    def reflex_near(self, x: tuple[float, float], radius: float) -> list[int]:
+        """Reflex vertices (layout ids) within ``radius`` of ``x`` that ``x`` sees."""
+        if self._tree is None:
+            return []
+        idx = sorted(self._tree.query_ball_point(x, radius))
+        if not idx:
+            return []
+        ids = self.reflex_ids[idx]
+        keep = []
+        src = np.asarray(x, dtype=np.float64)[None, :]
+        for k, v in zip(idx, ids.tolist(), strict=True):
+            mask = np.ones(len(self.p), dtype=np.bool_)
+            mask[v] = False
+            mask[int(self.prv[v])] = False
+            hit = segments_cross(src, self.reflex_points[k][None, :], self.p[mask], self.q[mask])
+            if not hit.any():
+                keep.append(v)
+        return keep
+
+    def obstacle_label(self, v: int) -> int:
+        """The obstacle (or :data:`BOUNDARY`) vertex ``v`` belongs to."""
+        o = int(self.owner[v])
+        return BOUNDARY if o == BOUNDARY else o
