@@ -53,6 +53,8 @@ class Body:
     #: (for the jam rule).
     progress_time: float = 0.0
     best: float = -1.0
+    #: It should walk to a slot but none was free yet.
+    wants_rest: bool = False
     #: Times the current walk to a slot was planned again.
     replans: int = 0
     #: (time, x, y) at every step it moved, for pictures.

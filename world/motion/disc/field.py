@@ -95,14 +95,19 @@ class SlotField:
     def centre(self, c: tuple[int, int]) -> Point:
         return (self.origin[0] + c[0] * self.cell, self.origin[1] + c[1] * self.cell)
 
-    def clear_line(self, a: Point, b: Point, need: float) -> bool:
-        """Every grid sample along ``a -> b`` has at least ``need`` clearance."""
+    def clear_line(
+        self, a: Point, b: Point, need: float, bodies: NDArray[np.float64] | None = None
+    ) -> bool:
+        """Every grid sample along ``a -> b`` has at least ``need`` clearance from the walls
+        (and keeps a diameter from ``bodies``)."""
         length = math.hypot(b[0] - a[0], b[1] - a[1])
         n = max(1, int(math.ceil(length / (0.5 * self.cell))))
         for k in range(n + 1):
             f = k / n
-            c = self.cell_of((a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])))
-            if self.clear[c] < need:
+            p = (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]))
+            if self.clear[self.cell_of(p)] < need:
+                return False
+            if bodies is not None and k > 0 and not self._apart(p, bodies, 2.0 * self.radius):
                 return False
         return True
 
@@ -116,16 +121,21 @@ class SlotField:
         *,
         start: Point | None = None,
         avoid: Iterable[Point] = (),
+        relaxed: bool = False,
     ) -> tuple[Point, list[Point]]:
         """The nearest free slot from ``station`` and the walk there (station excluded).
 
         ``normal``: the outward direction at the station (the search starts just off the
         boundary that way). ``taken``: centres of standing robots and reserved slots.
-        Raises :class:`NoRoom` when no slot is found.
+        ``start``/``avoid``: plan from this point, round these bodies too (a blocked walk
+        planned again). ``relaxed``: a spot just out of the boundary lane, touching others,
+        when no proper slot is free. Raises :class:`NoRoom` when no slot is found.
         """
         r = self.radius
         pitch = 2.0 * r + self.gap
         stand = 3.0 * r + 0.5 * self.gap  # a lane of one diameter to the walls, plus half a gap
+        if relaxed:  # boxed in: any spot just out of the followers' lane will do
+            pitch, stand = 2.0 * r, 3.0 * r
         walk = r + 0.5 * self.cell
         others = np.asarray(list(taken), dtype=np.float64).reshape(-1, 2)
         # Bodies the walk must pass (moving ones too, when a blocked walk is planned again).
@@ -142,8 +152,9 @@ class SlotField:
             c = queue.popleft()
             visits += 1
             p = self.centre(c)
-            if self.clear[c] >= stand and self._apart(p, passing, pitch):
-                return p, self._walk(origin, c, parent, walk)
+            away = math.hypot(p[0] - station[0], p[1] - station[1]) >= pitch + r
+            if self.clear[c] >= stand and away and self._apart(p, passing, pitch):
+                return p, self._walk(origin, c, parent, walk, passing)
             i, j = c
             for d in ((1, 0), (-1, 0), (0, 1), (0, -1)):
                 n = (i + d[0], j + d[1])
@@ -174,6 +185,7 @@ class SlotField:
         end: tuple[int, int],
         parent: dict[tuple[int, int], tuple[int, int] | None],
         need: float,
+        bodies: NDArray[np.float64],
     ) -> list[Point]:
         chain: list[Point] = []
         c: tuple[int, int] | None = end
@@ -187,7 +199,7 @@ class SlotField:
         i = 0
         while i < len(chain):
             j = len(chain) - 1
-            while j > i and not self.clear_line(here, chain[j], need):
+            while j > i and not self.clear_line(here, chain[j], need, bodies):
                 j -= 1
             out.append(chain[j])
             here = chain[j]

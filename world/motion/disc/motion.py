@@ -38,7 +38,7 @@ from circumnav.world.motion.disc.measure import Measure
 from circumnav.world.motion.disc.sensing import build_steer, neighbours_of
 from circumnav.world.motion.disc.stepper import Stepper
 from circumnav.world.motion.disc.walls import Walls
-from circumnav.world.robots import Pending, RobotState
+from circumnav.world.robots import Pending, Phase, RobotState
 
 Point = tuple[float, float]
 
@@ -172,7 +172,7 @@ class DiscMotion:
         legs = walk_legs(body.pos, back) if body.pos != station else []
         legs += path_legs(path, bitangent=body.bitangent)
         body.legs, body.leg, body.s, body.on_path = legs, 0, 0.0, True
-        body.moving, body.aside = True, False
+        body.moving, body.aside, body.wants_rest = True, False, False
         body.slot, body.walk, body.reached = None, [], 0
         body.origin, body.target = v, target
         body.depart_time = t
@@ -221,11 +221,21 @@ class DiscMotion:
         body = self.bodies[robot.id]
         if body.moving or body.aside or body.slot is not None:
             return
-        station, normal = self._station(robot.vertex)
+        body.wants_rest = True
+        self._ensure_tick(self._grid(t))
+        self._try_rest(body, robot.vertex, t)
+
+    def _try_rest(self, body: Body, vertex: int, t: float) -> None:
+        station, normal = self._station(vertex)
+        taken = self._taken(body.rid)
         try:
-            slot, walk = self.field.find_slot(station, normal, self._taken(robot.id))
+            slot, walk = self.field.find_slot(station, normal, taken)
         except NoRoom:
-            return  # it stays where it is, in the way: the others' avoidance must cope
+            try:
+                slot, walk = self.field.find_slot(station, normal, taken, relaxed=True)
+            except NoRoom:
+                return  # it stands in the way for now; the tick tries again every second
+        body.wants_rest = False
         body.slot, body.walk, body.reached = slot, walk, 0
         body.legs = walk_legs(body.pos, walk)
         body.leg, body.s, body.on_path = 0, 0.0, True
@@ -278,7 +288,7 @@ class DiscMotion:
         self.steps += 1
         self._stepper.step(k, t)
         self._events(k, t)
-        if any(b.moving or b.aside for b in self.bodies.values()):
+        if any(b.moving or b.aside or b.wants_rest for b in self.bodies.values()):
             self._scheduler.at((k + 1) * self.dt, self._tick)
         else:
             self._ticking = False
@@ -288,6 +298,14 @@ class DiscMotion:
         core = self._core
         for rid in sorted(self.bodies):
             body = self.bodies[rid]
+            if body.wants_rest and k % 10 == 0:
+                robot = core.robots[rid]
+                p = robot.pending
+                waiting = p is not None and isinstance(p.action, m.Wait)
+                if body.moving or not (waiting or robot.phase is Phase.FINISHED):
+                    body.wants_rest = False
+                else:
+                    self._try_rest(body, robot.vertex, t)
             if body.aside and t - body.progress_time > REPLAN_SECONDS:
                 body.replans += 1
                 if body.replans > MAX_REPLANS:
@@ -298,7 +316,7 @@ class DiscMotion:
             if not body.moving or body.start_k > k:
                 continue
             robot = core.robots[rid]
-            if not robot.live:
+            if self.crashed(rid):
                 body.moving = body.aside = False
                 continue
             p = robot.pending
@@ -321,6 +339,10 @@ class DiscMotion:
                 core.wake(rid, t, m.Refused("blocked", "no progress for a long time"))
             elif self._wants_steer(body, k):
                 core.wake(rid, t, self._steer(body))
+
+    def crashed(self, rid: int) -> bool:
+        """Robot ``rid`` crashed: its body stops where it is."""
+        return bool(self._core.robots[rid].phase is Phase.CRASHED)
 
     def _done(self, body: Body) -> bool:
         if not body.legs:

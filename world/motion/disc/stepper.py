@@ -50,7 +50,8 @@ class Stepper:
         movers = [
             b for b in bodies.values() if (b.moving or b.aside) and b.start_k <= k - 1 and b.legs
         ]
-        movers = [b for b in movers if mo._core is None or mo._core.robots[b.rid].live]
+        # A crashed robot's body stops where it is; a finished one still walks to its slot.
+        movers = [b for b in movers if mo._core is None or not mo.crashed(b.rid)]
         first = sorted((b for b in movers if not b.current_free()), key=lambda b: b.rid)
         then = sorted((b for b in movers if b.current_free()), key=lambda b: b.rid)
         proposals = [self._propose(b) for b in first + then]
