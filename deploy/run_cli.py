@@ -203,7 +203,7 @@ def build_scenario(
     if map_file is not None and generate is not None:
         raise UserError("give --map or --generate, not both")
     if map_file is not None:
-        overrides["map"] = str(map_file)
+        overrides["map"] = _map_value(map_file)
     elif generate is not None:
         gen: dict[str, Any] = {"generate": generate}
         if obstacles is not None:
@@ -215,6 +215,26 @@ def build_scenario(
         else:
             raise UserError("--obstacles needs --generate (or a scenario whose map is generated)")
     return s.with_overrides(**overrides)
+
+
+def _map_value(map_file: Path) -> Any:
+    """A map file, or ``KIND[:OBSTACLES][@SEED]`` (as in ``sweep --map``) when no such file
+    exists and KIND names a generator: ``--map grid:16`` is ``--generate grid --obstacles 16``."""
+    text = str(map_file)
+    if map_file.exists() or ":" not in text or "/" in text:
+        return text
+    from circumnav.deploy.sweep import MapSpec
+    from circumnav.world.maps.generators import GENERATORS
+
+    spec = MapSpec.parse(text)
+    if spec.kind not in GENERATORS:
+        return text
+    gen: dict[str, Any] = {"generate": spec.kind}
+    if spec.obstacles is not None:
+        gen["obstacles"] = spec.obstacles
+    if spec.seed is not None:
+        gen["seed"] = spec.seed
+    return gen
 
 
 def _logging(verbose: bool) -> None:
