@@ -62,6 +62,7 @@ RadioOpt = Annotated[
 CommRangeOpt = Annotated[
     float | None,
     typer.Option("--comm-range", help="Line of sight: longest line a message travels (map units)."),
+]
 # Disc robots (Sec 5.1, 6.3).
 RadiusOpt = Annotated[
     float | None,

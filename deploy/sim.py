@@ -73,12 +73,11 @@ def simulate(
     about faults themselves). ``inspect`` is called with the finished session, so that tests
     can read the oracle's truth (paths, markers, counters). ``radio``, ``comm_range``: as
     :class:`RunSettings` has them (``None``: the default radio). ``sensor_range``: a bounded
-    sensor (Sec 6.4)."""
+    sensor (Sec 6.4). ``robot_radius`` > 0: disc robots (with ``max_speed`` and
+    ``control_step``). ``session_out``: a list that receives the :class:`WorldSession`
+    (tests, pictures)."""
     if tolerant is None:
         tolerant = faults is not None and faults.active
-    parameters (``StrategyConfig.params``, a scenario's ``strategy_params``).
-    ``robot_radius`` > 0: disc robots (with ``max_speed`` and ``control_step``).
-    ``session_out``: a list that receives the :class:`WorldSession` (tests, pictures)."""
     name = strategy if isinstance(strategy, str) else getattr(strategy, "__name__", "custom")
     settings = RunSettings(
         robots=robots,

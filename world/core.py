@@ -110,8 +110,7 @@ class WorldCore:
         steps = getattr(env, "obstacle_steps", None)
         self._steps_of = getattr(env, "step_obstacles", None)
         self._sizes = [
-            len(steps(i)) if steps is not None else len(env.obstacle_vertices(i))
-            for i in range(n)
+            len(steps(i)) if steps is not None else len(env.obstacle_vertices(i)) for i in range(n)
         ]
         self.circumnavigated_at: dict[int, float] = {}
         self.bitangents_traveled: set[tuple[int, int]] = set()

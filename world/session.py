@@ -250,9 +250,7 @@ class WorldSession:
         reach = env.reachable_obstacles()
         out: dict[str, Any] = dict(motion.metrics())
         out["cspace_components"] = cspace_components(env.cspace)
-        out["obstacles_unreachable"] = sorted(
-            o for o in range(env.n_obstacles) if o not in reach
-        )
+        out["obstacles_unreachable"] = sorted(o for o in range(env.n_obstacles) if o not in reach)
         out["robot_radius"] = s.robot_radius
         out["max_speed"] = s.max_speed
         out["control_step"] = s.control_step
@@ -284,7 +282,8 @@ def _radio(settings: RunSettings, env: Environment, motion: MotionModel) -> Radi
         robot_radius=settings.robot_radius,
         comm_range=settings.comm_range,
         n_robots=settings.robots,
-        speed=settings.speed,
+        # Discs move at most at max_speed (the range lookahead's bound).
+        speed=settings.max_speed if settings.discs else settings.speed,
         places=places,
     )
 

@@ -55,6 +55,8 @@ class Body:
     best: float = -1.0
     #: It should walk to a slot but none was free yet.
     wants_rest: bool = False
+    #: Since when (virtual s) it has looked for a slot.
+    rest_since: float = 0.0
     #: Times the current walk to a slot was planned again.
     replans: int = 0
     #: (time, x, y) at every step it moved, for pictures.

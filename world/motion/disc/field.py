@@ -64,8 +64,8 @@ class SlotField:
             cell *= 1.25
         self.cell = cell
         self.origin = (float(lo[0]), float(lo[1]))
-        nx = int(math.ceil((hi[0] - lo[0]) / cell)) + 1
-        ny = int(math.ceil((hi[1] - lo[1]) / cell)) + 1
+        nx = math.ceil((hi[0] - lo[0]) / cell) + 1
+        ny = math.ceil((hi[1] - lo[1]) / cell) + 1
         self.shape = (nx, ny)
         xs = lo[0] + cell * np.arange(nx)
         ys = lo[1] + cell * np.arange(ny)
@@ -88,8 +88,8 @@ class SlotField:
     # ------------------------------------------------------------------ cells
 
     def cell_of(self, p: Point) -> tuple[int, int]:
-        i = int(round((p[0] - self.origin[0]) / self.cell))
-        j = int(round((p[1] - self.origin[1]) / self.cell))
+        i = round((p[0] - self.origin[0]) / self.cell)
+        j = round((p[1] - self.origin[1]) / self.cell)
         return min(max(i, 0), self.shape[0] - 1), min(max(j, 0), self.shape[1] - 1)
 
     def centre(self, c: tuple[int, int]) -> Point:
@@ -101,7 +101,7 @@ class SlotField:
         """Every grid sample along ``a -> b`` has at least ``need`` clearance from the walls
         (and keeps a diameter from ``bodies``)."""
         length = math.hypot(b[0] - a[0], b[1] - a[1])
-        n = max(1, int(math.ceil(length / (0.5 * self.cell))))
+        n = max(1, math.ceil(length / (0.5 * self.cell)))
         for k in range(n + 1):
             f = k / n
             p = (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]))
@@ -158,10 +158,14 @@ class SlotField:
             i, j = c
             for d in ((1, 0), (-1, 0), (0, 1), (0, -1)):
                 n = (i + d[0], j + d[1])
-                if 0 <= n[0] < nx and 0 <= n[1] < ny and n not in parent:
-                    if self.clear[n] >= walk and self._apart(self.centre(n), passing, 2.0 * r):
-                        parent[n] = c
-                        queue.append(n)
+                inside = 0 <= n[0] < nx and 0 <= n[1] < ny and n not in parent
+                if (
+                    inside
+                    and self.clear[n] >= walk
+                    and self._apart(self.centre(n), passing, 2.0 * r)
+                ):
+                    parent[n] = c
+                    queue.append(n)
         raise NoRoom(f"no slot within {visits} cells of the station")
 
     def _seed(self, station: Point, normal: Point, walk: float) -> tuple[int, int] | None:

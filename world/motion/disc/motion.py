@@ -27,8 +27,8 @@ from typing import Any
 import numpy as np
 
 from circumnav.protocol import messages as m
-from circumnav.world.geometry.cspace.curves import Arc
 from circumnav.world.clock.lookahead import TIES_ONLY, InfluenceBound
+from circumnav.world.geometry.cspace.curves import Arc
 from circumnav.world.motion.base import Arrival, Refusal
 from circumnav.world.motion.disc.bodies import Body
 from circumnav.world.motion.disc.field import NoRoom, SlotField
@@ -48,6 +48,8 @@ JAM_SECONDS = 120.0
 REPLAN_SECONDS = 1.0
 #: ... at most this many times for one rest; then it stands where it got to.
 MAX_REPLANS = 10
+#: A robot that finds no slot for this long (virtual s) stays where it stands.
+REST_SEARCH_SECONDS = 30.0
 #: Waits shorter than this do not send the robot to a slot (acknowledgement windows).
 REST_MIN_WAIT = 1.0
 
@@ -124,9 +126,7 @@ class DiscMotion:
     # ------------------------------------------------------------------ MotionModel
 
     def handles(self, action: m.Action) -> bool:
-        return isinstance(
-            action, (m.FollowBoundary, m.TravelBitangent, m.Steering, m.Velocity)
-        )
+        return isinstance(action, (m.FollowBoundary, m.TravelBitangent, m.Steering, m.Velocity))
 
     def depart(self, robot: RobotState, pending: Pending, action: m.Action, t: float) -> None:
         body = self.bodies[robot.id]
@@ -168,7 +168,7 @@ class DiscMotion:
             path = env.boundary_path(v)
             body.bitangent = False
         station, _ = self._station(v)
-        back = list(reversed(body.walk[: body.reached])) + [station]
+        back = [*list(reversed(body.walk[: body.reached])), station]
         legs = walk_legs(body.pos, back) if body.pos != station else []
         legs += path_legs(path, bitangent=body.bitangent)
         body.legs, body.leg, body.s, body.on_path = legs, 0, 0.0, True
@@ -221,7 +221,7 @@ class DiscMotion:
         body = self.bodies[robot.id]
         if body.moving or body.aside or body.slot is not None:
             return
-        body.wants_rest = True
+        body.wants_rest, body.rest_since = True, t
         self._ensure_tick(self._grid(t))
         self._try_rest(body, robot.vertex, t)
 
@@ -276,7 +276,7 @@ class DiscMotion:
     # ------------------------------------------------------------------ ticking
 
     def _grid(self, t: float) -> int:
-        return int(math.ceil(t / self.dt - 1e-9))
+        return math.ceil(t / self.dt - 1e-9)
 
     def _ensure_tick(self, k: int) -> None:
         if not self._ticking and self._scheduler is not None:
@@ -284,7 +284,7 @@ class DiscMotion:
             self._scheduler.at(max(k, 0) * self.dt + self.dt * 0.0, self._tick)
 
     def _tick(self, t: float) -> list[m.Reply]:
-        k = int(round(t / self.dt))
+        k = round(t / self.dt)
         self.steps += 1
         self._stepper.step(k, t)
         self._events(k, t)
@@ -303,6 +303,10 @@ class DiscMotion:
                 p = robot.pending
                 waiting = p is not None and isinstance(p.action, m.Wait)
                 if body.moving or not (waiting or robot.phase is Phase.FINISHED):
+                    body.wants_rest = False
+                elif t - body.rest_since > REST_SEARCH_SECONDS:
+                    # No slot for this long: it stays where it stands, and the control steps
+                    # stop (a run whose robots all wait must be seen to stall, not tick on).
                     body.wants_rest = False
                 else:
                     self._try_rest(body, robot.vertex, t)
@@ -327,13 +331,22 @@ class DiscMotion:
             elif t - body.progress_time > JAM_SECONDS:
                 self.jams += 1
                 import logging
-                near = [(o.rid, round(o.x, 2), round(o.y, 2), o.moving, o.aside, o.slot is not None)
-                        for o in self.bodies.values()
-                        if o.rid != rid and math.hypot(o.x - body.x, o.y - body.y) < 1.0]
+
+                near = [
+                    (o.rid, round(o.x, 2), round(o.y, 2), o.moving, o.aside, o.slot is not None)
+                    for o in self.bodies.values()
+                    if o.rid != rid and math.hypot(o.x - body.x, o.y - body.y) < 1.0
+                ]
                 logging.getLogger(__name__).warning(
-                    "jam %d at %s leg %d/%d %s free=%s near %s", rid, body.pos, body.leg,
-                    len(body.legs), type(body.legs[body.leg].curve).__name__,
-                    body.legs[body.leg].free, near)
+                    "jam %d at %s leg %d/%d %s free=%s near %s",
+                    rid,
+                    body.pos,
+                    body.leg,
+                    len(body.legs),
+                    type(body.legs[body.leg].curve).__name__,
+                    body.legs[body.leg].free,
+                    near,
+                )
                 body.moving = False
                 robot.moving = False
                 core.wake(rid, t, m.Refused("blocked", "no progress for a long time"))
@@ -347,8 +360,10 @@ class DiscMotion:
     def _done(self, body: Body) -> bool:
         if not body.legs:
             return True
-        return body.on_path and body.leg == len(body.legs) - 1 and (
-            body.s >= body.legs[-1].curve.length
+        return (
+            body.on_path
+            and body.leg == len(body.legs) - 1
+            and (body.s >= body.legs[-1].curve.length)
         )
 
     # ------------------------------------------------------------------ steering
@@ -393,8 +408,9 @@ class DiscMotion:
         obstacles to steer round there (the oracle still keeps the body out of the walls)."""
         out: set[tuple[float, float]] = set()
         for i in (body.leg - 1, body.leg + 1):
-            if 0 <= i < len(body.legs) and isinstance(body.legs[i].curve, Arc):
-                c = body.legs[i].curve.centre
+            curve = body.legs[i].curve if 0 <= i < len(body.legs) else None
+            if isinstance(curve, Arc):
+                c = curve.centre
                 out.add((float(c[0]), float(c[1])))
         if body.leg == len(body.legs) - 1 and body.target >= 0:
             q = self.env.layout.points[self.env.touched_vertex(body.target)]

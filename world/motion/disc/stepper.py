@@ -54,8 +54,8 @@ class Stepper:
         movers = [b for b in movers if mo._core is None or not mo.crashed(b.rid)]
         first = sorted((b for b in movers if not b.current_free()), key=lambda b: b.rid)
         then = sorted((b for b in movers if b.current_free()), key=lambda b: b.rid)
-        proposals = [self._propose(b) for b in first + then]
-        proposals = [p for p in proposals if p is not None]
+        wishes = [self._propose(b) for b in first + then]
+        proposals = [p for p in wishes if p is not None]
         moving = {p.rid for p in proposals}
         standing = {rid: b.pos for rid, b in bodies.items() if rid not in moving}
         settled = resolve(proposals, standing, mo.radius, mo.walls)
@@ -85,8 +85,11 @@ class Stepper:
             sx, sy = b.steer
             x0, y0 = b.x, b.y
             return Proposal(
-                b.rid, b.pos, lambda f: (x0 + f * sx * dt, y0 + f * sy * dt),
-                math.hypot(sx, sy) * dt, True,
+                b.rid,
+                b.pos,
+                lambda f: (x0 + f * sx * dt, y0 + f * sy * dt),
+                math.hypot(sx, sy) * dt,
+                True,
             )
         if b.owes:
             return None  # asked for a velocity and did not answer in time: it stands
@@ -94,7 +97,10 @@ class Stepper:
         if b.on_path:
             legs, i, s = b.legs, b.leg, b.s
             return Proposal(
-                b.rid, b.pos, lambda f: advance(legs, i, s, f * vmax * dt)[2], vmax * dt,
+                b.rid,
+                b.pos,
+                lambda f: advance(legs, i, s, f * vmax * dt)[2],
+                vmax * dt,
                 b.aside,
             )
         assert isinstance(leg.curve, Segment)
@@ -104,7 +110,9 @@ class Stepper:
         step = min(vmax * dt, d)
         ux, uy = (dx / d, dy / d) if d > 0 else (0.0, 0.0)
         x0, y0 = b.x, b.y
-        return Proposal(b.rid, b.pos, lambda f: (x0 + f * step * ux, y0 + f * step * uy), step, True)
+        return Proposal(
+            b.rid, b.pos, lambda f: (x0 + f * step * ux, y0 + f * step * uy), step, True
+        )
 
     # ------------------------------------------------------------------ settling
 
