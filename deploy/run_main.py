@@ -83,6 +83,17 @@ def _out_dir(s: Scenario) -> Path:
     return Path("runs") / f"{s.name}-{time.strftime('%Y%m%d-%H%M%S')}"
 
 
+def check_bodies(world: Any, map_: Any) -> None:
+    """Disc robots must fit: the start in free space (:class:`StartNotFree`) and room there for
+    the whole team (the oracle's own placement). Checked before a run folder is made, so a
+    radius too large is one line and status 2, not a failed oracle."""
+    if world.robot_radius <= 0:
+        return
+    from circumnav.world.session import _build_environment, _motion
+
+    _motion(_build_environment(map_, world), world)
+
+
 def oracle_config(s: Scenario, *, run_id: str, endpoint: str) -> RunConfig:
     """``circumnav oracle SCENARIO ...``: resolve the scenario into its run folder (the map is
     saved there as ``map.json``, the configuration as ``run.yaml``)."""
@@ -90,8 +101,9 @@ def oracle_config(s: Scenario, *, run_id: str, endpoint: str) -> RunConfig:
     from circumnav.world.maps.io import save_map
 
     keys.check_run_id(run_id)
-    world_settings(s, run_id)
+    world = world_settings(s, run_id)
     map_ = resolve_map(s)
+    check_bodies(world, map_)
     out = _out_dir(s)
     out.mkdir(parents=True, exist_ok=True)
     map_path = out / "map.json"
@@ -267,8 +279,9 @@ def run_scenario(
 
     get_strategy(s.strategy)
     check_faults(s)
-    world_settings(s, "")
+    world = world_settings(s, "")
     map_ = resolve_map(s)
+    check_bodies(world, map_)
     out = _out_dir(s)
     out.mkdir(parents=True, exist_ok=True)
     map_path = out / "map.json"
