@@ -32,7 +32,12 @@ def draw_run(
     cmap = plt.get_cmap("hsv" if n > 10 else "tab10")
     # Offsets keep the paths of robots that share an edge apart, so every colour stays visible.
     span = _span(env)
+    bodies = getattr(getattr(session, "motion", None), "bodies", None)
+    if bodies:
+        _draw_discs(ax, bodies, float(env.radius), n, cmap)
     for i, robot in enumerate(core.robots.values()):
+        if bodies:
+            break  # discs: their true trajectories are drawn instead of vertex-to-vertex paths
         pts = [env.position(v) for _, v in robot.path]
         if len(pts) < 2:
             continue
@@ -56,6 +61,8 @@ def draw_run(
                 zorder=4,
             )
     for robot in core.robots.values():
+        if bodies:
+            break
         x, y = env.position(robot.vertex)
         ax.plot(x, y, "o", ms=3, color="k", zorder=5)
     sx, sy = env.position(env.start_vertex)
@@ -73,6 +80,32 @@ def draw_run(
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def _draw_discs(ax: Any, bodies: dict[int, Any], radius: float, n: int, cmap: Any) -> None:
+    """Disc robots: each body's trajectory (its centre at every control step it moved, so the
+    deformations by the velocity obstacles show, Fig 19) and the disc itself to scale where it
+    stands at the end (a team standing aside shows its line formation, Sec 6.3 item 3)."""
+    from matplotlib.patches import Circle
+
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    for b in bodies.values():
+        xs = [b.x, *(p[1] for p in b.trace)]
+        ys = [b.y, *(p[2] for p in b.trace)]
+        x0, x1 = min(x0, min(xs) - 2 * radius), max(x1, max(xs) + 2 * radius)
+        y0, y1 = min(y0, min(ys) - 2 * radius), max(y1, max(ys) + 2 * radius)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    for i, rid in enumerate(sorted(bodies)):
+        b = bodies[rid]
+        colour = cmap(i / max(1, n) if n > 10 else i % 10)
+        if b.trace:
+            xs = [p[1] for p in b.trace]
+            ys = [p[2] for p in b.trace]
+            ax.plot(xs, ys, color=colour, lw=0.8, alpha=0.8, zorder=3)
+        ax.add_patch(
+            Circle((b.x, b.y), radius, facecolor=colour, edgecolor="k", lw=0.5, alpha=0.6, zorder=5)
+        )
 
 
 def _span(env: Any) -> float:
