@@ -20,6 +20,7 @@ from typing import Any
 import msgpack
 
 from circumnav.agents.link import ReliableLink, Retransmitter
+from circumnav.agents.mission import Mission
 from circumnav.agents.robot import Robot
 from circumnav.agents.runtime import run_robot
 from circumnav.agents.strategies import StrategyConfig, get_strategy
@@ -109,12 +110,14 @@ async def host_robots(
     retransmit: float = 1.0,
     batch: bool = True,
     link_faults: LinkFaults | None = None,
+    mission: Mission | None = None,
 ) -> HostResult:
     """Run the robots ``ids`` with ``strategy``, as host ``host``, until each has finished.
 
     With ``batch`` the robots' messages travel in envelopes, one per loop turn
     (:mod:`circumnav.protocol.envelope`); without it, one envelope per message.
     ``link_faults`` loses or duplicates commands on purpose, to exercise the retransmissions.
+    ``mission``: the target search the robots are on (none by default).
     """
     fn = get_strategy(strategy)
     keys.check_run_id(run)
@@ -149,7 +152,7 @@ async def host_robots(
                 history=False,
             )
         )
-        robots = [Robot(rid, links[rid]) for rid in ids]
+        robots = [Robot(rid, links[rid], mission) for rid in ids]
         freeze_long_lived()
         try:
             results = await _run_team(robots, fn, config, oracle_gone)

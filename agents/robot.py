@@ -13,6 +13,14 @@ from typing import Any, Protocol
 
 import msgpack
 
+from circumnav.agents.mission import (
+    KNOWLEDGE,
+    MISSION_OVER,
+    NOTHING,
+    Knowledge,
+    Mission,
+    MissionAccomplished,
+)
 from circumnav.protocol import messages as m
 
 log = logging.getLogger(__name__)
@@ -110,7 +118,7 @@ class Robot:
     latest reply. ``actions`` counts requests, for the robot's own bookkeeping.
     """
 
-    def __init__(self, robot_id: int, link: Link):
+    def __init__(self, robot_id: int, link: Link, mission: Mission | None = None):
         self.id = robot_id
         self._link = link
         self.time = 0.0
@@ -119,13 +127,19 @@ class Robot:
         self.actions = 0
         self.finished = False
         self.fragments = Fragments()
+        #: The targets this robot knows of (a search; see :mod:`circumnav.agents.mission`).
+        self.knowledge = Knowledge(mission or Mission())
 
     async def _do(self, action: m.Action) -> m.Result:
+        if self.knowledge.active and not isinstance(action, m.Finish):
+            await self._declare()
         reply = await self._link.request(action)
         self.actions += 1
         self.time = reply.time
         result = reply.result
         if isinstance(result, m.Refused):
+            if result.code == MISSION_OVER and not isinstance(action, m.Finish):
+                raise MissionAccomplished(f"robot {self.id}: the team knows every target")
             raise ActionRefused(result.code, result.reason)
         return result
 
@@ -135,6 +149,37 @@ class Robot:
             raise ActionRefused("protocol", f"expected an observation, got {type(result).__name__}")
         self.observation = result
         self.distance += result.traveled
+        if result.targets:
+            await self._learnt(result.targets)
+        return result
+
+    async def _declare(self) -> None:
+        """Tell the oracle the targets learnt since the last declaration (no virtual time)."""
+        new = self.knowledge.undeclared()
+        if new:
+            reply = await self._link.request(m.Declare(new))
+            self.time = reply.time
+
+    async def _learnt(self, views: Sequence[m.TargetView] = ()) -> None:
+        """Targets were sensed or heard of; with every one known and ``stop_when_found``, tell
+        the robots that can hear, declare and turn off (:class:`MissionAccomplished`)."""
+        self.knowledge.saw(views)
+        if not self.knowledge.stop:
+            return
+        await self._declare()
+        reply = await self._link.request(m.Send(self.knowledge.wrap(None), None))
+        self.time = reply.time
+        raise MissionAccomplished(f"robot {self.id} knows every target")
+
+    async def drive(self, xs: Sequence[float], ys: Sequence[float], dwell: float = 0.0) -> m.Scan:
+        """A pose-aware robot drives along waypoints (team frame) and senses (the frontier
+        baseline's body; see :class:`~circumnav.protocol.messages.Drive`)."""
+        result = await self._do(m.Drive(tuple(xs), tuple(ys), dwell))
+        if not isinstance(result, m.Scan):
+            raise ActionRefused("protocol", f"expected a scan, got {type(result).__name__}")
+        self.distance += result.traveled
+        if result.targets:
+            await self._learnt(result.targets)
         return result
 
     async def observe(self) -> m.Observation:
@@ -188,7 +233,9 @@ class Robot:
 
     async def send_raw(self, payload: bytes, to: Sequence[int] | None = None) -> None:
         """Send pre-encoded bytes; more than :data:`~circumnav.protocol.messages.MAX_MESSAGE`
-        go as fragments, all in the same instant, that the listeners put together again."""
+        go as fragments, all in the same instant, that the listeners put together again. The
+        targets this robot knows, if any, ride along (:mod:`circumnav.agents.mission`)."""
+        payload = self.knowledge.wrap(payload)
         addressees = tuple(to) if to is not None else None
         pieces = self.fragments.split(payload) if len(payload) > m.MAX_MESSAGE else [payload]
         for piece in pieces:
@@ -209,21 +256,29 @@ class Robot:
                 raise ActionRefused("protocol", f"expected messages, got {type(result).__name__}")
             out: list[tuple[int, Any]] = []
             partial = False
+            knowledge_only = False
             for d in result.messages:
                 try:
                     data = msgpack.unpackb(d.data, raw=False, strict_map_key=False)
-                    if isinstance(data, msgpack.ExtType):
+                    if isinstance(data, msgpack.ExtType) and data.code != KNOWLEDGE:
                         whole = self.fragments.add(d.sender, data)
                         if whole is None:
                             partial = True
                             continue
                         data = msgpack.unpackb(whole, raw=False, strict_map_key=False)
+                    data = self.knowledge.unwrap(data)
+                    if data is NOTHING:
+                        knowledge_only = True
+                        continue
                     out.append((d.sender, data))
                 except Exception as exc:  # hostile or corrupted payload from another robot
                     log.warning(
                         "robot %d: dropped undecodable message from %d: %s", self.id, d.sender, exc
                     )
-            if out or not partial or result.timed_out:
+            if self.knowledge.active:
+                await self._learnt()
+            # A wait that only brought fragments or knowledge goes on (within ``timeout``).
+            if out or not (partial or knowledge_only) or result.timed_out:
                 return out
             if timeout is not None and self.time >= start + timeout:
                 return out

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import logging
 
+from circumnav.agents.mission import MissionAccomplished
 from circumnav.agents.robot import ActionRefused, NotJoined, Robot
 from circumnav.agents.strategies import Strategy, StrategyConfig
 
@@ -31,6 +32,8 @@ async def run_robot(robot: Robot, strategy: Strategy, config: StrategyConfig) ->
         await strategy(robot, config)
     except NotJoined:
         return False  # never in the run: nothing to finish (the host reports why, once)
+    except MissionAccomplished:
+        log.info("robot %d: every target is known; turning off", robot.id)
     except ActionRefused as exc:
         if exc.code == CRASHED:  # the world took the robot out: no fault of the strategy's
             log.info("robot %d: crashed, out of the run: %s", robot.id, exc.reason)

@@ -2,7 +2,8 @@
 
 | status | meaning |
 |---|---|
-| 0 | complete: every reachable obstacle circumnavigated and every robot finished |
+| 0 | complete: every reachable obstacle circumnavigated and every robot finished (or a search
+  with `--stop-when-found` ended when the team knew every target) |
 | 3 | ended incomplete: stalled, every robot crashed, no progress, a time limit, or every robot
   finished with obstacles left |
 | 2 | bad input (a :class:`~circumnav.protocol.errors.UserError`, before or while starting) |
@@ -37,7 +38,8 @@ def judge(metrics: dict[str, Any]) -> Outcome:
     """The outcome of a run from its metrics (see the module docstring)."""
     if metrics.get("interrupted"):
         return Outcome(INTERRUPTED, "interrupted")
-    if metrics.get("complete"):
+    if metrics.get("complete") or metrics.get("mission_over_at") is not None:
+        # A search that stopped when found (--stop-when-found) did what it was asked.
         return Outcome(COMPLETE)
     return Outcome(INCOMPLETE, _why(metrics))
 

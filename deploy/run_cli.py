@@ -251,6 +251,14 @@ def run_cmd(
     fault_seed: FaultSeedOpt = None,
     param: ParamOpt = None,
     gather: GatherOpt = None,
+    targets: Annotated[
+        int | None,
+        typer.Option("--targets", help="Target search: N seeded random targets.", min=0),
+    ] = None,
+    stop_when_found: Annotated[
+        bool | None,
+        typer.Option("--stop-when-found", help="Robots turn off once they know every target."),
+    ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
     view: Annotated[
         bool, typer.Option("--view", help="Watch the run in a web page (prints its URL).")
@@ -294,6 +302,8 @@ def run_cmd(
         comm_range=comm_range,
         out=str(out) if out is not None else None,
         strategy_params=with_gather(parse_params(param), gather) or None,
+        targets=targets,
+        stop_when_found=stop_when_found,
         faults=_fault_flags(
             fault_plan,
             radio_loss,

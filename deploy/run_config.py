@@ -47,6 +47,10 @@ class AgentsSection:
     retransmit: float | None = None
     #: Commands travel in envelopes, one per loop turn (``False``: one message per command).
     batch: bool = True
+    #: A target search: how many targets there are (0: none), and whether the robots turn off
+    #: once they know them all (docs/baselines.md).
+    targets: int = 0
+    stop_when_found: bool = False
 
 
 @dataclass(frozen=True)
@@ -190,6 +194,8 @@ def world_settings(scenario: Any, run_id: str, *, tolerant: bool = False) -> Run
         run_id=run_id,
         radio=s.radio,
         comm_range=s.comm_range,
+        targets=s.targets,
+        stop_when_found=s.stop_when_found,
     )
     problem = radio_problem(world)
     if problem is not None:
@@ -206,6 +212,13 @@ def resolve_run(
 
     s = scenario
     plan = check_faults(s)
+    listed = _listed_targets(map_path)
+    if s.targets and listed:
+        raise ScenarioError(
+            f"targets: the map lists {listed} targets; give no targets setting, or a map without"
+        )
+    if s.stop_when_found and not (s.targets or listed):
+        raise ScenarioError("stop_when_found needs targets (--targets N, or a map listing some)")
     ranges = tuple(agent_ranges(s.robots, s.robots_per_process))
     retransmit = None
     if plan is not None and plan.link_active:
@@ -221,6 +234,8 @@ def resolve_run(
         strategy_params=dict(s.strategy_params),
         processes=ranges,
         retransmit=retransmit,
+        targets=s.targets or listed,
+        stop_when_found=s.stop_when_found,
     )
     return RunConfig(
         run_id=run_id,
@@ -231,6 +246,20 @@ def resolve_run(
         transport=TransportSection(endpoint=endpoint),
         faults=plan.as_dict() if plan is not None else None,
     )
+
+
+def _listed_targets(map_path: Path) -> int:
+    """How many targets the map file lists (the robots are told the count, not the places)."""
+    from circumnav.world.maps.io import load_map
+
+    return len(load_map(map_path).targets)
+
+
+def mission_of(agents: AgentsSection) -> Any:
+    """The :class:`~circumnav.agents.mission.Mission` the robots of ``agents`` are on."""
+    from circumnav.agents.mission import Mission
+
+    return Mission(targets=agents.targets, stop_when_found=agents.stop_when_found)
 
 
 def strategy_config(config: RunConfig) -> Any:

@@ -12,6 +12,7 @@ from typing import Any
 from circumnav.deploy.run_config import (
     AgentsSection,
     RunConfig,
+    mission_of,
     resolve_run,
     world_settings,
 )
@@ -193,6 +194,7 @@ def host_agents(
                 batch=agents.batch,
                 link_faults=link,
                 retransmit=agents.retransmit if agents.retransmit is not None else 1.0,
+                mission=mission_of(agents),
             )
         )
     except TimeoutError:

@@ -56,6 +56,8 @@ _KEYS = {
     "strategy_params",
     "radio",
     "comm_range",
+    "targets",
+    "stop_when_found",
 }
 
 
@@ -86,6 +88,9 @@ class Scenario:
     #: for points); ``comm_range``: the line of sight's range (``None``: unbounded).
     radio: str | None = None
     comm_range: float | None = None
+    #: Target search: seeded random targets (0: the map's own, if any); turn off when found.
+    targets: int = 0
+    stop_when_found: bool = False
     base_dir: str = "."
 
     def with_overrides(self, **kw: Any) -> Scenario:
@@ -127,6 +132,9 @@ def check(s: Scenario, *, source: str) -> Scenario:
     _int(d, "robots", source, 1, 100_000)
     _int(d, "backtrack", source, 0, 1000)
     _int(d, "seed", source, 0, 2**63 - 1)
+    _int(d, "targets", source, 0, 10_000)
+    if not isinstance(s.stop_when_found, bool):
+        raise ScenarioError(f"{source}: stop_when_found must be true or false")
     if d.get("robots_per_process") is not None:
         _int(d, "robots_per_process", source, 1, 100_000)
     _num(d, "realtime_scale", source, positive=True)

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from circumnav.agents.link import ReliableLink
+from circumnav.agents.mission import Mission
 from circumnav.agents.robot import Robot
 from circumnav.agents.runtime import run_robot
 from circumnav.agents.strategies import Strategy, StrategyConfig, get_strategy
@@ -50,6 +51,8 @@ def simulate(
     inspect: Callable[[WorldSession], None] | None = None,
     radio: str | None = None,
     comm_range: float | None = None,
+    targets: int = 0,
+    stop_when_found: bool = False,
 ) -> dict[str, Any]:
     """Run ``strategy`` (a name or a coroutine function) with ``robots`` robots on ``map_`` in
     this process; return the metrics. ``lookahead`` overrides the virtual clock's (tests).
@@ -61,7 +64,8 @@ def simulate(
     about faults themselves). ``inspect`` is called with the finished session, so that tests
     can read the oracle's truth (paths, markers, counters). ``radio``, ``comm_range``: as
     :class:`RunSettings` has them (``None``: the default radio). ``sensor_range``: a bounded
-    sensor (Sec 6.4)."""
+    sensor (Sec 6.4). ``targets``: a search for that many seeded random targets (or the map's
+    own), ``stop_when_found``: the robots turn off once they know them all."""
     if tolerant is None:
         tolerant = faults is not None and faults.active
     name = strategy if isinstance(strategy, str) else getattr(strategy, "__name__", "custom")
@@ -80,12 +84,17 @@ def simulate(
         run_id=run_id,
         radio=radio,
         comm_range=comm_range,
+        targets=targets,
+        stop_when_found=stop_when_found,
     )
     fn = get_strategy(strategy) if isinstance(strategy, str) else strategy
     config = StrategyConfig(
         backtrack=backtrack, wait_timeout=wait_timeout, tolerant=tolerant, params=dict(params or {})
     )
-    return asyncio.run(_simulate(map_, settings, fn, config, recorder, lookahead, faults, inspect))
+    mission = Mission(targets or len(getattr(map_, "targets", ()) or ()), stop_when_found)
+    return asyncio.run(
+        _simulate(map_, settings, fn, config, recorder, lookahead, faults, inspect, mission)
+    )
 
 
 async def _simulate(
@@ -97,6 +106,7 @@ async def _simulate(
     lookahead: float | str | None,
     faults: FaultPlan | None = None,
     inspect: Callable[[WorldSession], None] | None = None,
+    mission: Mission | None = None,
 ) -> dict[str, Any]:
     links: dict[int, ReliableLink] = {}
     session = WorldSession(
@@ -120,7 +130,7 @@ async def _simulate(
         links[rid] = ReliableLink(rid, (lambda k: lambda p: oracle.on_command(k, p))(key), run=run)
     t0 = time.perf_counter()
     results = await asyncio.gather(
-        *(run_robot(Robot(rid, links[rid]), fn, config) for rid in range(settings.robots))
+        *(run_robot(Robot(rid, links[rid], mission), fn, config) for rid in range(settings.robots))
     )
     metrics = session.metrics(wall_seconds=time.perf_counter() - t0)
     metrics["strategy_failures"] = sum(1 for ok in results if not ok)

@@ -473,6 +473,7 @@ for _cls in (
     *m.ACTIONS,
     m.BitangentView,
     m.MarkerView,
+    m.TargetView,
     *m.RESULTS,
     m.Delivered,
     m.Command,

@@ -107,8 +107,47 @@ class Finish:
     TAG: ClassVar[int] = 8
 
 
+@dataclass(frozen=True, slots=True)
+class Declare:
+    """Tell the oracle which targets this robot knows of (target search, docs/baselines.md).
+
+    The oracle cannot read the robots' messages, so knowledge is declared: the ids are what the
+    robot has sensed itself or heard from others. Only targets some robot has detected may be
+    declared (anything else is refused as ``unknown_target``). Takes no virtual time.
+    """
+
+    TAG: ClassVar[int] = 12
+    targets: tuple[int, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class Drive:
+    """A pose-aware robot (the frontier baseline) drives along waypoints, then senses.
+
+    ``xs``/``ys`` are waypoints in the team's frame (origin at the start point, the world's
+    axes: a team that started together and shares a compass), driven in straight segments at
+    the robot's speed. A segment that is not clear of obstacles is not driven: the robot stops
+    at the last waypoint it reached and says so (``Scan.blocked``). ``dwell`` virtual seconds
+    are spent standing at the end before sensing.
+    """
+
+    TAG: ClassVar[int] = 13
+    xs: tuple[float, ...]
+    ys: tuple[float, ...]
+    dwell: float = field(default=0.0, metadata=NONNEG)
+
+
 Action = (
-    Observe | FollowBoundary | TravelBitangent | PlaceMarker | PickMarker | Send | Wait | Finish
+    Observe
+    | FollowBoundary
+    | TravelBitangent
+    | PlaceMarker
+    | PickMarker
+    | Send
+    | Wait
+    | Finish
+    | Declare
+    | Drive
 )
 
 
@@ -141,6 +180,21 @@ class MarkerView:
 
 
 @dataclass(frozen=True, slots=True)
+class TargetView:
+    """A target the robot senses where it stands, in the robot's own terms.
+
+    ``id`` names the target (targets are recognisable); ``bearing`` (radians, ``[0, 2*pi)``) is
+    measured as the bitangents' angles are, counter-clockwise from the outgoing boundary edge
+    (for a pose-aware robot: from the team frame's x axis); ``distance`` is in map units.
+    """
+
+    TAG: ClassVar[int] = 30
+    id: int = field(metadata=NONNEG)
+    bearing: float = field(metadata={"min": 0.0, "max": 6.3})
+    distance: float = field(metadata=NONNEG)
+
+
+@dataclass(frozen=True, slots=True)
 class Observation:
     """What a robot senses at a vertex (Sec 2): local and abstract.
 
@@ -157,6 +211,8 @@ class Observation:
     arrival_rank: int | None = field(default=None, metadata=NONNEG)
     traveled: float = field(default=0.0, metadata=NONNEG)
     convex: bool = True
+    #: The targets in the sensor's view (line of sight, within range); see :class:`TargetView`.
+    targets: tuple[TargetView, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -204,7 +260,29 @@ class Finished:
     TAG: ClassVar[int] = 27
 
 
-Result = Observation | Done | Messages | Refused | Finished
+@dataclass(frozen=True, slots=True)
+class Scan:
+    """What a pose-aware robot senses after a :class:`Drive`: its pose and its view.
+
+    ``x``/``y``: its position in the team frame. ``ring_x``/``ring_y``: the visibility region
+    (the same omnidirectional sensor as the paper's robots, clipped to the sensor range) as a
+    polygon relative to the robot, and ``solid[i]``: whether the edge from point ``i`` to point
+    ``i + 1`` lies on an obstacle (or the area's edge) rather than opening onto unseen space.
+    ``blocked``: the drive stopped short of its last waypoint. ``traveled``: odometry.
+    """
+
+    TAG: ClassVar[int] = 31
+    x: float
+    y: float
+    ring_x: tuple[float, ...]
+    ring_y: tuple[float, ...]
+    solid: tuple[bool, ...]
+    blocked: bool = False
+    traveled: float = field(default=0.0, metadata=NONNEG)
+    targets: tuple[TargetView, ...] = ()
+
+
+Result = Observation | Done | Messages | Refused | Finished | Scan
 
 
 # --------------------------------------------------------------------------------------------
@@ -303,5 +381,7 @@ ACTIONS: tuple[type, ...] = (
     Send,
     Wait,
     Finish,
+    Declare,
+    Drive,
 )
-RESULTS: tuple[type, ...] = (Observation, Done, Messages, Refused, Finished)
+RESULTS: tuple[type, ...] = (Observation, Done, Messages, Refused, Finished, Scan)

@@ -30,6 +30,7 @@ from circumnav.world.motion.point import PointMotion
 from circumnav.world.radio.base import Radio
 from circumnav.world.radio.rendezvous import RendezvousRadio
 from circumnav.world.robots import Pending, Phase, RobotState
+from circumnav.world.targets.ledger import TargetLedger
 
 log = logging.getLogger(__name__)
 
@@ -70,6 +71,7 @@ class WorldCore:
         motion: MotionModel | None = None,
         radio: Radio | None = None,
         on_visit: Callable[[int], None] | None = None,
+        targets: TargetLedger | None = None,
     ):
         if n_robots < 1:
             raise ValueError("a run needs at least one robot")
@@ -97,6 +99,8 @@ class WorldCore:
         #: Called as ``on_fault(robot, record, vtime)`` for every fault injected on purpose.
         self.on_fault: Callable[[int, dict[str, Any], float], None] | None = None
         self._on_visit = on_visit
+        #: The run's targets, if it is a search (docs/baselines.md); ``None``: no targets.
+        self.targets = targets
         # Obstacle identities ("colours", Sec 3) are a seeded permutation, so a strategy cannot
         # exploit the map file's obstacle order.
         rng = np.random.default_rng(np.random.SeedSequence([seed, 0xC010]))
@@ -150,7 +154,19 @@ class WorldCore:
             arrival_rank=robot.arrival_rank,
             traveled=traveled,
             convex=self.env.is_convex(v),
+            targets=self._targets_seen(robot, v),
         )
+
+    def _targets_seen(self, robot: RobotState, v: int) -> tuple[m.TargetView, ...]:
+        ledger = self.targets
+        if ledger is None:
+            return ()
+        env = self.env
+        x, y = env.position(v)
+        nx, ny = env.position(env.next_vertex(v))
+        t = robot.pending.due if robot.pending is not None else robot.local_time
+        reference = math.atan2(ny - y, nx - x)  # the outgoing boundary edge, as for bitangents
+        return ledger.sense(robot.id, (x, y), t or 0.0, reference, place=v)
 
     # ------------------------------------------------------------------ applying actions
 
@@ -209,6 +225,9 @@ class WorldCore:
             robot.finish_time = t
             self._leave(robot)
             p.result = m.Finished()
+        elif isinstance(action, m.Declare) and self.targets is not None:
+            self.targets.declare(robot.id, action.targets, t, self._crashed)
+            p.result = m.Done()
         else:
             raise Refusal("unknown_action", type(action).__name__)
 
@@ -299,7 +318,8 @@ class WorldCore:
                 result = m.Messages(tuple(inbox[:n]), timed_out=not inbox)
                 robot.inbox = inbox[n:]  # the rest comes with the next wait, at this time
             else:
-                result = self.observation(robot, traveled=p.length)
+                sense = getattr(self.motion, "sense", None)  # bodies with a sensor of their own
+                result = sense(robot, p) if sense is not None else self.observation(robot, p.length)
         robot.local_time = p.due
         robot.pending = None
         p.token = -1  # any entry left for it in a schedule is stale now
@@ -352,6 +372,14 @@ class WorldCore:
         robot.phase = Phase.CRASHED
         self.n_live -= 1
         robot.finish_time = t if t is not None else robot.local_time
+
+    def _crashed(self) -> set[int]:
+        return {r.id for r in self.robots.values() if r.phase is Phase.CRASHED}
+
+    @property
+    def mission_over(self) -> bool:
+        """A search with ``stop_when_found`` whose team knows every target: the run ends."""
+        return self.targets is not None and self.targets.mission_over_at is not None
 
     # ------------------------------------------------------------------ summaries
 

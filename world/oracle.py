@@ -41,6 +41,8 @@ log = logging.getLogger(__name__)
 
 #: The largest reply the oracle sends: what a robot's codec accepts (``codec.MAX_PAYLOAD``).
 MAX_REPLY = codec.MAX_PAYLOAD
+#: The refusal code of every command once a search with ``stop_when_found`` is over.
+MISSION_OVER = "mission_over"
 
 
 class RecordSink(Protocol):
@@ -125,6 +127,8 @@ class Oracle:
         self.stalled = False
         #: Why the run ended before it was complete, for ``metrics.json`` (``None``: it did not).
         self.ended: dict[str, Any] | None = None
+        #: A search with ``stop_when_found`` whose team knows every target (the run is over).
+        self.mission_over = False
         #: Per robot: how often its latest reply was re-sent since its last new command.
         self.resends: dict[int, int] = {}
         self.wall_started = wall()
@@ -176,6 +180,9 @@ class Oracle:
             return
         if self.stalled:
             self._answer_now(rid, cmd.seq, m.Refused("stalled", "the run is over: it stalled"))
+            return
+        if self.mission_over:
+            self._answer_now(rid, cmd.seq, m.Refused(MISSION_OVER, "every target is known"))
             return
         if robot.phase is Phase.FINISHED or robot.phase is Phase.CRASHED:
             # Acting after finishing (or after being declared dead) is refused, not applied.
@@ -366,6 +373,15 @@ class Oracle:
                 self.stats.replies += 1
                 self.record("tx", keys.robot_obs(self.run_id, reply.robot), payload, reply.time)
                 self._send(reply.robot, payload)
+        if self.core.mission_over and not self.mission_over:
+            log.info("oracle: the team knows every target; the run is over")
+            self.mission_over = True
+            self.ended = {"how": MISSION_OVER, "time": clock.now()}
+            for rid in self.core.live_robots:
+                pending = self.core.robots[rid].pending
+                if pending is not None:
+                    self._answer_now(rid, pending.seq, m.Refused(MISSION_OVER, "targets known"))
+            return
         if clock.stalled() and not self.stalled:
             log.warning("oracle: every live robot waits forever; the run is stalled")
             self.stalled = True

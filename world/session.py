@@ -93,6 +93,7 @@ class WorldSession:
         if faults is not None and faults.radio_active:
             radio_faults = RadioFaults(faults, settings.seed)
             radio = FaultyRadio(radio, radio_faults, self.scheduler)
+        self.targets = _target_ledger(map_, settings, self.env)
         self.core = WorldCore(
             self.env,
             settings.robots,
@@ -102,6 +103,7 @@ class WorldSession:
             motion=motion,
             radio=radio,
             on_visit=self.coverage.visit if self.coverage is not None else None,
+            targets=self.targets,
         )
         crashes = CrashSchedule(faults, self.core, self.scheduler) if faults is not None else None
         self.clock = make_clock(
@@ -190,6 +192,11 @@ class WorldSession:
             more["radio"] = radio_metrics()
         if self.fault_log is not None:
             more["faults"] = self.fault_log.as_dict()
+        if self.targets is not None:  # only searches: other runs' metrics keep their keys
+            from circumnav.world.metrics import distance_by
+
+            crashed = {r.id for r in self.core.robots.values() if r.phase.value == "crashed"}
+            more.update(self.targets.metrics(crashed, lambda t: distance_by(self.core, t)))
         if extra:
             more.update(extra)
         return compute_metrics(
@@ -235,6 +242,29 @@ def _radio(settings: RunSettings, env: Environment, motion: MotionModel) -> Radi
         n_robots=settings.robots,
         speed=settings.speed,
         places=places,
+    )
+
+
+def _target_ledger(map_: Any, settings: RunSettings, env: Environment) -> Any:
+    """The run's targets (``None`` when it has none): the map's own, or seeded random ones."""
+    listed = tuple(getattr(map_, "targets", ()) or ())
+    if settings.targets and listed:
+        raise ValueError(
+            f"the map lists {len(listed)} targets; give no targets setting, or a map without"
+        )
+    if not settings.targets and not listed:
+        return None
+    from circumnav.world.targets.ledger import TargetLedger
+    from circumnav.world.targets.placement import allowed_region, place_targets
+    from circumnav.world.targets.sight import TargetSight
+
+    clearance = float(getattr(settings, "robot_radius", 0.0) or 0.0)
+    points = listed or place_targets(
+        map_, settings.targets, seed=settings.seed, clearance=clearance
+    )
+    sight = TargetSight(allowed_region(map_, 0.0), points, settings.sensor_range)
+    return TargetLedger(
+        points, sight, n_robots=settings.robots, stop_when_found=settings.stop_when_found
     )
 
 

@@ -36,6 +36,10 @@ class RunSettings:
     radio: str | None = None
     #: With line of sight, the longest line a message travels (``None``: unbounded).
     comm_range: float | None = None
+    #: Target search (docs/baselines.md): this many seeded random targets (0: the map's own,
+    #: if it lists any); with ``stop_when_found`` the robots turn off once they know them all.
+    targets: int = 0
+    stop_when_found: bool = False
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready view."""

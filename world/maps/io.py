@@ -5,11 +5,13 @@ Plain JSON, in either winding::
     {"name": "two squares",
      "obstacles": [[[0, 0], [1, 0], [1, 1], [0, 1]], ...],
      "boundary": null,                      # or [[x, y], ...]
-     "start": {"obstacle": 0, "vertex": 0}}  # "obstacle": "boundary" starts on the boundary
+     "start": {"obstacle": 0, "vertex": 0},  # "obstacle": "boundary" starts on the boundary
+     "targets": [[x, y], ...]}               # optional: static targets of a search
 
 GeoJSON: a FeatureCollection of Polygon features; ``"role": "boundary"`` in a feature's
 properties marks the outer boundary, ``"start": <vertex index>`` on one feature marks the start
-(the ring's closing repeated coordinate is not a vertex).
+(the ring's closing repeated coordinate is not a vertex); Point features with ``"role":
+"target"`` are targets.
 
 Every loader validates (:func:`~circumnav.world.maps.validate.validate_map`) and reports problems
 as one-line :class:`~circumnav.protocol.errors.MapError`.
@@ -87,9 +89,44 @@ def map_from_dict(d: Any, *, source: str | None = None, name: str | None = None)
     map_name = d.get("name", name or (Path(source).stem if source else "map"))
     if not isinstance(map_name, str):
         raise MapError("'name' must be a string", source=source)
-    m = Map(obstacles=obstacles, boundary=boundary, start=(obstacle, vertex), name=map_name)
+    targets = _targets(d.get("targets"), source=source)
+    m = Map(
+        obstacles=obstacles,
+        boundary=boundary,
+        start=(obstacle, vertex),
+        name=map_name,
+        targets=targets,
+    )
     validate_map(m, source=source)
+    _check_targets(m, source)
     return m
+
+
+def _targets(value: Any, *, source: str | None) -> tuple[tuple[float, float], ...]:
+    """The ``targets`` entry: a list of ``[x, y]`` points (absent or null: none)."""
+    if value is None:
+        return ()
+    if not isinstance(value, list):
+        raise MapError("'targets' must be a list of [x, y] points", source=source)
+    out = []
+    for i, p in enumerate(value):
+        if not isinstance(p, list) or len(p) != 2:
+            raise MapError(f"target {i} is not an [x, y] pair", source=source)
+        where = f"target {i}"
+        out.append(
+            (
+                _number(p[0], source=source, where=None, what=f"{where} x"),
+                _number(p[1], source=source, where=None, what=f"{where} y"),
+            )
+        )
+    return tuple(out)
+
+
+def _check_targets(m: Map, source: str | None) -> None:
+    if m.targets:
+        from circumnav.world.targets.placement import check_targets
+
+        check_targets(m, m.targets, source=source)
 
 
 def map_from_geojson(
@@ -102,12 +139,18 @@ def map_from_geojson(
     obstacles: list[Ring] = []
     boundary: Ring | None = None
     start: tuple[int, int] | None = None
+    targets: list[Any] = []
     for f_index, feature in enumerate(features):
         where = f"feature {f_index}"
         if not isinstance(feature, dict):
             raise MapError(f"{where} is not an object", source=source)
         geometry = feature.get("geometry")
         props = feature.get("properties") or {}
+        if isinstance(geometry, dict) and geometry.get("type") == "Point":
+            if not isinstance(props, dict) or props.get("role") != "target":
+                raise MapError(f"{where} is a Point without role 'target'", source=source)
+            targets.append(geometry.get("coordinates"))
+            continue
         if not isinstance(geometry, dict) or geometry.get("type") != "Polygon":
             raise MapError(f"{where} is not a Polygon", source=source)
         if not isinstance(props, dict):
@@ -137,8 +180,10 @@ def map_from_geojson(
         boundary=boundary,
         start=start or (0, 0),
         name=str(map_name),
+        targets=_targets(targets, source=source),
     )
     validate_map(m, source=source)
+    _check_targets(m, source)
     return m
 
 
@@ -149,7 +194,7 @@ def _clean(x: float) -> int | float:
 
 def map_to_dict(m: Map) -> dict[str, Any]:
     """The plain-JSON form of a map (ccw polygons)."""
-    return {
+    out: dict[str, Any] = {
         "name": m.name,
         "obstacles": [[[_clean(x), _clean(y)] for x, y in ring] for ring in m.obstacles],
         "boundary": None if m.boundary is None else [[_clean(x), _clean(y)] for x, y in m.boundary],
@@ -158,6 +203,9 @@ def map_to_dict(m: Map) -> dict[str, Any]:
             "vertex": m.start[1],
         },
     }
+    if m.targets:  # only when there are some: maps without targets are written as before
+        out["targets"] = [[_clean(x), _clean(y)] for x, y in m.targets]
+    return out
 
 
 def map_to_geojson(m: Map) -> dict[str, Any]:
@@ -176,6 +224,14 @@ def map_to_geojson(m: Map) -> dict[str, Any]:
                 "type": "Feature",
                 "properties": props,
                 "geometry": {"type": "Polygon", "coordinates": [coords + coords[:1]]},
+            }
+        )
+    for x, y in m.targets:
+        features.append(
+            {
+                "type": "Feature",
+                "properties": {"role": "target"},
+                "geometry": {"type": "Point", "coordinates": [_clean(x), _clean(y)]},
             }
         )
     return {"type": "FeatureCollection", "name": m.name, "features": features}

@@ -51,6 +51,8 @@ class Map:
     boundary: Ring | None = None
     start: tuple[int, int] = (0, 0)
     name: str = "map"
+    #: Static targets of a search (Sec 1), points of the free space; usually none.
+    targets: tuple[Point, ...] = ()
 
     def __post_init__(self) -> None:
         # A ccw ring is never reversed again, so this is idempotent (dataclasses.replace is safe).
@@ -69,6 +71,7 @@ class Map:
         object.__setattr__(self, "start", (start_obstacle, start_vertex))
         object.__setattr__(self, "obstacles", tuple(obstacles))
         object.__setattr__(self, "boundary", boundary)
+        object.__setattr__(self, "targets", tuple((float(x), float(y)) for x, y in self.targets))
 
     @property
     def n_obstacles(self) -> int:

@@ -27,7 +27,7 @@ TOP_LEVEL: tuple[type, ...] = (
     m.Welcome,
     m.JoinRefused,
 )
-NESTED: tuple[type, ...] = (m.BitangentView, m.MarkerView)
+NESTED: tuple[type, ...] = (m.BitangentView, m.MarkerView, m.TargetView)
 ALL: tuple[type, ...] = TOP_LEVEL + NESTED
 TAGS = sorted({cls.TAG for cls in ALL})  # type: ignore[attr-defined]
 
