@@ -51,6 +51,8 @@ class AgentsSection:
     #: once they know them all (docs/baselines.md).
     targets: int = 0
     stop_when_found: bool = False
+    #: The centralised reference's plan (``RUN/plan.json``), made by the launcher.
+    plan: str | None = None
 
 
 @dataclass(frozen=True)
@@ -226,6 +228,11 @@ def resolve_run(
         # than the fault-free default.
         retransmit = plan.retransmit if plan.retransmit is not None else 0.25
     world = world_settings(s, run_id, tolerant=plan is not None and plan.active)
+    plan_path = None
+    if s.strategy == "centralised":
+        from circumnav.deploy.baselines import write_plan
+
+        plan_path = str(write_plan(map_path, s.robots, dict(s.strategy_params), out).resolve())
     agents = AgentsSection(
         strategy=s.strategy,
         backtrack=s.backtrack,
@@ -236,6 +243,7 @@ def resolve_run(
         retransmit=retransmit,
         targets=s.targets or listed,
         stop_when_found=s.stop_when_found,
+        plan=plan_path,
     )
     return RunConfig(
         run_id=run_id,
@@ -271,10 +279,11 @@ def agents_strategy_config(a: AgentsSection) -> Any:
     """The :class:`~circumnav.agents.strategies.StrategyConfig` of an agents section."""
     from circumnav.agents.strategies import StrategyConfig
     from circumnav.agents.strategies.registry import parse_wait_timeout
+    from circumnav.deploy.baselines import robot_params
 
     return StrategyConfig(
         backtrack=a.backtrack,
         wait_timeout=parse_wait_timeout(a.wait_timeout),
         tolerant=a.tolerant,
-        params=dict(a.strategy_params),
+        params=robot_params(a.strategy, dict(a.strategy_params), a.plan),
     )

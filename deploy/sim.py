@@ -88,8 +88,14 @@ def simulate(
         stop_when_found=stop_when_found,
     )
     fn = get_strategy(strategy) if isinstance(strategy, str) else strategy
+    params = dict(params or {})
+    if name == "centralised" and "plan" not in params:
+        from circumnav.deploy.baselines import PLANNER_PARAMS, plan_for
+
+        steps = plan_for(map_, robots, params).steps
+        params = {k: v for k, v in params.items() if k not in PLANNER_PARAMS} | {"plan": steps}
     config = StrategyConfig(
-        backtrack=backtrack, wait_timeout=wait_timeout, tolerant=tolerant, params=dict(params or {})
+        backtrack=backtrack, wait_timeout=wait_timeout, tolerant=tolerant, params=params
     )
     mission = Mission(targets or len(getattr(map_, "targets", ()) or ()), stop_when_found)
     return asyncio.run(

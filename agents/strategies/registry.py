@@ -129,6 +129,8 @@ _BUILTIN_MODULES = (
     "circumnav.agents.strategies.circumnavigate",
     "circumnav.agents.strategies.distinguishable",
     "circumnav.agents.strategies.indistinguishable",
+    "circumnav.agents.strategies.centralised",
+    "circumnav.agents.strategies.frontier",
 )
 
 
