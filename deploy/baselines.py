@@ -14,6 +14,7 @@ from typing import Any
 from circumnav.protocol.errors import ScenarioError
 
 CENTRALISED = "centralised"
+FRONTIER = "frontier"
 PLAN_FILE = "plan.json"
 #: Strategy parameters the launcher reads for the planner (the rest reach the robots).
 PLANNER_PARAMS = ("time_limit",)
@@ -27,6 +28,19 @@ def time_limit_of(params: dict[str, Any]) -> float | None:
     if isinstance(limit, bool) or not isinstance(limit, (int, float)) or not limit > 0:
         raise ScenarioError(f"time_limit must be a positive number of seconds, got {limit!r}")
     return float(limit)
+
+
+def check_params(strategy: str, params: dict[str, Any]) -> None:
+    """The baselines' parameters, checked before anything starts (one-line errors)."""
+    if strategy == CENTRALISED:
+        time_limit_of(params)
+    elif strategy == FRONTIER:
+        from circumnav.agents.strategies.frontier.strategy import FrontierParams
+
+        try:
+            FrontierParams.parse(params)
+        except (TypeError, ValueError) as exc:
+            raise ScenarioError(f"strategy_params: {exc}") from None
 
 
 def plan_for(map_: Any, robots: int, params: dict[str, Any]) -> Any:

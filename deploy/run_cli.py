@@ -61,7 +61,10 @@ RadioOpt = Annotated[
 ]
 CommRangeOpt = Annotated[
     float | None,
-    typer.Option("--comm-range", help="Line of sight: longest line a message travels (map units)."),
+    typer.Option(
+        "--comm-range",
+        help="Line of sight, or the frontier's range radio: longest message (map units).",
+    ),
 ]
 # Fault injection (see circumnav.deploy.faults).
 FaultPlanOpt = Annotated[
@@ -259,6 +262,10 @@ def run_cmd(
         bool | None,
         typer.Option("--stop-when-found", help="Robots turn off once they know every target."),
     ] = None,
+    coverage_curve: Annotated[
+        bool | None,
+        typer.Option("--coverage-curve", help="Add coverage over time to metrics.json."),
+    ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
     view: Annotated[
         bool, typer.Option("--view", help="Watch the run in a web page (prints its URL).")
@@ -304,6 +311,7 @@ def run_cmd(
         strategy_params=with_gather(parse_params(param), gather) or None,
         targets=targets,
         stop_when_found=stop_when_found,
+        coverage_curve=coverage_curve,
         faults=_fault_flags(
             fault_plan,
             radio_loss,

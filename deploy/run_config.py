@@ -25,7 +25,7 @@ from typing import Any
 import yaml
 
 from circumnav.protocol.errors import ScenarioError
-from circumnav.world.settings import RunSettings, radio_problem
+from circumnav.world.settings import POSE, RunSettings, radio_problem
 
 FILE_NAME = "run.yaml"
 
@@ -198,6 +198,8 @@ def world_settings(scenario: Any, run_id: str, *, tolerant: bool = False) -> Run
         comm_range=s.comm_range,
         targets=s.targets,
         stop_when_found=s.stop_when_found,
+        robot_model=POSE if s.strategy == "frontier" else "point",
+        coverage_curve=s.coverage_curve,
     )
     problem = radio_problem(world)
     if problem is not None:
@@ -228,6 +230,9 @@ def resolve_run(
         # than the fault-free default.
         retransmit = plan.retransmit if plan.retransmit is not None else 0.25
     world = world_settings(s, run_id, tolerant=plan is not None and plan.active)
+    from circumnav.deploy.baselines import check_params
+
+    check_params(s.strategy, dict(s.strategy_params))
     plan_path = None
     if s.strategy == "centralised":
         from circumnav.deploy.baselines import write_plan

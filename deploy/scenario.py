@@ -15,7 +15,7 @@ Example::
     faults: {radio_loss: 0.05, crash: [3@40]}   # see circumnav.deploy.faults
     strategy_params: {}       # strategy-specific settings (StrategyConfig.params)
     radio: line-of-sight      # or rendezvous (default: line of sight for discs, else rendezvous)
-    comm_range: 10.0          # line of sight only: the longest line a message travels
+    comm_range: 10.0          # line of sight (or the frontier's range radio): longest message
 
 Command-line flags override the file. Every problem is a :class:`ScenarioError` naming the file
 and the key.
@@ -58,6 +58,7 @@ _KEYS = {
     "comm_range",
     "targets",
     "stop_when_found",
+    "coverage_curve",
 }
 
 
@@ -85,12 +86,15 @@ class Scenario:
     #: Strategy-specific settings, handed to every robot as ``StrategyConfig.params``.
     strategy_params: dict[str, Any] = field(default_factory=dict)
     #: ``rendezvous`` or ``line-of-sight`` (``None``: line of sight for discs, the rendezvous
-    #: for points); ``comm_range``: the line of sight's range (``None``: unbounded).
+    #: for points); ``comm_range``: the line of sight's range (``None``: unbounded), or the
+    #: frontier baseline's range radio's.
     radio: str | None = None
     comm_range: float | None = None
     #: Target search: seeded random targets (0: the map's own, if any); turn off when found.
     targets: int = 0
     stop_when_found: bool = False
+    #: Add coverage over time to the metrics (``coverage_curve``).
+    coverage_curve: bool = False
     base_dir: str = "."
 
     def with_overrides(self, **kw: Any) -> Scenario:
@@ -146,6 +150,8 @@ def check(s: Scenario, *, source: str) -> Scenario:
     _num(d, "comm_range", source, positive=True, optional=True)
     if s.comm_range is not None and s.radio == RENDEZVOUS:
         raise ScenarioError(f"{source}: comm_range is a setting of the line-of-sight radio")
+    if not isinstance(s.coverage_curve, bool):
+        raise ScenarioError(f"{source}: coverage_curve must be true or false")
     if s.clock not in ("virtual", "realtime"):
         raise ScenarioError(f"{source}: clock must be 'virtual' or 'realtime', got {s.clock!r}")
     if not isinstance(s.strategy, str) or not s.strategy:

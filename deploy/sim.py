@@ -53,6 +53,7 @@ def simulate(
     comm_range: float | None = None,
     targets: int = 0,
     stop_when_found: bool = False,
+    coverage_curve: bool = False,
 ) -> dict[str, Any]:
     """Run ``strategy`` (a name or a coroutine function) with ``robots`` robots on ``map_`` in
     this process; return the metrics. ``lookahead`` overrides the virtual clock's (tests).
@@ -86,6 +87,8 @@ def simulate(
         comm_range=comm_range,
         targets=targets,
         stop_when_found=stop_when_found,
+        robot_model="pose" if name == "frontier" else "point",
+        coverage_curve=coverage_curve,
     )
     fn = get_strategy(strategy) if isinstance(strategy, str) else strategy
     params = dict(params or {})

@@ -32,7 +32,7 @@ from circumnav.world.oracle import Oracle, RecordSink
 from circumnav.world.radio.base import Radio
 from circumnav.world.radio.faulty import FaultyRadio
 from circumnav.world.radio.rendezvous import RendezvousRadio
-from circumnav.world.settings import RENDEZVOUS, RunSettings, radio_problem
+from circumnav.world.settings import POSE, RENDEZVOUS, RunSettings, radio_problem
 
 log = logging.getLogger(__name__)
 
@@ -84,16 +84,21 @@ class WorldSession:
         self.env = with_sensor_range(_build_environment(map_), settings.sensor_range)
         if coverage_worker is None:
             coverage_worker = self.env.n_vertices >= COVERAGE_WORKER_VERTICES
-        self.coverage = _coverage_tracker(self.env, settings.sensor_range, coverage_worker)
+        self.targets = _target_ledger(map_, settings, self.env)
         self.scheduler = Scheduler()
-        motion = PointMotion(self.env, settings.speed)
-        self.radio = _radio(settings, self.env, motion)
+        motion: Any
+        if settings.robot_model == POSE:
+            motion, self.radio, self.coverage = _pose_robots(self.env, settings, self.targets)
+        else:
+            self.coverage = _coverage_tracker(self.env, settings.sensor_range, coverage_worker)
+            motion = PointMotion(self.env, settings.speed)
+            self.radio = _radio(settings, self.env, motion)
+        self.motion = motion
         radio: Radio = self.radio
         radio_faults = None
         if faults is not None and faults.radio_active:
             radio_faults = RadioFaults(faults, settings.seed)
             radio = FaultyRadio(radio, radio_faults, self.scheduler)
-        self.targets = _target_ledger(map_, settings, self.env)
         self.core = WorldCore(
             self.env,
             settings.robots,
@@ -197,6 +202,15 @@ class WorldSession:
 
             crashed = {r.id for r in self.core.robots.values() if r.phase.value == "crashed"}
             more.update(self.targets.metrics(crashed, lambda t: distance_by(self.core, t)))
+        if s.coverage_curve:
+            from circumnav.world.coverage_curve import coverage_curve
+
+            more["coverage_curve"] = coverage_curve(self.core, self._fresh_coverage())
+        kw: dict[str, Any] = {}
+        if s.robot_model == POSE:  # nothing to circumnavigate: complete = every robot finished
+            more["robot_model"] = POSE
+            more["comm_range"] = s.comm_range
+            kw["reachable"] = lambda env: set()
         if extra:
             more.update(extra)
         return compute_metrics(
@@ -216,7 +230,34 @@ class WorldSession:
             },
             lower_bounds=self.lower_bounds(),
             extra=more,
+            **kw,
         )
+
+    def _fresh_coverage(self) -> Any:
+        """A new coverage tracker of this run's kind (for the coverage curve)."""
+        if self.settings.robot_model == POSE:
+            from circumnav.world.geometry.coverage_points import PlaceCoverage
+
+            return PlaceCoverage(
+                self.env.layout,  # type: ignore[attr-defined]
+                self.motion.places,
+                self.settings.sensor_range,
+            )
+        return _coverage_tracker(self.env, self.settings.sensor_range, False)
+
+
+def _pose_robots(env: Environment, settings: RunSettings, targets: Any) -> tuple[Any, Any, Any]:
+    """Motion, radio and coverage of pose-aware robots (the frontier baseline)."""
+    from circumnav.world.geometry.coverage_points import PlaceCoverage
+    from circumnav.world.geometry.view_polygon import ViewSensor
+    from circumnav.world.motion.waypoints import WaypointMotion
+    from circumnav.world.radio.range import RangeRadio
+
+    layout = env.layout  # type: ignore[attr-defined]
+    sensor = ViewSensor(layout, settings.sensor_range)
+    motion = WaypointMotion(env, sensor, settings.speed, targets=targets)
+    radio = RangeRadio(motion.position, settings.comm_range)
+    return motion, radio, PlaceCoverage(layout, motion.places, settings.sensor_range)
 
 
 def _radio(settings: RunSettings, env: Environment, motion: MotionModel) -> Radio:

@@ -40,6 +40,11 @@ class RunSettings:
     #: if it lists any); with ``stop_when_found`` the robots turn off once they know them all.
     targets: int = 0
     stop_when_found: bool = False
+    #: ``point``: the paper's robots (Sec 2); ``pose``: robots that know their pose and drive
+    #: waypoints, with a range radio of ``comm_range`` (the frontier baseline, docs/baselines.md).
+    robot_model: str = "point"
+    #: Add ``coverage_curve`` (coverage after each first visit) to the metrics (reports).
+    coverage_curve: bool = False
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready view."""
@@ -49,6 +54,8 @@ class RunSettings:
     def radio_kind(self) -> str:
         """The radio of the run: the one asked for, else line of sight for discs and the
         rendezvous for points (Sec 5.1, Sec 2)."""
+        if self.robot_model == POSE:
+            return RANGE
         if self.radio is not None:
             return self.radio
         return LINE_OF_SIGHT if self.robot_radius > 0 else RENDEZVOUS
@@ -58,16 +65,26 @@ RENDEZVOUS = "rendezvous"
 LINE_OF_SIGHT = "line-of-sight"
 #: The radios a run can have (``--radio``).
 RADIOS = (RENDEZVOUS, LINE_OF_SIGHT)
+#: The pose-aware robots' radio (the frontier baseline's: every robot within ``comm_range``
+#: hears, walls or not; :mod:`circumnav.world.radio.range`). Not a choice: it comes with them.
+RANGE = "range"
+#: The pose-aware robot model (:mod:`circumnav.world.motion.waypoints`).
+POSE = "pose"
 
 
 def radio_problem(settings: RunSettings) -> str | None:
     """What is wrong with the radio settings of ``settings``, in one line (``None``: nothing)."""
-    if settings.radio is not None and settings.radio not in RADIOS:
+    pose = settings.robot_model == POSE
+    if settings.radio is not None and settings.radio not in (*RADIOS, RANGE):
         return f"radio must be one of {', '.join(RADIOS)}, got {settings.radio!r}"
+    if pose and settings.radio not in (None, RANGE):
+        return "the frontier baseline's pose-aware robots have their own range radio (no radio)"
+    if not pose and settings.radio == RANGE:
+        return "the range radio comes with the frontier baseline's pose-aware robots"
     r = settings.comm_range
     if r is not None:
         if isinstance(r, bool) or not isinstance(r, (int, float)) or not math.isfinite(r) or r <= 0:
             return f"comm_range must be a positive number, got {r!r}"
-        if settings.radio_kind != LINE_OF_SIGHT:
+        if settings.radio_kind not in (LINE_OF_SIGHT, RANGE):
             return "comm_range is a setting of the line-of-sight radio (give --radio line-of-sight)"
     return None

@@ -1,0 +1,230 @@
+"""Frontier goals on the occupancy grid (Yamauchi), assigned among robots that talk (Burgard
+et al.), and the grid paths to them.
+
+* *Traversable* cells are free cells not next to an occupied one (one cell of clearance).
+* *Frontier* cells are free cells next to an unknown one; 8-connected frontier cells form a
+  frontier, and frontiers of fewer than ``min_frontier`` cells are ignored (sensor noise in a
+  real robot; slivers between view polygons here).
+* Each frontier's goal is the traversable cell within two cells of it nearest to the robot by
+  grid path (Dijkstra over 8-connected traversable cells, no corner cutting).
+* Coordination: a frontier's utility starts at 1 and is lowered by every goal a team mate
+  announced recently, by ``1 - d / claim_radius`` for one at distance ``d`` (Burgard et al.'s
+  reduction of utilities near assigned targets); the robot picks the goal with the highest
+  ``utility - cost / longest cost``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from circumnav.agents.strategies.frontier.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
+
+_EIGHT = np.ones((3, 3), dtype=bool)
+_FOUR = ndimage.generate_binary_structure(2, 1)
+
+
+@dataclass(frozen=True)
+class Goal:
+    """The chosen frontier goal: its cell, the grid path to it (cells) and its cost."""
+
+    cell: tuple[int, int]
+    path: list[tuple[int, int]]
+    cost: float
+
+
+def traversable(grid: OccupancyGrid) -> NDArray[np.bool_]:
+    """Free cells with one cell of clearance from every occupied cell."""
+    near = ndimage.binary_dilation(grid.cells == OCCUPIED, structure=_EIGHT)
+    return np.asarray((grid.cells == FREE) & ~near, dtype=np.bool_)
+
+
+def with_escape(
+    grid: OccupancyGrid, ok: NDArray[np.bool_], here: tuple[int, int], reach: int = 2
+) -> NDArray[np.bool_]:
+    """``ok`` plus the free cells within ``reach`` of ``here``: a robot standing at a wall (it
+    starts on a vertex) may leave through cells that lack the clearance."""
+    out = ok.copy()
+    i, j = here
+    i0, j0 = max(0, i - reach), max(0, j - reach)
+    win = grid.cells[i0 : i + reach + 1, j0 : j + reach + 1] == FREE
+    out[i0 : i0 + win.shape[0], j0 : j0 + win.shape[1]] |= win
+    return out
+
+
+def distances(
+    ok: NDArray[np.bool_], source: tuple[int, int]
+) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
+    """Grid-path distances (in cells) and predecessors from ``source`` over ``ok`` cells."""
+    ny, nx = ok.shape
+    ok = ok.copy()
+    ok[source] = True
+    idx = np.arange(ny * nx).reshape(ny, nx)
+    rows, cols, vals = [], [], []
+    for di, dj in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        a = ok[max(0, -di) : ny - max(0, di), max(0, -dj) : nx - max(0, dj)]
+        b = ok[max(0, di) : ny - max(0, -di), max(0, dj) : nx - max(0, -dj)]
+        both = a & b
+        if di and dj:  # a diagonal step needs both orthogonal neighbours (no corner cutting)
+            side1 = ok[max(0, di) : ny - max(0, -di), max(0, -dj) : nx - max(0, dj)]
+            side2 = ok[max(0, -di) : ny - max(0, di), max(0, dj) : nx - max(0, -dj)]
+            both = both & side1 & side2
+        ia = idx[max(0, -di) : ny - max(0, di), max(0, -dj) : nx - max(0, dj)][both]
+        ib = idx[max(0, di) : ny - max(0, -di), max(0, dj) : nx - max(0, -dj)][both]
+        w = math.sqrt(2.0) if di and dj else 1.0
+        rows += [ia, ib]
+        cols += [ib, ia]
+        vals += [np.full(ia.size, w), np.full(ia.size, w)]
+    graph = csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(ny * nx,) * 2
+    )
+    dist, pred = dijkstra(graph, indices=int(idx[source]), return_predecessors=True)
+    return dist.reshape(ny, nx), pred.reshape(ny, nx)
+
+
+def frontier_cells(grid: OccupancyGrid, dead: NDArray[np.bool_] | None = None) -> NDArray[np.bool_]:
+    """Free cells next to an unknown one, except those given up (``dead``)."""
+    cells = grid.cells
+    unknown_near = ndimage.binary_dilation(cells == UNKNOWN, structure=_FOUR)
+    frontier = (cells == FREE) & unknown_near
+    if dead is not None and dead.shape == frontier.shape:
+        frontier &= ~dead
+    return np.asarray(frontier, dtype=np.bool_)
+
+
+def frontier_goals(
+    grid: OccupancyGrid,
+    ok: NDArray[np.bool_],
+    dist: NDArray[np.float64],
+    min_frontier: int,
+    dead: NDArray[np.bool_] | None = None,
+) -> list[tuple[tuple[int, int], float]]:
+    """Per frontier, its goal cell and cost (reachable frontiers only)."""
+    frontier = frontier_cells(grid, dead)
+    labels, n = ndimage.label(frontier, structure=_EIGHT)
+    if n == 0:
+        return []
+    sizes = np.bincount(labels.ravel(), minlength=n + 1)
+    keep = sizes >= min_frontier
+    keep[0] = False
+    labels = np.where(keep[labels], labels, 0)
+    near = ndimage.grey_dilation(labels, size=(5, 5))
+    cand = ok & np.isfinite(dist) & (near > 0)
+    ci, cj = np.nonzero(cand)
+    if ci.size == 0:
+        return []
+    lab = near[ci, cj]
+    cost = dist[ci, cj]
+    order = np.lexsort((cost, lab))
+    _, first = np.unique(lab[order], return_index=True)
+    pick = order[first]
+    return [((int(ci[k]), int(cj[k])), float(cost[k])) for k in pick]
+
+
+def choose(
+    grid: OccupancyGrid,
+    goals: list[tuple[tuple[int, int], float]],
+    claims: list[tuple[float, float]],
+    claim_radius: float,
+) -> tuple[tuple[int, int], float] | None:
+    """The goal with the highest utility minus normalised cost (see the module doc)."""
+    if not goals:
+        return None
+    longest = max(c for _, c in goals) or 1.0
+    best = None
+    for cell, cost in goals:
+        x, y = grid.centre(*cell)
+        utility = 1.0
+        for cx, cy in claims:
+            utility -= max(0.0, 1.0 - math.hypot(x - cx, y - cy) / claim_radius)
+        score = (max(utility, 0.0) - cost / longest, -cost, cell)
+        if best is None or score > best[0]:
+            best = (score, (cell, cost))
+    assert best is not None
+    return best[1]
+
+
+def still_a_goal(frontier: NDArray[np.bool_], cell: tuple[int, int], reach: int = 2) -> bool:
+    """A frontier cell is still within ``reach`` cells of ``cell``."""
+    i, j = cell
+    win = frontier[max(0, i - reach) : i + reach + 1, max(0, j - reach) : j + reach + 1]
+    return bool(win.any())
+
+
+def give_up(dead: NDArray[np.bool_], cell: tuple[int, int], reach: int = 3) -> None:
+    """Stop counting the frontier cells around ``cell`` (reached, and it stays a frontier:
+    what lies beyond cannot be seen from here, e.g. inside a corner of an obstacle)."""
+    i, j = cell
+    dead[max(0, i - reach) : i + reach + 1, max(0, j - reach) : j + reach + 1] = True
+
+
+def path_to(
+    pred: NDArray[np.int32], source: tuple[int, int], goal: tuple[int, int]
+) -> list[tuple[int, int]]:
+    """The cells from ``source`` to ``goal`` along the predecessors."""
+    nx = pred.shape[1]
+    out = [goal]
+    s = source[0] * nx + source[1]
+    k = goal[0] * nx + goal[1]
+    while k != s:
+        k = int(pred.flat[k])
+        if k < 0:
+            return []
+        out.append((k // nx, k % nx))
+    return out[::-1]
+
+
+def waypoints(
+    grid: OccupancyGrid,
+    ok: NDArray[np.bool_],
+    start: tuple[float, float],
+    cells: list[tuple[int, int]],
+    leg: float,
+) -> list[tuple[float, float]]:
+    """The path's cell centres pulled straight where the grid allows, cut to ``leg`` long."""
+    pts = [grid.centre(i, j) for i, j in cells[1:]]
+    if not pts:
+        return []
+    pulled: list[tuple[float, float]] = []
+    here = start
+    k = 0
+    while k < len(pts):
+        far = k
+        for m in range(len(pts) - 1, k, -1):
+            if _clear(grid, ok, here, pts[m]):
+                far = m
+                break
+        pulled.append(pts[far])
+        here = pts[far]
+        k = far + 1
+    out: list[tuple[float, float]] = []
+    left = leg
+    here = start
+    for p in pulled:
+        d = math.dist(here, p)
+        if d >= left:
+            f = left / d if d > 0 else 1.0
+            out.append((here[0] + f * (p[0] - here[0]), here[1] + f * (p[1] - here[1])))
+            return out
+        out.append(p)
+        left -= d
+        here = p
+    return out
+
+
+def _clear(
+    grid: OccupancyGrid, ok: NDArray[np.bool_], a: tuple[float, float], b: tuple[float, float]
+) -> bool:
+    n = max(2, math.ceil(math.dist(a, b) / (grid.cell / 3)) + 1)
+    t = np.linspace(0.0, 1.0, n)[1:, None]
+    pts = np.asarray(a) + t * (np.asarray(b) - np.asarray(a))
+    j = np.floor((pts[:, 0] - grid.origin[0]) / grid.cell).astype(int)
+    i = np.floor((pts[:, 1] - grid.origin[1]) / grid.cell).astype(int)
+    inside = (i >= 0) & (j >= 0) & (i < ok.shape[0]) & (j < ok.shape[1])
+    return bool(inside.all() and ok[i, j].all())
