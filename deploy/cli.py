@@ -39,6 +39,9 @@ def _attach() -> None:
     from circumnav.deploy import view_cli
 
     view_cli.register(app)
+    from circumnav.deploy import baselines_cli
+
+    baselines_cli.register(app)
     try:
         from circumnav.deploy import log_cli
     except ImportError:  # pragma: no cover - only while the recording module is being written

@@ -21,6 +21,7 @@ def run_with_progress(
     retry_failed: bool,
     quiet: bool = False,
     points: Sequence[Point] | None = None,
+    runner: Any = None,
 ) -> list[PointResult]:
     """Run a sweep with a rich progress bar (points done / to do, failures so far)."""
     from rich.console import Console
@@ -37,7 +38,7 @@ def run_with_progress(
     total = len(spec.points() if points is None else points)
     if quiet:
         return asyncio.run(
-            run_sweep(spec, out, jobs=jobs, retry_failed=retry_failed, points=points)
+            run_sweep(spec, out, jobs=jobs, retry_failed=retry_failed, points=points, runner=runner)
         )
     with Progress(
         TextColumn("[bold]sweep"),
@@ -72,6 +73,7 @@ def run_with_progress(
                 on_start=on_start,
                 on_done=on_done,
                 points=points,
+                runner=runner,
             )
         )
 

@@ -29,7 +29,9 @@ class PlaceCoverage(CoverageTracker):
             return super().visibility(vertex)
         poly = self._cache.get(vertex)
         if poly is None:
-            point = self.places.position(vertex)
-            poly = self._index.polygon(point, sensor_range=self.sensor_range)
+            poly = self.places.views.get(vertex)  # the motion model's sensor saw it already
+            if poly is None:
+                point = self.places.position(vertex)
+                poly = self._index.polygon(point, sensor_range=self.sensor_range)
             self._cache[vertex] = poly
         return poly

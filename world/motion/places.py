@@ -17,6 +17,7 @@ zero seconds.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,6 +32,8 @@ class Places:
         self._points: list[tuple[float, float]] = [env.position(v) for v in range(env.n_vertices)]
         self.n_vertices = env.n_vertices
         self._array: NDArray[np.float64] | None = None
+        #: The exact view from a place, once computed (the sensor and the coverage share it).
+        self.views: dict[int, Any] = {}
 
     def add(self, point: tuple[float, float]) -> int:
         """A new place at ``point``; its number."""

@@ -104,7 +104,9 @@ class WaypointMotion:
         place = robot.vertex
         point = self.places.position(place)
         vertex = place if place < self.places.n_vertices else None
-        region = self.sensor.region(point, vertex)
+        region = self.places.views.get(place)
+        if region is None:
+            region = self.places.views[place] = self.sensor.region(point, vertex)
         rx, ry, solid = self.sensor.ring(region, point)
         t = pending.due or robot.local_time
         self.scans.append((t, robot.id, place))

@@ -14,10 +14,29 @@ import zlib
 from typing import Any
 
 import numpy as np
-from matplotlib.path import Path
 from numpy.typing import NDArray
 
 UNKNOWN, FREE, OCCUPIED = 0, 1, 2
+
+
+def _raster(
+    xy: NDArray[np.float64],
+    origin: NDArray[np.float64],
+    cell: float,
+    i0: int,
+    j0: int,
+    shape: tuple[int, ...],
+) -> NDArray[np.bool_]:
+    """Cells of the block at ``(i0, j0)`` whose centres the polygon ``xy`` covers (a scanline
+    fill in C, Pillow's; cell centres are the pixels' integer coordinates)."""
+    from PIL import Image, ImageDraw
+
+    ny, nx = int(shape[0]), int(shape[1])
+    img = Image.new("1", (nx, ny), 0)
+    px = (xy[:, 0] - origin[0]) / cell - 0.5 - j0
+    py = (xy[:, 1] - origin[1]) / cell - 0.5 - i0
+    ImageDraw.Draw(img).polygon([(float(a), float(b)) for a, b in zip(px, py, strict=True)], fill=1)
+    return np.asarray(img, dtype=np.bool_)
 
 
 def _signed_area(xy: NDArray[np.float64]) -> float:
@@ -91,12 +110,8 @@ class OccupancyGrid:
         )
         i0, j0 = self.index(float(xy[:, 0].min()), float(xy[:, 1].min()))
         i1, j1 = self.index(float(xy[:, 0].max()), float(xy[:, 1].max()))
-        ii, jj = np.mgrid[i0 : i1 + 1, j0 : j1 + 1]
-        cx = self.origin[0] + (jj + 0.5) * self.cell
-        cy = self.origin[1] + (ii + 0.5) * self.cell
-        inside = Path(xy).contains_points(np.column_stack([cx.ravel(), cy.ravel()]))
-        inside = inside.reshape(ii.shape)
         block = self.cells[i0 : i1 + 1, j0 : j1 + 1]
+        inside = _raster(xy, self.origin, self.cell, i0, j0, block.shape)
         block[inside & (block == UNKNOWN)] = FREE
         self._walls(xy, np.asarray(solid, dtype=bool))
 
@@ -110,21 +125,27 @@ class OccupancyGrid:
             xy = xy[::-1]
             solid = np.roll(solid[::-1], -1)
         nxt = np.roll(xy, -1, axis=0)
-        step = self.cell / 3
-        for a, b in zip(xy[solid], nxt[solid], strict=True):
-            length = math.dist(a, b)
-            if length == 0:
-                continue
-            n = max(2, math.ceil(length / step) + 1)
-            t = np.linspace(0.0, 1.0, n)[:, None]
-            right = np.array([b[1] - a[1], a[0] - b[0]]) / length  # the wall's side
-            # Just off the line on its solid side first: a wall on a grid line is outside.
-            for depth in (0.01 * self.cell, 0.5 * self.cell, 0.9 * self.cell):
-                pts = a + t * (b - a) + depth * right
-                j = np.floor((pts[:, 0] - self.origin[0]) / self.cell).astype(int)
-                i = np.floor((pts[:, 1] - self.origin[1]) / self.cell).astype(int)
-                ok = (i >= 0) & (j >= 0) & (i < self.shape[0]) & (j < self.shape[1])
-                self.cells[i[ok], j[ok]] = OCCUPIED
+        a, b = xy[solid], nxt[solid]
+        d = b - a
+        length = np.hypot(d[:, 0], d[:, 1])
+        keep = length > 0
+        a, d, length = a[keep], d[keep], length[keep]
+        if not a.shape[0]:
+            return
+        # Sample every edge at a third of a cell, all edges at once.
+        n = np.maximum(2, np.ceil(length / (self.cell / 3)).astype(int) + 1)
+        edge = np.repeat(np.arange(a.shape[0]), n)
+        start = np.cumsum(n) - n
+        t = (np.arange(edge.size) - start[edge]) / (n[edge] - 1)
+        right = np.column_stack([d[:, 1], -d[:, 0]]) / length[:, None]  # the wall's side
+        base = a[edge] + t[:, None] * d[edge]
+        # Just off the line on its solid side first: a wall on a grid line is outside.
+        for depth in (0.01 * self.cell, 0.5 * self.cell, 0.9 * self.cell):
+            pts = base + depth * right[edge]
+            j = np.floor((pts[:, 0] - self.origin[0]) / self.cell).astype(int)
+            i = np.floor((pts[:, 1] - self.origin[1]) / self.cell).astype(int)
+            ok = (i >= 0) & (j >= 0) & (i < self.shape[0]) & (j < self.shape[1])
+            self.cells[i[ok], j[ok]] = OCCUPIED
 
     def mark(self, x: float, y: float, state: int) -> None:
         """Set the cell of ``(x, y)`` (inside the grid) to ``state``."""

@@ -61,7 +61,30 @@ def with_escape(
 def distances(
     ok: NDArray[np.bool_], source: tuple[int, int]
 ) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
-    """Grid-path distances (in cells) and predecessors from ``source`` over ``ok`` cells."""
+    """Grid-path distances (in cells) and predecessors from ``source`` over ``ok`` cells.
+
+    The search runs on the smallest box holding every ``ok`` cell and the source (most of a
+    grid is unknown); the answers are for the whole grid (infinite and -1 outside the box)."""
+    full = ok.shape
+    rows = np.flatnonzero(ok.any(axis=1))
+    cols = np.flatnonzero(ok.any(axis=0))
+    r0 = min(int(rows[0]) if rows.size else source[0], source[0])
+    r1 = max(int(rows[-1]) if rows.size else source[0], source[0]) + 1
+    c0 = min(int(cols[0]) if cols.size else source[1], source[1])
+    c1 = max(int(cols[-1]) if cols.size else source[1], source[1]) + 1
+    dist_box, pred_box = _box_distances(ok[r0:r1, c0:c1], (source[0] - r0, source[1] - c0))
+    dist = np.full(full, np.inf)
+    dist[r0:r1, c0:c1] = dist_box
+    pred = np.full(full, -9999, dtype=np.int64)
+    bi, bj = np.divmod(np.where(pred_box >= 0, pred_box, 0), c1 - c0)
+    pred_full = (bi + r0) * full[1] + (bj + c0)
+    pred[r0:r1, c0:c1] = np.where(pred_box >= 0, pred_full, -9999)
+    return dist, pred  # type: ignore[return-value]
+
+
+def _box_distances(
+    ok: NDArray[np.bool_], source: tuple[int, int]
+) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
     ny, nx = ok.shape
     ok = ok.copy()
     ok[source] = True

@@ -13,7 +13,7 @@ occupancy grid (:mod:`.grid`). Each leg:
 
 A robot finishes when its grid has no reachable frontier left (or after ``max_legs``).
 
-Parameters (``strategy_params``): ``cell`` (0.25 map units), ``leg`` (8 cells), ``share_every``
+Parameters (``strategy_params``): ``cell`` (0.25 map units), ``leg`` (16 cells), ``share_every``
 (5), ``claim_radius`` (20 cells), ``min_frontier`` (3 cells), ``max_legs`` (5000).
 """
 
@@ -57,7 +57,7 @@ class FrontierParams:
     """The baseline's settings, from ``StrategyConfig.params`` (checked)."""
 
     cell: float = 0.25
-    leg: float = 2.0
+    leg: float = 4.0
     share_every: int = 5
     claim_radius: float = 5.0
     min_frontier: int = 3
@@ -74,7 +74,7 @@ class FrontierParams:
         cell = _positive(params, "cell", 0.25)
         p = cls(
             cell=cell,
-            leg=_positive(params, "leg", 8 * cell),
+            leg=_positive(params, "leg", 16 * cell),
             share_every=int(_positive(params, "share_every", 5, integer=True)),
             claim_radius=_positive(params, "claim_radius", 20 * cell),
             min_frontier=int(_positive(params, "min_frontier", 3, integer=True)),
@@ -108,6 +108,8 @@ class FrontierExplorer:
         self.target: tuple[int, int] | None = None  # the goal cell the robot is committed to
         #: Goals reached whose frontier stayed (team frame): their frontier cells no longer count.
         self.given_up: list[tuple[float, float]] = []
+        #: The current route's cell centres (team frame), start to goal.
+        self.route: list[tuple[float, float]] = []
         self.legs = 0
 
     def take(self, scan: m.Scan) -> None:
@@ -132,6 +134,9 @@ class FrontierExplorer:
         grid = self.grid
         here = grid.index(*self.pose)
         ok = with_escape(grid, traversable(grid), here)
+        kept = self._kept_route(ok, here)
+        if kept is not None:
+            return waypoints(grid, ok, self.pose, kept, self.p.leg)
         dist, pred = distances(ok, here)
         # Keep the goal while it still borders the unknown and can be reached (a robot that
         # changes its mind every leg dithers between goals); else choose again.
@@ -153,7 +158,24 @@ class FrontierExplorer:
         self.target = cell
         self.goal = grid.centre(*cell)
         cells = path_to(pred, here, cell)
+        self.route = [grid.centre(*c) for c in cells]
         return waypoints(grid, ok, self.pose, cells, self.p.leg)
+
+    def _kept_route(
+        self, ok: NDArray[np.bool_], here: tuple[int, int]
+    ) -> list[tuple[int, int]] | None:
+        """The rest of the current route, if the goal still borders the unknown and every
+        cell of the route is still traversable (no need to search again)."""
+        if self.target is None or self.goal is None or not self.route:
+            return None
+        grid = self.grid
+        cells = [grid.index(x, y) for x, y in self.route]
+        if here not in cells or not all(_inside(grid, c) and ok[c] for c in cells[1:]):
+            return None
+        if not still_a_goal(frontier_cells(grid, self._dead()), cells[-1]):
+            return None
+        rest = cells[cells.index(here) :]
+        return rest if len(rest) > 1 else None
 
     def _dead(self) -> NDArray[np.bool_]:
         """The given-up mask, grown with the grid (given-up places are kept in team frame)."""
