@@ -54,6 +54,7 @@ def simulate(
     targets: int = 0,
     stop_when_found: bool = False,
     coverage_curve: bool = False,
+    robot_model: str | None = None,
 ) -> dict[str, Any]:
     """Run ``strategy`` (a name or a coroutine function) with ``robots`` robots on ``map_`` in
     this process; return the metrics. ``lookahead`` overrides the virtual clock's (tests).
@@ -66,7 +67,8 @@ def simulate(
     can read the oracle's truth (paths, markers, counters). ``radio``, ``comm_range``: as
     :class:`RunSettings` has them (``None``: the default radio). ``sensor_range``: a bounded
     sensor (Sec 6.4). ``targets``: a search for that many seeded random targets (or the map's
-    own), ``stop_when_found``: the robots turn off once they know them all."""
+    own), ``stop_when_found``: the robots turn off once they know them all. ``robot_model``:
+    ``"pose"`` (the frontier baseline's robots) or ``"point"``; by default the strategy's own."""
     if tolerant is None:
         tolerant = faults is not None and faults.active
     name = strategy if isinstance(strategy, str) else getattr(strategy, "__name__", "custom")
@@ -87,7 +89,7 @@ def simulate(
         comm_range=comm_range,
         targets=targets,
         stop_when_found=stop_when_found,
-        robot_model="pose" if name == "frontier" else "point",
+        robot_model=robot_model or ("pose" if name == "frontier" else "point"),
         coverage_curve=coverage_curve,
     )
     fn = get_strategy(strategy) if isinstance(strategy, str) else strategy
