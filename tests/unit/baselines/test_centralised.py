@@ -100,3 +100,26 @@ def test_a_time_limit_stops_the_search() -> None:
     plan = plan_for(m, 4, {"time_limit": 1e-6})
     assert plan.search["time_limited"] is True
     assert simulate(m, "centralised", 4, params={"time_limit": 1e-6})["complete"]
+
+
+@pytest.mark.parametrize("kind,n", [("grid", 144), ("few", 30), ("chain", 20), ("world", None)])
+def test_the_report_maps_plans_circumnavigate_everything_above_the_bounds(
+    kind: str, n: int | None
+) -> None:
+    """The baselines report's maps and team sizes (deploy/baselines_sweep.py), run by the
+    oracle: it, not the planner, counts what was circumnavigated."""
+    m = generate(kind, obstacles=n, seed=0)
+    env = build_environment(m)
+    for robots in (5, 20, 100):
+        plan = plan_for(env, robots, {})
+        r = simulate(m, "centralised", robots, seed=0)
+        assert r["complete"] and r["refused"] == 0
+        assert (
+            r["obstacles_circumnavigated"]
+            == r["obstacles_reachable"]
+            == len({o for tour in plan.obstacles for o in tour})
+        )
+        assert r["cumulative_distance"] == pytest.approx(plan.distance, rel=1e-9)
+        bound = r["lower_bounds"]["total"]
+        assert r["cumulative_distance"] >= bound - 1e-9
+        assert r["execution_time"] >= time_lower_bound(env, robots, bound) - 1e-9
