@@ -31,6 +31,10 @@ def baselines_cmd(
         Path | None, typer.Option("--report", help="Report file (default OUT/report.md).")
     ] = None,
     robots: Annotated[str, typer.Option("--robots", help="Robot counts.")] = "5,20,100",
+    frontier_robots: Annotated[
+        str | None,
+        typer.Option("--frontier-robots", help="Robot counts of the frontier runs (default all)."),
+    ] = None,
     maps: Annotated[str, typer.Option("--maps", help="Maps, KIND[:N].")] = ",".join(bs.MAPS),
     seeds: Annotated[int, typer.Option("--seeds", help="Seeds per point.", min=1)] = 1,
     jobs: Annotated[int, typer.Option("--jobs", help="Runs at a time.", min=1)] = 2,
@@ -41,6 +45,13 @@ def baselines_cmd(
         bool, typer.Option("--report-only", help="Write the report from the runs in OUT.")
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
+    in_process: Annotated[
+        bool,
+        typer.Option(
+            "--in-process",
+            help="Run each point in one worker process (same oracle core and clock, no Zenoh).",
+        ),
+    ] = False,
 ) -> None:
     """The paper's strategies against the centralised reference, the frontier baseline and the
     lower bounds: runs through the distributed path, then OUT/report.md with figures."""
@@ -50,7 +61,9 @@ def baselines_cmd(
     if quick:
         robots, maps = "5,20", "grid:36,chain:6"
     map_list = tuple(m.strip() for m in maps.split(",") if m.strip())
-    points = bs.points(map_list, _ints(robots, "robots"), tuple(range(seeds)))
+    fr = _ints(frontier_robots, "frontier-robots") if frontier_robots else None
+    points = bs.points(map_list, _ints(robots, "robots"), tuple(range(seeds)), fr)
+    runner = bs.run_baseline_point_in_process if in_process else bs.run_baseline_point
     if not report_only:
         import asyncio
 
@@ -58,11 +71,7 @@ def baselines_cmd(
 
         spec = SweepSpec(timeout=3600.0)
         if quiet:
-            asyncio.run(
-                run_sweep(
-                    spec, out, jobs=jobs, points=cast(Any, points), runner=bs.run_baseline_point
-                )
-            )
+            asyncio.run(run_sweep(spec, out, jobs=jobs, points=cast(Any, points), runner=runner))
         else:
             run_with_progress(
                 spec,
@@ -70,7 +79,7 @@ def baselines_cmd(
                 jobs=jobs,
                 retry_failed=False,
                 points=cast(Any, points),
-                runner=bs.run_baseline_point,
+                runner=runner,
             )
     load = f"machine load {os.getloadavg()[0]:.1f} at the end" if hasattr(os, "getloadavg") else ""
     command = (
@@ -78,7 +87,9 @@ def baselines_cmd(
         if len(sys.argv) > 2
         else "circumnav baselines"
     )
-    path = write_report(out, report or out / "report.md", command=command, load=load)
+    path = write_report(
+        out, report or out / "report.md", command=command, load=load, in_process=in_process
+    )
     typer.echo(f"wrote {path}")
 
 

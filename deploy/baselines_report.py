@@ -81,6 +81,15 @@ def _by_map(rows: list[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
     return out
 
 
+#: The figure's panels against the team size: (metric, title, log y).
+PANELS = (
+    ("cumulative_distance", "cumulative distance", True),
+    ("execution_time", "execution time", True),
+    ("time_first_target", "time to the first target", False),
+    ("time_all_targets", "time to all 3 targets", True),
+)
+
+
 def figure(
     out: Path,
     figs: Path,
@@ -88,54 +97,88 @@ def figure(
     rows: list[dict[str, Any]],
     tlb: dict[tuple[str, int], float],
 ) -> str:
-    """The map's figure (four panels); its file name."""
+    """The map's figure (four panels against the team size, coverage over time for the
+    smallest and the largest team); its file name."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 4, figsize=(20, 4.6))
+    fig, grid = plt.subplots(2, 3, figsize=(16, 8.6))
+    axes = [grid[0][0], grid[0][1], grid[1][0], grid[1][1]]
+    sizes = sorted({int(r["robots"]) for r in rows})
+    colours = {name: f"C{i}" for i, name in enumerate(sorted(set(LABELS.values())))}
     series: dict[str, list[dict[str, Any]]] = defaultdict(list)
     for r in rows:
-        series[label(r)].append(r)
+        if r["status"] != "failed":
+            series[label(r)].append(r)
     for name, rs in sorted(series.items()):
         rs = sorted(rs, key=lambda r: int(r["robots"]))
-        n = [int(r["robots"]) for r in rs]
         style = "--" if "reference" in name or "baseline" in name else "-"
-        axes[0].plot(n, [r["cumulative_distance"] for r in rs], style, marker="o", label=name)
-        axes[1].plot(n, [r["execution_time"] for r in rs], style, marker="o", label=name)
-        axes[2].plot(n, [r["time_all_targets"] for r in rs], style, marker="o", label=name)
+        for ax, (key, _title, _log) in zip(axes, PANELS, strict=True):
+            pts = [(int(r["robots"]), r.get(key)) for r in rs if r.get(key) is not None]
+            ax.plot(
+                [p[0] for p in pts],
+                [p[1] for p in pts],
+                style,
+                marker="o",
+                color=colours.get(name),
+                label=name,
+            )
+    _bounds(axes, map_label, rows, tlb)
+    for ax, (_key, title, log) in zip(axes, PANELS, strict=True):
+        ax.set_xscale("log")
+        if log:
+            ax.set_yscale("log")
+        ax.set_xticks(sizes, [str(n) for n in sizes])
+        ax.minorticks_off()
+        ax.set_xlabel("robots")
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+    for ax, n in ((grid[0][2], sizes[0]), (grid[1][2], sizes[-1])):
+        _coverage_panel(ax, out, [r for r in rows if int(r["robots"]) == n], n, colours)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"{map_label}: dashed = baselines, dotted = lower bounds")
+    fig.tight_layout()
+    name = f"{map_label.replace(':', '-')}.png"
+    fig.savefig(figs / name, dpi=80)
+    plt.close(fig)
+    return name
+
+
+def _bounds(
+    axes: list[Any],
+    map_label: str,
+    rows: list[dict[str, Any]],
+    tlb: dict[tuple[str, int], float],
+) -> None:
     ok = [r for r in rows if r.get("lower_bound")]
     if ok:
         axes[0].axhline(ok[0]["lower_bound"], color="k", lw=1, ls=":", label="lower bound")
     bounds = sorted((n, v) for (m, n), v in tlb.items() if m == map_label)
     if bounds:
-        axes[1].plot([b[0] for b in bounds], [b[1] for b in bounds], "k:", label="time lower bound")
-    for ax, title in zip(
-        axes[:3], ("cumulative distance", "execution time", "time to all 3 targets"), strict=True
-    ):
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("robots")
-        ax.set_title(title)
-    sizes = sorted({int(r["robots"]) for r in rows})
-    pick = 20 if 20 in sizes else sizes[len(sizes) // 2]
-    for r in sorted((r for r in rows if int(r["robots"]) == pick), key=label):
+        axes[1].plot([b[0] for b in bounds], [b[1] for b in bounds], "k:", label="time bound")
+
+
+def _coverage_panel(
+    ax: Any, out: Path, rows: list[dict[str, Any]], n: int, colours: dict[str, str]
+) -> None:
+    for r in sorted(rows, key=label):
         c = curves(out, r)
         if c:
-            axes[3].step([p[0] for p in c], [p[1] for p in c], where="post", label=label(r))
-    axes[3].set_xscale("symlog", linthresh=1.0)
-    axes[3].set_xlabel("virtual time")
-    axes[3].set_title(f"coverage over time, {pick} robots")
-    axes[3].set_ylim(0, 1.02)
-    axes[0].legend(fontsize=7)
-    axes[3].legend(fontsize=7)
-    fig.suptitle(map_label)
-    fig.tight_layout()
-    name = f"{map_label.replace(':', '-')}.png"
-    fig.savefig(figs / name, dpi=90)
-    plt.close(fig)
-    return name
+            ax.step(
+                [p[0] for p in c],
+                [p[1] for p in c],
+                where="post",
+                color=colours.get(label(r)),
+                label=label(r),
+            )
+    ax.set_xscale("symlog", linthresh=1.0)
+    ax.set_xlabel("virtual time")
+    ax.set_title(f"coverage over time, {n} robots")
+    ax.set_ylim(0, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
 
 
 def verdicts(map_label: str, rows: list[dict[str, Any]]) -> list[str]:
@@ -216,7 +259,9 @@ def centralised_check(map_label: str, rows: list[dict[str, Any]]) -> list[str]:
     return out
 
 
-def write_report(out: Path, report: Path, *, command: str, load: str = "") -> Path:
+def write_report(
+    out: Path, report: Path, *, command: str, load: str = "", in_process: bool = False
+) -> Path:
     """Write ``report`` (markdown) and its figures beside it from the runs in ``out``."""
     rows = [r for r in read_rows(out / "results.csv")]
     figs = report.parent / "figures"
@@ -226,10 +271,16 @@ def write_report(out: Path, report: Path, *, command: str, load: str = "") -> Pa
         "# Baselines: the paper's strategies against a centralised planner and frontier "
         "exploration",
         "",
-        f"Made by `{command}`{' (' + load + ')' if load else ''}. Every figure comes from runs "
-        "through the distributed path (an oracle process and agent processes over Zenoh), one "
-        "seed per point, with 3 seeded targets. See docs/baselines.md for what each baseline is "
-        "and what the metrics mean.",
+        f"Made by `{command}`{' (' + load + ')' if load else ''}. Every figure comes from "
+        + (
+            "runs in one worker process each (`simulate`: the same oracle core, virtual clock "
+            "and metrics as `circumnav run`, without Zenoh)"
+            if in_process
+            else "runs through the distributed path (an oracle process and agent processes "
+            "over Zenoh)"
+        )
+        + ", one seed per point, with 3 seeded targets. See docs/baselines.md for what each "
+        "baseline is and what the metrics mean.",
         "",
     ]
     failed = [r for r in rows if r["status"] == "failed"]

@@ -96,13 +96,21 @@ class BaselinePoint:
 
 
 def points(
-    maps: tuple[str, ...] = MAPS, robots: tuple[int, ...] = ROBOTS, seeds: tuple[int, ...] = (0,)
+    maps: tuple[str, ...] = MAPS,
+    robots: tuple[int, ...] = ROBOTS,
+    seeds: tuple[int, ...] = (0,),
+    frontier_robots: tuple[int, ...] | None = None,
 ) -> list[BaselinePoint]:
-    """Every point, small teams first (a partial run already covers every map)."""
+    """Every point, small teams first (a partial run already covers every map).
+    ``frontier_robots``: the team sizes of the frontier baseline's runs (default ``robots``;
+    its large teams cost the most by far)."""
     out = []
     for n in robots:
         for label in maps:
             for strategy, h in STRATEGIES:
+                skip = frontier_robots is not None and n not in frontier_robots
+                if strategy == "frontier" and skip:
+                    continue
                 for s in seeds:
                     out.append(BaselinePoint(MapSpec.parse(label), n, strategy, h, s))
     return out
@@ -130,6 +138,15 @@ KEEP = (
 )
 
 
+def _row(point: BaselinePoint, metrics: dict[str, Any], wall: float) -> dict[str, Any]:
+    row: dict[str, Any] = {"key": point.key, **point.settings(), "error": ""}
+    row["status"] = "ok" if metrics.get("complete") else "incomplete"
+    row["sweep_wall_seconds"] = round(wall, 3)
+    row.update({k: metrics.get(k) for k in KEEP})
+    row["lower_bound"] = (metrics.get("lower_bounds") or {}).get("total")
+    return row
+
+
 async def run_baseline_point(point: Any, runs_dir: Path) -> dict[str, Any]:
     """Run one point through real processes; its table row (a failure is a row too)."""
     from circumnav.deploy.launch import launch
@@ -149,10 +166,50 @@ async def run_baseline_point(point: Any, runs_dir: Path) -> dict[str, Any]:
     except Exception as exc:  # recorded, never dropped
         failed = failed_row(point, f"{type(exc).__name__}: {exc}", wall=time.perf_counter() - t0)
         return {**failed, **point.settings()}
-    metrics = result.metrics
-    row: dict[str, Any] = {"key": point.key, **point.settings(), "error": ""}
-    row["status"] = "ok" if metrics.get("complete") else "incomplete"
-    row["sweep_wall_seconds"] = round(time.perf_counter() - t0, 3)
-    row.update({k: metrics.get(k) for k in KEEP})
-    row["lower_bound"] = (metrics.get("lower_bounds") or {}).get("total")
-    return row
+    return _row(point, result.metrics, time.perf_counter() - t0)
+
+
+def simulate_point(point: BaselinePoint, out: Path) -> dict[str, Any]:
+    """Run one point in this process (:func:`~circumnav.deploy.sim.simulate`: the same oracle
+    core, virtual clock and metrics, without Zenoh); write ``map.json`` and ``metrics.json``
+    into ``out`` and return the metrics."""
+    from circumnav.deploy.sim import simulate
+    from circumnav.world.maps.io import save_map
+
+    scenario = point.scenario(out)
+    map_ = resolve_map(scenario)
+    out.mkdir(parents=True, exist_ok=True)
+    save_map(map_, out / "map.json")
+    metrics = simulate(
+        map_,
+        point.strategy,
+        point.robots,
+        backtrack=point.backtrack,
+        seed=point.seed,
+        targets=point.targets,
+        comm_range=scenario.comm_range,
+        params=dict(scenario.strategy_params or {}),
+        coverage_curve=True,
+        run_id=point.key,
+    )
+    (out / "metrics.json").write_text(json.dumps(metrics, default=str) + "\n")
+    return metrics
+
+
+async def run_baseline_point_in_process(point: Any, runs_dir: Path) -> dict[str, Any]:
+    """Run one point in a fresh worker process by :func:`simulate_point` (no oracle or agent
+    processes: the report's cheap path); its table row (a failure is a row too)."""
+    import asyncio
+    from concurrent.futures import ProcessPoolExecutor
+
+    t0 = time.perf_counter()
+    try:
+        with ProcessPoolExecutor(max_workers=1) as pool:
+            loop = asyncio.get_running_loop()
+            metrics = await loop.run_in_executor(pool, simulate_point, point, runs_dir / point.key)
+    except Interrupted:
+        raise
+    except Exception as exc:  # recorded, never dropped
+        failed = failed_row(point, f"{type(exc).__name__}: {exc}", wall=time.perf_counter() - t0)
+        return {**failed, **point.settings()}
+    return _row(point, metrics, time.perf_counter() - t0)
