@@ -181,8 +181,19 @@ def _coverage_panel(
     ax.legend(fontsize=8)
 
 
+#: What the verdicts compare: (metric, what "less" means, what "more" means).
+COMPARED = (
+    ("cumulative_distance", "travels", "less", "more"),
+    ("execution_time", "ends", "sooner", "later"),
+    ("time_first_target", "sees the first target", "sooner", "later"),
+    ("time_all_targets", "has seen all targets", "sooner", "later"),
+    ("time_coverage_99", "covers 99% of the free space", "sooner", "later"),
+)
+
+
 def verdicts(map_label: str, rows: list[dict[str, Any]]) -> list[str]:
-    """Where the distributed strategies win and lose on one map, in words (fixed rules)."""
+    """Where the distributed strategies win and lose on one map, in words (fixed rules): per
+    team size, the best of the paper's strategies on each measure against each baseline."""
     out: list[str] = []
     by_n: dict[int, dict[str, dict[str, Any]]] = defaultdict(dict)
     for r in rows:
@@ -190,42 +201,58 @@ def verdicts(map_label: str, rows: list[dict[str, Any]]) -> list[str]:
             by_n[int(r["robots"])][label(r)] = r
     for n in sorted(by_n):
         runs = by_n[n]
-        paper = [r for name, r in runs.items() if r["strategy"] in PAPER]
-        cen = runs.get("centralised reference")
-        fro = runs.get("frontier baseline")
+        paper = [r for r in runs.values() if r["strategy"] in PAPER]
         if not paper:
             continue
-        best_d = min(paper, key=lambda r: r["cumulative_distance"])
-        best_t = min(paper, key=lambda r: r["execution_time"])
-        d_best, t_best = _fmt(best_d["cumulative_distance"]), _fmt(best_t["execution_time"])
-        parts = [
-            f"**{n} robots**: the best of the paper's strategies travels {d_best} "
-            f"({label(best_d)}) and ends at {t_best} ({label(best_t)})"
-        ]
-        for name, ref in (("the centralised reference", cen), ("the frontier baseline", fro)):
+        parts = []
+        for name, ref in (
+            ("the centralised reference", runs.get("centralised reference")),
+            ("the frontier baseline", runs.get("frontier baseline")),
+        ):
             if ref is None:
                 continue
-            dr = best_d["cumulative_distance"] / ref["cumulative_distance"]
-            tr = best_t["execution_time"] / ref["execution_time"]
-            word_d = "less" if dr < 1 else "more"
-            word_t = "sooner" if tr < 1 else "later"
+            wins, losses = _against(paper, ref)
             parts.append(
-                f"against {name} it travels {_ratio(dr)} {word_d} and ends {_ratio(tr)} {word_t}"
+                f"against {name} it is better where it {', '.join(wins) or '-'} and worse "
+                f"where it {', '.join(losses) or '-'}"
             )
-        found = [r for r in paper if r.get("time_all_targets") is not None]
-        if found and fro is not None and fro.get("time_all_targets") is not None:
-            best_f = min(found, key=lambda r: r["time_all_targets"])
-            fr = best_f["time_all_targets"] / fro["time_all_targets"]
-            parts.append(
-                f"it finds all targets {_ratio(fr)} {'sooner' if fr < 1 else 'later'} "
-                f"than the frontier baseline ({label(best_f)})"
-            )
-        out.append("; ".join(parts) + ".")
+        if parts:
+            out.append(f"**{n} robots** (best of the paper's strategies) " + "; ".join(parts) + ".")
     return out
 
 
+def _against(paper: list[dict[str, Any]], ref: dict[str, Any]) -> tuple[list[str], list[str]]:
+    """The measures on which the paper's best beats ``ref`` and those on which it does not,
+    each as words with the ratio and the strategy that did it."""
+    wins, losses = [], []
+    for key, verb, better, worse in COMPARED:
+        have = [r for r in paper if r.get(key) is not None]
+        if not have:
+            if ref.get(key) is not None:
+                losses.append(f"{verb} (never, the baseline at {_fmt(ref[key], 1)})")
+            continue
+        best = min(have, key=lambda r: r[key])
+        if ref.get(key) is None:
+            wins.append(f"{verb} (the baseline never does; {label(best)} at {_fmt(best[key], 1)})")
+            continue
+        ratio = best[key] / ref[key] if ref[key] else math.inf
+        text = f"{verb} {_ratio(ratio)} {better if ratio < 1 else worse} ({label(best)})"
+        (wins if ratio < 1 else losses).append(text)
+    return wins, losses
+
+
 def _ratio(r: float) -> str:
+    if r == 0 or not math.isfinite(r):
+        return "inf x"
     return f"{(1 / r if r < 1 else r):.2f}x"
+
+
+def coverage_time(out: Path, row: dict[str, Any], share: float = 0.99) -> float | None:
+    """When the run's coverage first reached ``share`` (``None``: never)."""
+    for t, c in curves(out, row):
+        if c >= share:
+            return float(t)
+    return None
 
 
 def centralised_check(map_label: str, rows: list[dict[str, Any]]) -> list[str]:
@@ -264,6 +291,8 @@ def write_report(
 ) -> Path:
     """Write ``report`` (markdown) and its figures beside it from the runs in ``out``."""
     rows = [r for r in read_rows(out / "results.csv")]
+    for r in rows:
+        r["time_coverage_99"] = coverage_time(out, r)
     figs = report.parent / "figures"
     figs.mkdir(parents=True, exist_ok=True)
     tlb = time_bounds(out, rows)
@@ -307,12 +336,12 @@ def write_report(
 def _table(rows: list[dict[str, Any]], tlb: dict[tuple[str, int], float]) -> list[str]:
     head = (
         "| robots | strategy | complete | distance | lower bound | time | time bound "
-        "| first target | all targets | all known | coverage | wall s |"
+        "| first target | all targets | all known | 99% covered | coverage | wall s |"
     )
-    out = [head, "|" + "---|" * 12]
+    out = [head, "|" + "---|" * 13]
     for r in sorted(rows, key=lambda r: (int(r["robots"]), label(r))):
         out.append(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |".format(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |".format(
                 r["robots"],
                 label(r),
                 r["status"],
@@ -323,6 +352,7 @@ def _table(rows: list[dict[str, Any]], tlb: dict[tuple[str, int], float]) -> lis
                 _fmt(r.get("time_first_target"), 1),
                 _fmt(r.get("time_all_targets"), 1),
                 _fmt(r.get("time_all_targets_known"), 1),
+                _fmt(r.get("time_coverage_99"), 1),
                 _fmt(r.get("coverage"), 4),
                 _fmt(r.get("sweep_wall_seconds"), 1),
             )
