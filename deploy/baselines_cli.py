@@ -45,6 +45,9 @@ def baselines_cmd(
         bool, typer.Option("--report-only", help="Write the report from the runs in OUT.")
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
+    run_point: Annotated[
+        Path | None, typer.Option("--run-point", hidden=True, help="Worker: run one point.")
+    ] = None,
     in_process: Annotated[
         bool,
         typer.Option(
@@ -56,6 +59,10 @@ def baselines_cmd(
     """The paper's strategies against the centralised reference, the frontier baseline and the
     lower bounds: runs through the distributed path, then OUT/report.md with figures."""
     from circumnav.deploy.baselines_report import write_report
+
+    if run_point is not None:  # a worker of --in-process: one point, written into its folder
+        bs.simulate_point(bs.point_from(run_point), run_point)
+        return
     from circumnav.deploy.sweep import SweepSpec, run_sweep
 
     if quick:

@@ -196,20 +196,49 @@ def simulate_point(point: BaselinePoint, out: Path) -> dict[str, Any]:
     return metrics
 
 
-async def run_baseline_point_in_process(point: Any, runs_dir: Path) -> dict[str, Any]:
-    """Run one point in a fresh worker process by :func:`simulate_point` (no oracle or agent
-    processes: the report's cheap path); its table row (a failure is a row too)."""
-    import asyncio
-    from concurrent.futures import ProcessPoolExecutor
+#: The file in a point's run folder that names the point (for its worker process).
+POINT_FILE = "point.json"
 
+
+def point_from(out: Path) -> BaselinePoint:
+    """The point whose settings :func:`run_baseline_point_in_process` wrote into ``out``."""
+    s = json.loads((out / POINT_FILE).read_text())
+    return BaselinePoint(
+        MapSpec.parse(s["map"]), s["robots"], s["strategy"], s["backtrack"], s["seed"], s["targets"]
+    )
+
+
+async def run_baseline_point_in_process(point: Any, runs_dir: Path) -> dict[str, Any]:
+    """Run one point in a fresh worker process (``circumnav baselines --run-point DIR``, which
+    calls :func:`simulate_point`: no oracle or agent processes, the report's cheap path); its
+    table row (a failure is a row too). Cancelled (Ctrl-C), it kills the worker."""
+    import asyncio
+    import subprocess
+    import sys
+
+    out = runs_dir / point.key
+    out.mkdir(parents=True, exist_ok=True)
+    (out / POINT_FILE).write_text(json.dumps(point.settings()))
     t0 = time.perf_counter()
+    proc = await asyncio.create_subprocess_exec(
+        sys.executable,
+        "-m",
+        "circumnav.deploy.cli",
+        "baselines",
+        "--run-point",
+        str(out),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     try:
-        with ProcessPoolExecutor(max_workers=1) as pool:
-            loop = asyncio.get_running_loop()
-            metrics = await loop.run_in_executor(pool, simulate_point, point, runs_dir / point.key)
-    except Interrupted:
+        _, err = await proc.communicate()
+    except BaseException:
+        proc.kill()
+        await proc.wait()
         raise
-    except Exception as exc:  # recorded, never dropped
-        failed = failed_row(point, f"{type(exc).__name__}: {exc}", wall=time.perf_counter() - t0)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0 or not (out / "metrics.json").exists():
+        last = (err.decode(errors="replace").strip().splitlines() or ["no output"])[-1]
+        failed = failed_row(point, f"worker exit {proc.returncode}: {last}", wall=wall)
         return {**failed, **point.settings()}
-    return _row(point, metrics, time.perf_counter() - t0)
+    return _row(point, json.loads((out / "metrics.json").read_text()), wall)
