@@ -211,34 +211,49 @@ def verdicts(map_label: str, rows: list[dict[str, Any]]) -> list[str]:
         ):
             if ref is None:
                 continue
-            wins, losses = _against(paper, ref)
+            wins, losses, ties = _against(paper, ref)
             parts.append(
-                f"against {name} it is better where it {', '.join(wins) or '-'} and worse "
-                f"where it {', '.join(losses) or '-'}"
+                f"against {name} -- better: {'; '.join(wins) or 'nothing'}. Worse: "
+                f"{'; '.join(losses) or 'nothing'}."
+                + (f" About equal: {'; '.join(ties)}." if ties else "")
             )
         if parts:
-            out.append(f"**{n} robots** (best of the paper's strategies) " + "; ".join(parts) + ".")
+            out.append(f"**{n} robots**, the best of the paper's strategies " + " And ".join(parts))
     return out
 
 
-def _against(paper: list[dict[str, Any]], ref: dict[str, Any]) -> tuple[list[str], list[str]]:
-    """The measures on which the paper's best beats ``ref`` and those on which it does not,
-    each as words with the ratio and the strategy that did it."""
-    wins, losses = [], []
+#: Ratios within this of 1 count as equal.
+TIE = 0.01
+
+
+def _against(
+    paper: list[dict[str, Any]], ref: dict[str, Any]
+) -> tuple[list[str], list[str], list[str]]:
+    """The measures on which the paper's best beats ``ref``, those on which it does not, and
+    those where they are about equal, each as words with the ratio and the strategy."""
+    wins: list[str] = []
+    losses: list[str] = []
+    ties: list[str] = []
     for key, verb, better, worse in COMPARED:
         have = [r for r in paper if r.get(key) is not None]
+        theirs = ref.get(key)
         if not have:
-            if ref.get(key) is not None:
-                losses.append(f"{verb} (never, the baseline at {_fmt(ref[key], 1)})")
+            if theirs is not None:
+                losses.append(f"{verb} (never; the baseline at {_fmt(theirs, 1)})")
             continue
         best = min(have, key=lambda r: r[key])
-        if ref.get(key) is None:
-            wins.append(f"{verb} (the baseline never does; {label(best)} at {_fmt(best[key], 1)})")
-            continue
-        ratio = best[key] / ref[key] if ref[key] else math.inf
-        text = f"{verb} {_ratio(ratio)} {better if ratio < 1 else worse} ({label(best)})"
-        (wins if ratio < 1 else losses).append(text)
-    return wins, losses
+        ours, who = best[key], label(best)
+        if theirs is None:
+            wins.append(f"{verb} (the baseline never does; {who} at {_fmt(ours, 1)})")
+        elif abs(ours - theirs) <= TIE * max(abs(ours), abs(theirs)):
+            ties.append(f"{verb} ({who}, {_fmt(ours, 1)} vs {_fmt(theirs, 1)})")
+        elif theirs == 0:
+            losses.append(f"{verb} {worse} ({who} at {_fmt(ours, 1)}, the baseline at 0)")
+        else:
+            ratio = ours / theirs
+            text = f"{verb} {_ratio(ratio)} {better if ratio < 1 else worse} ({who})"
+            (wins if ratio < 1 else losses).append(text)
+    return wins, losses, ties
 
 
 def _ratio(r: float) -> str:

@@ -41,13 +41,16 @@ def test_the_verdicts_compare_the_paper_s_best_with_each_baseline() -> None:
     rows[3]["time_first_target"] = 6.0
     rows[3]["time_all_targets"] = 8.0
     (line,) = br.verdicts("m", rows)
-    better, worse = line.split(" and worse ")
+    better, worse = line.split(" Worse: ")
     # Best distance 200 (h=0) is 2x the reference's; best time 10 (indistinguishable) is 2x
     # sooner; the first target 2x sooner (h=1); all targets never, the reference at 8.
     assert "travels 2.00x more (distinguishable h=0)" in worse
     assert "ends 2.00x sooner (indistinguishable)" in better
     assert "sees the first target 2.00x sooner (distinguishable h=1)" in better
-    assert "has seen all targets (never, the baseline at 8.0)" in worse
+    assert "has seen all targets (never; the baseline at 8.0)" in worse
+    rows[0]["time_first_target"] = 6.03  # within 1% of the reference's 6.0
+    (line,) = br.verdicts("m", rows)
+    assert "About equal: sees the first target (distinguishable h=1, 6.0 vs 6.0)" in line
 
 
 def test_the_centralised_check_says_where_it_does_not_hold() -> None:
