@@ -262,9 +262,12 @@ def resolve_run(
 
 
 def _listed_targets(map_path: Path) -> int:
-    """How many targets the map file lists (the robots are told the count, not the places)."""
+    """How many targets the map file lists (the robots are told the count, not the places);
+    0 for a map not written yet (a run.yaml made ahead of its map)."""
     from circumnav.world.maps.io import load_map
 
+    if not map_path.exists():
+        return 0
     return len(load_map(map_path).targets)
 
 
