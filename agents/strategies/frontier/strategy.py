@@ -134,6 +134,8 @@ class FrontierExplorer:
         grid = self.grid
         here = grid.index(*self.pose)
         ok = with_escape(grid, traversable(grid), here)
+        if self._yields():  # a team mate with priority is headed there: choose again
+            self.target, self.goal, self.route = None, None, []
         kept = self._kept_route(ok, here)
         if kept is not None:
             return waypoints(grid, ok, self.pose, kept, self.p.leg)
@@ -149,9 +151,7 @@ class FrontierExplorer:
             cell = None
         if cell is None or not (np.isfinite(dist[cell]) and still_a_goal(frontier, cell)):
             goals = frontier_goals(grid, ok, dist, self.p.min_frontier, dead)
-            now = self.robot.time
-            claims = [g for t, g in self.claims.values() if now - t <= CLAIM_TTL]
-            chosen = choose(grid, goals, claims, self.p.claim_radius)
+            chosen = choose(grid, goals, self._priority_claims(), self.p.claim_radius)
             if chosen is None:
                 return None
             cell = chosen[0]
@@ -160,6 +160,26 @@ class FrontierExplorer:
         cells = path_to(pred, here, cell)
         self.route = [grid.centre(*c) for c in cells]
         return waypoints(grid, ok, self.pose, cells, self.p.leg)
+
+    def _priority_claims(self) -> list[tuple[float, float]]:
+        """Fresh goals of team mates with priority over this robot (lower ids).
+
+        Robots that plan at the same instant with the same map choose the same frontier; if
+        each avoided every other's goal they would all avoid the same one and move as a convoy.
+        With priorities (Burgard et al. assign robots one after another) the lowest id keeps
+        its choice and the others give way, one leg after they hear it."""
+        now = self.robot.time
+        me = self.robot.id
+        return [g for s, (t, g) in self.claims.items() if s < me and now - t <= CLAIM_TTL]
+
+    def _yields(self) -> bool:
+        """This robot's goal lies within the claim radius of a goal a team mate with priority
+        announced."""
+        if self.goal is None:
+            return False
+        gx, gy = self.goal
+        r = self.p.claim_radius
+        return any(math.hypot(x - gx, y - gy) <= r for x, y in self._priority_claims())
 
     def _kept_route(
         self, ok: NDArray[np.bool_], here: tuple[int, int]

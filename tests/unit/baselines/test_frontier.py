@@ -167,3 +167,15 @@ def test_frontier_targets_are_found_only_in_view() -> None:
 
 
 TWO_WITH_TARGET = Map(TWO.obstacles, TWO.boundary, targets=((5.5, 0.5),))
+
+
+def test_the_team_spreads_out_instead_of_moving_as_a_convoy() -> None:
+    """Robots that start together with one map choose the same frontier; with priorities by
+    id they part (each travels its own distance) and the team finishes sooner than one."""
+    grid = generate("grid", obstacles=16, seed=1)
+    alone = simulate(grid, "frontier", 1, comm_range=8.0)
+    team = simulate(grid, "frontier", 4, comm_range=8.0)
+    distances = team["robot_distance"]
+    assert len({round(d, 6) for d in distances}) == 4
+    assert team["execution_time"] < 0.8 * alone["execution_time"]
+    assert team["coverage"] >= 0.99
