@@ -305,6 +305,7 @@ def write_report(
     out: Path, report: Path, *, command: str, load: str = "", in_process: bool = False
 ) -> Path:
     """Write ``report`` (markdown) and its figures beside it from the runs in ``out``."""
+    command = command.replace(" --report-only", "")  # the command that makes the runs too
     rows = [r for r in read_rows(out / "results.csv")]
     for r in rows:
         r["time_coverage_99"] = coverage_time(out, r)
@@ -324,7 +325,10 @@ def write_report(
             "over Zenoh)"
         )
         + ", one seed per point, with 3 seeded targets. See docs/baselines.md for what each "
-        "baseline is and what the metrics mean.",
+        "baseline is, what the metrics mean, and a reading of these results. The lower bounds "
+        "bound the circumnavigation of every obstacle (the paper's task and the centralised "
+        "reference's); the frontier baseline only has to see the free space, so its distance "
+        "may fall below them.",
         "",
     ]
     failed = [r for r in rows if r["status"] == "failed"]
