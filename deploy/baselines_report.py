@@ -98,7 +98,7 @@ def figure(
     tlb: dict[tuple[str, int], float],
 ) -> str:
     """The map's figure (four panels against the team size, coverage over time for the
-    smallest and the largest team); its file name."""
+    smallest team and the largest with every strategy); its file name."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -135,7 +135,11 @@ def figure(
         ax.set_xlabel("robots")
         ax.set_title(title)
         ax.grid(alpha=0.3)
-    for ax, n in ((grid[0][2], sizes[0]), (grid[1][2], sizes[-1])):
+    # The second coverage panel: the largest team that has every strategy run (the frontier's
+    # large teams may be left out).
+    count = {n: len({label(r) for r in rows if int(r["robots"]) == n}) for n in sizes}
+    big = max(sizes, key=lambda n: (count[n], n))
+    for ax, n in ((grid[0][2], sizes[0]), (grid[1][2], big)):
         _coverage_panel(ax, out, [r for r in rows if int(r["robots"]) == n], n, colours)
     axes[0].legend(fontsize=8)
     fig.suptitle(f"{map_label}: dashed = baselines, dotted = lower bounds")
