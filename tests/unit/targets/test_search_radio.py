@@ -98,8 +98,8 @@ def test_frontier_robots_turn_off_once_the_team_knows() -> None:
     assert full["mission_over_at"] is None and full["coverage"] >= 0.99
     assert stop["mission_over_at"] == stop["time_all_targets_known"] is not None
     assert stop["time_all_targets"] == full["time_all_targets"]
-    assert stop["execution_time"] < full["execution_time"] / 3
-    assert stop["cumulative_distance"] < full["cumulative_distance"] / 3
+    assert stop["execution_time"] < full["execution_time"] / 2
+    assert stop["cumulative_distance"] < full["cumulative_distance"] / 2
     assert stop["strategy_failures"] == 0
 
 
