@@ -39,7 +39,7 @@ TARGETS = 3
 FRONTIER: dict[str, dict[str, float]] = {
     "grid": {"cell": 0.25, "comm_range": 10.0, "leg": 4.0},
     "chain": {"cell": 0.1, "comm_range": 10.0, "leg": 2.0},  # 0.8-wide margins: finer cells
-    "few": {"cell": 0.5, "comm_range": 30.0, "leg": 8.0},
+    "few": {"cell": 0.25, "comm_range": 30.0, "leg": 4.0},  # 2-wide corridors at any angle
     "world": {"cell": 1.0, "comm_range": 40.0, "leg": 16.0},
     "default": {"cell": 0.25, "comm_range": 10.0, "leg": 4.0},
 }
