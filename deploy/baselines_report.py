@@ -139,6 +139,8 @@ def figure(
     # large teams may be left out).
     count = {n: len({label(r) for r in rows if int(r["robots"]) == n}) for n in sizes}
     big = max(sizes, key=lambda n: (count[n], n))
+    if big == sizes[0]:  # nothing larger has every strategy: show the largest team instead
+        big = sizes[-1]
     for ax, n in ((grid[0][2], sizes[0]), (grid[1][2], big)):
         _coverage_panel(ax, out, [r for r in rows if int(r["robots"]) == n], n, colours)
     axes[0].legend(fontsize=8)
