@@ -20,6 +20,7 @@ from typing import Any
 import msgpack
 
 from circumnav.agents.link import ReliableLink, Retransmitter
+from circumnav.agents.mission import Mission
 from circumnav.agents.robot import Robot
 from circumnav.agents.runtime import run_robot
 from circumnav.agents.steering import BodySpec
@@ -111,6 +112,7 @@ async def host_robots(
     batch: bool = True,
     link_faults: LinkFaults | None = None,
     body: BodySpec | None = None,
+    mission: Mission | None = None,
 ) -> HostResult:
     """Run the robots ``ids`` with ``strategy``, as host ``host``, until each has finished.
 
@@ -118,6 +120,7 @@ async def host_robots(
     (:mod:`circumnav.protocol.envelope`); without it, one envelope per message.
     ``link_faults`` loses or duplicates commands on purpose, to exercise the retransmissions.
     ``body``: the robots are discs (their moves are steered below the Robot API).
+    ``mission``: the target search the robots are on (none by default).
     """
     fn = get_strategy(strategy)
     keys.check_run_id(run)
@@ -152,7 +155,7 @@ async def host_robots(
                 history=False,
             )
         )
-        robots = [Robot(rid, links[rid], body) for rid in ids]
+        robots = [Robot(rid, links[rid], body=body, mission=mission) for rid in ids]
         freeze_long_lived()
         try:
             results = await _run_team(robots, fn, config, oracle_gone)

@@ -61,7 +61,10 @@ RadioOpt = Annotated[
 ]
 CommRangeOpt = Annotated[
     float | None,
-    typer.Option("--comm-range", help="Line of sight: longest line a message travels (map units)."),
+    typer.Option(
+        "--comm-range",
+        help="Line of sight, or the frontier's range radio: longest message (map units).",
+    ),
 ]
 # Disc robots (Sec 5.1, 6.3).
 RadiusOpt = Annotated[
@@ -285,6 +288,18 @@ def run_cmd(
     robot_radius: RadiusOpt = None,
     max_speed: MaxSpeedOpt = None,
     control_step: ControlStepOpt = None,
+    targets: Annotated[
+        int | None,
+        typer.Option("--targets", help="Target search: N seeded random targets.", min=0),
+    ] = None,
+    stop_when_found: Annotated[
+        bool | None,
+        typer.Option("--stop-when-found", help="Robots turn off once they know every target."),
+    ] = None,
+    coverage_curve: Annotated[
+        bool | None,
+        typer.Option("--coverage-curve", help="Add coverage over time to metrics.json."),
+    ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
     view: Annotated[
         bool, typer.Option("--view", help="Watch the run in a web page (prints its URL).")
@@ -331,6 +346,9 @@ def run_cmd(
         robot_radius=robot_radius,
         max_speed=max_speed,
         control_step=control_step,
+        targets=targets,
+        stop_when_found=stop_when_found,
+        coverage_curve=coverage_curve,
         faults=_fault_flags(
             fault_plan,
             radio_loss,

@@ -25,7 +25,7 @@ from typing import Any
 import yaml
 
 from circumnav.protocol.errors import ScenarioError
-from circumnav.world.settings import RunSettings, radio_problem
+from circumnav.world.settings import POSE, RunSettings, radio_problem
 
 FILE_NAME = "run.yaml"
 
@@ -47,6 +47,12 @@ class AgentsSection:
     retransmit: float | None = None
     #: Commands travel in envelopes, one per loop turn (``False``: one message per command).
     batch: bool = True
+    #: A target search: how many targets there are (0: none), and whether the robots turn off
+    #: once they know them all (docs/baselines.md).
+    targets: int = 0
+    stop_when_found: bool = False
+    #: The centralised reference's plan (``RUN/plan.json``), made by the launcher.
+    plan: str | None = None
 
 
 @dataclass(frozen=True)
@@ -193,6 +199,10 @@ def world_settings(scenario: Any, run_id: str, *, tolerant: bool = False) -> Run
         robot_radius=float(s.robot_radius),
         max_speed=float(s.max_speed),
         control_step=float(s.control_step),
+        targets=s.targets,
+        stop_when_found=s.stop_when_found,
+        robot_model=POSE if s.strategy == "frontier" else "point",
+        coverage_curve=s.coverage_curve,
     )
     problem = radio_problem(world)
     if problem is not None:
@@ -209,6 +219,13 @@ def resolve_run(
 
     s = scenario
     plan = check_faults(s)
+    listed = _listed_targets(map_path)
+    if s.targets and listed:
+        raise ScenarioError(
+            f"targets: the map lists {listed} targets; give no targets setting, or a map without"
+        )
+    if s.stop_when_found and not (s.targets or listed):
+        raise ScenarioError("stop_when_found needs targets (--targets N, or a map listing some)")
     ranges = tuple(agent_ranges(s.robots, s.robots_per_process))
     retransmit = None
     if plan is not None and plan.link_active:
@@ -216,6 +233,14 @@ def resolve_run(
         # than the fault-free default.
         retransmit = plan.retransmit if plan.retransmit is not None else 0.25
     world = world_settings(s, run_id, tolerant=plan is not None and plan.active)
+    from circumnav.deploy.baselines import check_params
+
+    check_params(s.strategy, dict(s.strategy_params))
+    plan_path = None
+    if s.strategy == "centralised":
+        from circumnav.deploy.baselines import write_plan
+
+        plan_path = str(write_plan(map_path, s.robots, dict(s.strategy_params), out).resolve())
     agents = AgentsSection(
         strategy=s.strategy,
         backtrack=s.backtrack,
@@ -224,6 +249,9 @@ def resolve_run(
         strategy_params=dict(s.strategy_params),
         processes=ranges,
         retransmit=retransmit,
+        targets=s.targets or listed,
+        stop_when_found=s.stop_when_found,
+        plan=plan_path,
     )
     return RunConfig(
         run_id=run_id,
@@ -236,6 +264,23 @@ def resolve_run(
     )
 
 
+def _listed_targets(map_path: Path) -> int:
+    """How many targets the map file lists (the robots are told the count, not the places);
+    0 for a map not written yet (a run.yaml made ahead of its map)."""
+    from circumnav.world.maps.io import load_map
+
+    if not map_path.exists():
+        return 0
+    return len(load_map(map_path).targets)
+
+
+def mission_of(agents: AgentsSection) -> Any:
+    """The :class:`~circumnav.agents.mission.Mission` the robots of ``agents`` are on."""
+    from circumnav.agents.mission import Mission
+
+    return Mission(targets=agents.targets, stop_when_found=agents.stop_when_found)
+
+
 def strategy_config(config: RunConfig) -> Any:
     """The :class:`~circumnav.agents.strategies.StrategyConfig` every robot of ``config`` gets."""
     return agents_strategy_config(config.agents)
@@ -245,10 +290,11 @@ def agents_strategy_config(a: AgentsSection) -> Any:
     """The :class:`~circumnav.agents.strategies.StrategyConfig` of an agents section."""
     from circumnav.agents.strategies import StrategyConfig
     from circumnav.agents.strategies.registry import parse_wait_timeout
+    from circumnav.deploy.baselines import robot_params
 
     return StrategyConfig(
         backtrack=a.backtrack,
         wait_timeout=parse_wait_timeout(a.wait_timeout),
         tolerant=a.tolerant,
-        params=dict(a.strategy_params),
+        params=robot_params(a.strategy, dict(a.strategy_params), a.plan),
     )

@@ -15,7 +15,7 @@ Example::
     faults: {radio_loss: 0.05, crash: [3@40]}   # see circumnav.deploy.faults
     strategy_params: {}       # strategy-specific settings (StrategyConfig.params)
     radio: line-of-sight      # or rendezvous (default: line of sight for discs, else rendezvous)
-    comm_range: 10.0          # line of sight only: the longest line a message travels
+    comm_range: 10.0          # line of sight (or the frontier's range radio): longest message
 
 Command-line flags override the file. Every problem is a :class:`ScenarioError` naming the file
 and the key.
@@ -59,6 +59,9 @@ _KEYS = {
     "robot_radius",
     "max_speed",
     "control_step",
+    "targets",
+    "stop_when_found",
+    "coverage_curve",
 }
 
 
@@ -86,13 +89,19 @@ class Scenario:
     #: Strategy-specific settings, handed to every robot as ``StrategyConfig.params``.
     strategy_params: dict[str, Any] = field(default_factory=dict)
     #: ``rendezvous`` or ``line-of-sight`` (``None``: line of sight for discs, the rendezvous
-    #: for points); ``comm_range``: the line of sight's range (``None``: unbounded).
+    #: for points); ``comm_range``: the line of sight's range (``None``: unbounded), or the
+    #: frontier baseline's range radio's.
     radio: str | None = None
     comm_range: float | None = None
     #: Disc robots (0: points), their top speed and control step (Sec 5.1, 6.3).
     robot_radius: float = 0.0
     max_speed: float = 1.0
     control_step: float = 0.1
+    #: Target search: seeded random targets (0: the map's own, if any); turn off when found.
+    targets: int = 0
+    stop_when_found: bool = False
+    #: Add coverage over time to the metrics (``coverage_curve``).
+    coverage_curve: bool = False
     base_dir: str = "."
 
     def with_overrides(self, **kw: Any) -> Scenario:
@@ -134,6 +143,9 @@ def check(s: Scenario, *, source: str) -> Scenario:
     _int(d, "robots", source, 1, 100_000)
     _int(d, "backtrack", source, 0, 1000)
     _int(d, "seed", source, 0, 2**63 - 1)
+    _int(d, "targets", source, 0, 10_000)
+    if not isinstance(s.stop_when_found, bool):
+        raise ScenarioError(f"{source}: stop_when_found must be true or false")
     if d.get("robots_per_process") is not None:
         _int(d, "robots_per_process", source, 1, 100_000)
     _num(d, "realtime_scale", source, positive=True)
@@ -148,6 +160,8 @@ def check(s: Scenario, *, source: str) -> Scenario:
     _num(d, "robot_radius", source, positive=False)
     _num(d, "max_speed", source, positive=True)
     _num(d, "control_step", source, positive=True)
+    if not isinstance(s.coverage_curve, bool):
+        raise ScenarioError(f"{source}: coverage_curve must be true or false")
     if s.clock not in ("virtual", "realtime"):
         raise ScenarioError(f"{source}: clock must be 'virtual' or 'realtime', got {s.clock!r}")
     if not isinstance(s.strategy, str) or not s.strategy:

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from circumnav.agents.link import ReliableLink
+from circumnav.agents.mission import Mission
 from circumnav.agents.robot import Robot
 from circumnav.agents.runtime import run_robot
 from circumnav.agents.steering import BodySpec
@@ -62,6 +63,10 @@ def simulate(
     max_speed: float = 1.0,
     control_step: float = 0.1,
     session_out: list[Any] | None = None,
+    targets: int = 0,
+    stop_when_found: bool = False,
+    coverage_curve: bool = False,
+    robot_model: str | None = None,
 ) -> dict[str, Any]:
     """Run ``strategy`` (a name or a coroutine function) with ``robots`` robots on ``map_`` in
     this process; return the metrics. ``lookahead`` overrides the virtual clock's (tests).
@@ -75,7 +80,9 @@ def simulate(
     :class:`RunSettings` has them (``None``: the default radio). ``sensor_range``: a bounded
     sensor (Sec 6.4). ``robot_radius`` > 0: disc robots (with ``max_speed`` and
     ``control_step``). ``session_out``: a list that receives the :class:`WorldSession`
-    (tests, pictures)."""
+    (tests, pictures). ``targets``: a search for that many seeded random targets (or the map's
+    own), ``stop_when_found``: the robots turn off once they know them all. ``robot_model``:
+    ``"pose"`` (the frontier baseline's robots) or ``"point"``; by default the strategy's own."""
     if tolerant is None:
         tolerant = faults is not None and faults.active
     name = strategy if isinstance(strategy, str) else getattr(strategy, "__name__", "custom")
@@ -97,13 +104,26 @@ def simulate(
         robot_radius=robot_radius,
         max_speed=max_speed,
         control_step=control_step,
+        targets=targets,
+        stop_when_found=stop_when_found,
+        robot_model=robot_model or ("pose" if name == "frontier" else "point"),
+        coverage_curve=coverage_curve,
     )
     fn = get_strategy(strategy) if isinstance(strategy, str) else strategy
+    params = dict(params or {})
+    if name == "centralised" and "plan" not in params:
+        from circumnav.deploy.baselines import PLANNER_PARAMS, plan_for
+
+        steps = plan_for(map_, robots, params).steps
+        params = {k: v for k, v in params.items() if k not in PLANNER_PARAMS} | {"plan": steps}
     config = StrategyConfig(
-        backtrack=backtrack, wait_timeout=wait_timeout, tolerant=tolerant, params=dict(params or {})
+        backtrack=backtrack, wait_timeout=wait_timeout, tolerant=tolerant, params=params
     )
+    mission = Mission(targets or len(getattr(map_, "targets", ()) or ()), stop_when_found)
     return asyncio.run(
-        _simulate(map_, settings, fn, config, recorder, lookahead, faults, inspect, session_out)
+        _simulate(
+            map_, settings, fn, config, recorder, lookahead, faults, inspect, session_out, mission
+        )
     )
 
 
@@ -117,6 +137,7 @@ async def _simulate(
     faults: FaultPlan | None = None,
     inspect: Callable[[WorldSession], None] | None = None,
     session_out: list[Any] | None = None,
+    mission: Mission | None = None,
 ) -> dict[str, Any]:
     links: dict[int, ReliableLink] = {}
     session = WorldSession(
@@ -143,7 +164,10 @@ async def _simulate(
     t0 = time.perf_counter()
     body = body_spec(settings)
     results = await asyncio.gather(
-        *(run_robot(Robot(rid, links[rid], body), fn, config) for rid in range(settings.robots))
+        *(
+            run_robot(Robot(rid, links[rid], body=body, mission=mission), fn, config)
+            for rid in range(settings.robots)
+        )
     )
     metrics = session.metrics(wall_seconds=time.perf_counter() - t0)
     metrics["strategy_failures"] = sum(1 for ok in results if not ok)

@@ -32,7 +32,7 @@ from circumnav.world.oracle import Oracle, RecordSink
 from circumnav.world.radio.base import Radio
 from circumnav.world.radio.faulty import FaultyRadio
 from circumnav.world.radio.rendezvous import RendezvousRadio
-from circumnav.world.settings import RENDEZVOUS, RunSettings, radio_problem
+from circumnav.world.settings import POSE, RENDEZVOUS, RunSettings, radio_problem
 
 log = logging.getLogger(__name__)
 
@@ -103,12 +103,18 @@ class WorldSession:
         self.env = with_sensor_range(_build_environment(map_, settings), settings.sensor_range)
         if coverage_worker is None:
             coverage_worker = self.env.n_vertices >= COVERAGE_WORKER_VERTICES
-        if settings.discs:
-            coverage_worker = False  # disc coverage is from station points, in this process
-        self.coverage = _coverage_tracker(self.env, settings.sensor_range, coverage_worker)
+        self.targets = _target_ledger(map_, settings, self.env)
         self.scheduler = Scheduler()
-        self.motion = motion = _motion(self.env, settings)
-        self.radio = _radio(settings, self.env, motion)
+        motion: Any
+        if settings.robot_model == POSE:
+            motion, self.radio, self.coverage = _pose_robots(self.env, settings, self.targets)
+        else:
+            if settings.discs:
+                coverage_worker = False  # disc coverage is from station points, in this process
+            self.coverage = _coverage_tracker(self.env, settings.sensor_range, coverage_worker)
+            motion = _motion(self.env, settings)
+            self.radio = _radio(settings, self.env, motion)
+        self.motion = motion
         radio: Radio = self.radio
         radio_faults = None
         if faults is not None and faults.radio_active:
@@ -123,6 +129,7 @@ class WorldSession:
             motion=motion,
             radio=radio,
             on_visit=self.coverage.visit if self.coverage is not None else None,
+            targets=self.targets,
         )
         bind = getattr(motion, "bind", None)
         if bind is not None:
@@ -218,9 +225,22 @@ class WorldSession:
         if s.discs:
             more.update(self._disc_metrics())
             reachable = _disc_reachable
+        if self.targets is not None:  # only searches: other runs' metrics keep their keys
+            from circumnav.world.metrics import distance_by
+
+            crashed = {r.id for r in self.core.robots.values() if r.phase.value == "crashed"}
+            more.update(self.targets.metrics(crashed, lambda t: distance_by(self.core, t)))
+        if s.coverage_curve:
+            from circumnav.world.coverage_curve import coverage_curve
+
+            more["coverage_curve"] = coverage_curve(self.core, self._fresh_coverage())
+        kw: dict[str, Any] = {"reachable": reachable} if reachable is not None else {}
+        if s.robot_model == POSE:  # nothing to circumnavigate: complete = every robot finished
+            more["robot_model"] = POSE
+            more["comm_range"] = s.comm_range
+            kw["reachable"] = lambda env: set()
         if extra:
             more.update(extra)
-        kw: dict[str, Any] = {"reachable": reachable} if reachable is not None else {}
         return compute_metrics(
             self.core,
             coverage=self.coverage_now(),
@@ -256,9 +276,35 @@ class WorldSession:
         out["control_step"] = s.control_step
         return out
 
+    def _fresh_coverage(self) -> Any:
+        """A new coverage tracker of this run's kind (for the coverage curve)."""
+        if self.settings.robot_model == POSE:
+            from circumnav.world.geometry.coverage_points import PlaceCoverage
+
+            return PlaceCoverage(
+                self.env.layout,  # type: ignore[attr-defined]
+                self.motion.places,
+                self.settings.sensor_range,
+            )
+        return _coverage_tracker(self.env, self.settings.sensor_range, False)
+
 
 def _disc_reachable(env: Any) -> set[int]:
     return set(env.reachable_obstacles())
+
+
+def _pose_robots(env: Environment, settings: RunSettings, targets: Any) -> tuple[Any, Any, Any]:
+    """Motion, radio and coverage of pose-aware robots (the frontier baseline)."""
+    from circumnav.world.geometry.coverage_points import PlaceCoverage
+    from circumnav.world.geometry.view_polygon import ViewSensor
+    from circumnav.world.motion.waypoints import WaypointMotion
+    from circumnav.world.radio.range import RangeRadio
+
+    layout = env.layout  # type: ignore[attr-defined]
+    sensor = ViewSensor(layout, settings.sensor_range)
+    motion = WaypointMotion(env, sensor, settings.speed, targets=targets)
+    radio = RangeRadio(motion.position, settings.comm_range)
+    return motion, radio, PlaceCoverage(layout, motion.places, settings.sensor_range)
 
 
 def _radio(settings: RunSettings, env: Environment, motion: MotionModel) -> Radio:
@@ -285,6 +331,29 @@ def _radio(settings: RunSettings, env: Environment, motion: MotionModel) -> Radi
         # Discs move at most at max_speed (the range lookahead's bound).
         speed=settings.max_speed if settings.discs else settings.speed,
         places=places,
+    )
+
+
+def _target_ledger(map_: Any, settings: RunSettings, env: Environment) -> Any:
+    """The run's targets (``None`` when it has none): the map's own, or seeded random ones."""
+    listed = tuple(getattr(map_, "targets", ()) or ())
+    if settings.targets and listed:
+        raise ValueError(
+            f"the map lists {len(listed)} targets; give no targets setting, or a map without"
+        )
+    if not settings.targets and not listed:
+        return None
+    from circumnav.world.targets.ledger import TargetLedger
+    from circumnav.world.targets.placement import allowed_region, place_targets
+    from circumnav.world.targets.sight import TargetSight
+
+    clearance = float(getattr(settings, "robot_radius", 0.0) or 0.0)
+    points = listed or place_targets(
+        map_, settings.targets, seed=settings.seed, clearance=clearance
+    )
+    sight = TargetSight(allowed_region(map_, 0.0), points, settings.sensor_range)
+    return TargetLedger(
+        points, sight, n_robots=settings.robots, stop_when_found=settings.stop_when_found
     )
 
 
