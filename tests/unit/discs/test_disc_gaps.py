@@ -11,10 +11,11 @@ from __future__ import annotations
 from typing import Any
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from circumnav.deploy.sim import simulate
+from circumnav.protocol.errors import UserError
 from circumnav.world.maps.generators import generate
 
 
@@ -42,7 +43,12 @@ MAPS = st.sampled_from([("grid", 4), ("grid", 9), ("few", 4), ("courtyard", 8)])
 
 def _collisions(kind: str, n: int, robots: int, seed: int, radius: float) -> dict[str, Any]:
     m = generate(kind, obstacles=n, seed=seed)
-    return simulate(m, "distinguishable", robots, backtrack=1, seed=seed, robot_radius=radius)
+    try:
+        return simulate(m, "distinguishable", robots, backtrack=1, seed=seed, robot_radius=radius)
+    except UserError as e:
+        # A team the start cannot place (the known gap) never runs: nothing to collide.
+        assume("room for only" not in str(e))
+        raise
 
 
 def _check(res: dict[str, Any], radius: float) -> None:
