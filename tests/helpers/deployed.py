@@ -8,6 +8,7 @@ test; without it they all run here on loopback.
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 import time
@@ -93,8 +94,30 @@ class DeployedRun:
 
     def start(self) -> None:
         self.start_oracle()
+        self.wait_listening()
         for k in sorted(self.plan["hosts"]):
             self.start_host(k)
+
+    def wait_listening(self, timeout: float = 60) -> None:
+        """Until the oracle (the router) listens on the plan's port.
+
+        A host that finds no router exits at once with the same one line as one whose
+        credentials are refused (Zenoh says only "unable to connect"): a host started a moment
+        before the router once failed the multi-host test that way."""
+        if shutil.which("ss") is None:  # iproute2 missing: start as before (the race stays)
+            return
+        port = int(str(self.plan["endpoint"]).rsplit(":", 1)[1])
+        pre = self.prefix.get("oracle", [])
+        ns = pre[3] if pre[:3] == ["ip", "netns", "exec"] else None
+        cmd = ["ss", *(["-N", ns] if ns else []), "-ltnH"]
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            assert self.procs["oracle"].poll() is None, self.log("oracle")
+            out = subprocess.run(cmd, capture_output=True, text=True, timeout=30).stdout
+            if f":{port} " in out:
+                return
+            time.sleep(0.1)
+        raise AssertionError(f"the oracle never listened on port {port}: {self.log('oracle')}")
 
     def wait(self, timeout: float = 240) -> dict[str, Any]:
         """Wait for the oracle and the hosts; return the metrics."""
