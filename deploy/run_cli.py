@@ -256,6 +256,32 @@ ViewRateOpt = Annotated[
 ]
 
 
+# Target search (docs/baselines.md).
+TargetsOpt = Annotated[
+    int | None, typer.Option("--targets", help="Target search: N seeded random targets.", min=0)
+]
+StopWhenFoundOpt = Annotated[
+    bool | None,
+    typer.Option("--stop-when-found", help="Robots turn off once they know every target."),
+]
+CoverageCurveOpt = Annotated[
+    bool | None, typer.Option("--coverage-curve", help="Add coverage over time to metrics.json.")
+]
+# The oracle alone.
+JoinTimeoutOpt = Annotated[float, typer.Option("--join-timeout", help="Wall s to wait for robots.")]
+PictureOpt = Annotated[
+    bool, typer.Option("--picture/--no-picture", help="Draw final.png at the end.")
+]
+WatchdogOpt = Annotated[
+    float,
+    typer.Option(
+        "--watchdog",
+        envvar="CIRCUMNAV_WATCHDOG",
+        help="End the run after this many wall s without progress (0: never).",
+    ),
+]
+
+
 def run_cmd(
     scenario: ScenarioArg = None,
     map_file: MapOpt = None,
@@ -288,18 +314,9 @@ def run_cmd(
     robot_radius: RadiusOpt = None,
     max_speed: MaxSpeedOpt = None,
     control_step: ControlStepOpt = None,
-    targets: Annotated[
-        int | None,
-        typer.Option("--targets", help="Target search: N seeded random targets.", min=0),
-    ] = None,
-    stop_when_found: Annotated[
-        bool | None,
-        typer.Option("--stop-when-found", help="Robots turn off once they know every target."),
-    ] = None,
-    coverage_curve: Annotated[
-        bool | None,
-        typer.Option("--coverage-curve", help="Add coverage over time to metrics.json."),
-    ] = None,
+    targets: TargetsOpt = None,
+    stop_when_found: StopWhenFoundOpt = None,
+    coverage_curve: CoverageCurveOpt = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
     view: Annotated[
         bool, typer.Option("--view", help="Watch the run in a web page (prints its URL).")
@@ -384,9 +401,7 @@ def oracle_cmd(
     clock: ClockOpt = None,
     realtime_scale: ScaleOpt = None,
     sensor_range: RangeOpt = None,
-    join_timeout: Annotated[
-        float, typer.Option("--join-timeout", help="Wall s to wait for robots.")
-    ] = 60.0,
+    join_timeout: JoinTimeoutOpt = 60.0,
     radio: RadioOpt = None,
     comm_range: CommRangeOpt = None,
     out: OutOpt = None,
@@ -402,18 +417,9 @@ def oracle_cmd(
     robot_radius: RadiusOpt = None,
     max_speed: MaxSpeedOpt = None,
     control_step: ControlStepOpt = None,
-    picture: Annotated[
-        bool, typer.Option("--picture/--no-picture", help="Draw final.png at the end.")
-    ] = True,
+    picture: PictureOpt = True,
     view_rate: ViewRateOpt = None,
-    watchdog: Annotated[
-        float,
-        typer.Option(
-            "--watchdog",
-            envvar="CIRCUMNAV_WATCHDOG",
-            help="End the run after this many wall s without progress (0: never).",
-        ),
-    ] = 30.0,
+    watchdog: WatchdogOpt = 30.0,
     verbose: Annotated[bool, typer.Option("--verbose", "-v")] = False,
 ) -> None:
     """Start the world oracle alone (runs across hosts); agents join with `circumnav agents`.
