@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections import defaultdict
 
+from circumnav.deploy.replay import unbound
 from circumnav.protocol import codec
 from circumnav.protocol import messages as m
 
@@ -45,3 +46,19 @@ class ListRecorder:
                 if isinstance(action, m.Send):
                     out.append(action)
         return out
+
+
+class Collect:
+    """A recorder that keeps, per key, each command (without its per-run session nonce) and
+    reply with its virtual time: what two runs of one scenario must share exactly."""
+
+    def __init__(self) -> None:
+        self.by_robot: dict[str, list[tuple[float, bytes]]] = {}
+
+    def record(
+        self, kind: str, key: str, payload: bytes, vtime: float, wall: float | None = None
+    ) -> None:
+        if kind in ("rx", "tx"):
+            # A command carries its session's nonce, which differs from run to run by design.
+            body = unbound(payload) if kind == "rx" else payload
+            self.by_robot.setdefault(key, []).append((vtime, body))

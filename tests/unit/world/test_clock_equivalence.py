@@ -15,11 +15,11 @@ from hypothesis import strategies as st
 
 from circumnav.agents.robot import ActionRefused, Robot
 from circumnav.agents.strategies import StrategyConfig
-from circumnav.deploy.replay import unbound
 from circumnav.deploy.sim import simulate
 from circumnav.protocol import codec
 from circumnav.protocol import messages as m
 from circumnav.world.maps.model import Map
+from tests.helpers.recording import Collect
 
 
 def lattice(n: int, gap: float = 2.0) -> Map:
@@ -55,19 +55,6 @@ def chatty(steps: int, seed: int) -> Any:
                 pass
 
     return strategy
-
-
-class Collect:
-    def __init__(self) -> None:
-        self.by_robot: dict[str, list[tuple[float, bytes]]] = {}
-
-    def record(
-        self, kind: str, key: str, payload: bytes, vtime: float, wall: float | None = None
-    ) -> None:
-        if kind in ("rx", "tx"):
-            # A command carries its session's nonce, which differs from run to run by design.
-            body = unbound(payload) if kind == "rx" else payload
-            self.by_robot.setdefault(key, []).append((vtime, body))
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -14,13 +14,13 @@ from hypothesis import strategies as st
 
 from circumnav.agents.robot import ActionRefused, Robot
 from circumnav.agents.strategies import StrategyConfig
-from circumnav.deploy.replay import unbound
 from circumnav.deploy.sim import simulate
 from circumnav.world.clock.lookahead import TIES_ONLY, PairwiseBound, reach_bound
 from circumnav.world.maps.generators import generate
 from circumnav.world.maps.model import Map
 from circumnav.world.session import WorldSession
 from circumnav.world.settings import RunSettings
+from tests.helpers.recording import Collect
 
 
 def lattice(n: int, gap: float = 2.0) -> Map:
@@ -58,19 +58,6 @@ def shouting(steps: int, seed: int) -> Any:
                 pass
 
     return strategy
-
-
-class Collect:
-    def __init__(self) -> None:
-        self.by_robot: dict[str, list[tuple[float, bytes]]] = {}
-
-    def record(
-        self, kind: str, key: str, payload: bytes, vtime: float, wall: float | None = None
-    ) -> None:
-        if kind in ("rx", "tx"):
-            # A command carries its session's nonce, which differs from run to run by design.
-            body = unbound(payload) if kind == "rx" else payload
-            self.by_robot.setdefault(key, []).append((vtime, body))
 
 
 def test_reach_bound_is_the_euclidean_gap() -> None:
