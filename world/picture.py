@@ -35,36 +35,14 @@ def draw_run(
     bodies = getattr(getattr(session, "motion", None), "bodies", None)
     if bodies:
         _draw_discs(ax, bodies, float(env.radius), n, cmap)
-    for i, robot in enumerate(core.robots.values()):
-        if bodies:
-            break  # discs: their true trajectories are drawn instead of vertex-to-vertex paths
-        pts = [env.position(v) for _, v in robot.path]
-        if len(pts) < 2:
-            continue
-        off = (i / max(1, n) - 0.5) * span * 0.004
-        xs = [p[0] + off for p in pts]
-        ys = [p[1] + off for p in pts]
-        ax.plot(
-            xs, ys, color=cmap(i / max(1, n) if n > 10 else i % 10), lw=1.0, alpha=0.8, zorder=3
-        )
-    for v, markers in core.markers.items():
-        x, y = env.position(v)
-        for mk in markers:
-            ax.plot(
-                x,
-                y,
-                marker="*" if mk.kind == "start" else "o",
-                ms=8 if mk.kind == "start" else 4,
-                color="gold" if mk.kind == "start" else "tab:green",
-                mec="k",
-                mew=0.4,
-                zorder=4,
-            )
-    for robot in core.robots.values():
-        if bodies:
-            break
-        x, y = env.position(robot.vertex)
-        ax.plot(x, y, "o", ms=3, color="k", zorder=5)
+    else:
+        _draw_paths(ax, core, env, n, cmap, span)
+    _draw_markers(ax, core, env)
+    if not bodies:
+        # Where each robot ended: one artist for all (an artist per robot is most of the
+        # drawing time with hundreds of robots, for the same pixels).
+        ends = [env.position(robot.vertex) for robot in core.robots.values()]
+        ax.plot([p[0] for p in ends], [p[1] for p in ends], "o", ms=3, color="k", zorder=5)
     sx, sy = env.position(env.start_vertex)
     ax.plot(sx, sy, "s", ms=9, mfc="none", mec="red", mew=1.5, zorder=6, label="start")
     m = metrics if metrics is not None else session.metrics(wall_seconds=0.0)
@@ -80,6 +58,59 @@ def draw_run(
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def _draw_paths(ax: Any, core: Any, env: Any, n: int, cmap: Any, span: float) -> None:
+    """Each robot's true path in its own colour, as one collection (drawn like one line per
+    robot: same widths, joins, caps, transparency and order)."""
+    from matplotlib.collections import LineCollection
+
+    lines: list[list[tuple[float, float]]] = []
+    colours: list[Any] = []
+    for i, robot in enumerate(core.robots.values()):
+        pts = [env.position(v) for _, v in robot.path]
+        if len(pts) < 2:
+            continue
+        off = (i / max(1, n) - 0.5) * span * 0.004
+        lines.append([(p[0] + off, p[1] + off) for p in pts])
+        colours.append(cmap(i / max(1, n) if n > 10 else i % 10))
+    if lines:
+        ax.add_collection(
+            LineCollection(
+                lines,
+                colors=colours,
+                linewidths=1.0,
+                alpha=0.8,
+                zorder=3,
+                capstyle="projecting",
+                joinstyle="round",
+            ),
+            autolim=False,
+        )
+
+
+def _draw_markers(ax: Any, core: Any, env: Any) -> None:
+    """The markers left, one artist per kind of marker."""
+    spots: dict[bool, tuple[list[float], list[float]]] = {True: ([], []), False: ([], [])}
+    for v, markers in core.markers.items():
+        x, y = env.position(v)
+        for mk in markers:
+            xs, ys = spots[mk.kind == "start"]
+            xs.append(x)
+            ys.append(y)
+    for start, (xs, ys) in spots.items():
+        if xs:
+            ax.plot(
+                xs,
+                ys,
+                linestyle="none",
+                marker="*" if start else "o",
+                ms=8 if start else 4,
+                color="gold" if start else "tab:green",
+                mec="k",
+                mew=0.4,
+                zorder=4,
+            )
 
 
 def _draw_discs(ax: Any, bodies: dict[int, Any], radius: float, n: int, cmap: Any) -> None:
