@@ -69,31 +69,53 @@ def releasable(
     Event ``j`` is releasable when no other event ``i`` with ``times[i] < times[j]`` can reach
     ``vertices[j]`` by ``times[j]``. The earliest event is always releasable.
 
-    The test is the full pairwise one, done in two stages so that it is not O(K^2) on every
-    batch: the few earliest events already block most of the later ones, so they are tested
-    against everything first, and only the survivors are tested against the remaining events
-    earlier than them. The answer is the same as the pairwise test's (a test checks it against
-    the plain matrix).
+    Only the earliest event at each vertex matters as a blocker (its reach ``t + d`` is the
+    smallest of that vertex's, float rounding being monotone), and with ``d(v, v) = 0`` every
+    later event at a vertex is blocked by the earliest one there. So the pairwise test runs over
+    the distinct vertices, each at its earliest time (:func:`_releasable_sorted`); the answer is
+    the plain pairwise test's (a property test compares them).
     """
     k = times.shape[0]
     if k <= 1:
         return np.ones(k, dtype=np.bool_)
+    places, first, inverse = np.unique(vertices, return_index=True, return_inverse=True)
+    if places.shape[0] == k or np.any(dist[places, places] != 0):
+        return _releasable_sorted(times, vertices, dist)
+    earliest = times[first]  # times are sorted: a vertex's first event is its earliest
+    order = np.argsort(earliest, kind="stable")
+    free = np.empty(places.shape[0], dtype=np.bool_)
+    free[order] = _releasable_sorted(earliest[order], places[order], dist)
+    return np.asarray(free[inverse] & (times == earliest[inverse]), dtype=np.bool_)
+
+
+def _releasable_sorted(
+    times: NDArray[np.float64], vertices: NDArray[np.int64], dist: NDArray[np.float32]
+) -> NDArray[np.bool_]:
+    """:func:`releasable`'s pairwise test, blockers taken in growing chunks so that it is not
+    O(K^2) on every batch: the few earliest events already block most of the later ones, so
+    they are tested against everything first, and each next chunk (four times bigger) only
+    against the survivors, and only while it is earlier than the latest survivor."""
+    k = times.shape[0]
+    if k <= 1:
+        return np.ones(k, dtype=np.bool_)
     t = times
-    h = min(k, PREFILTER)
-    reach = t[:h, None] + dist[np.ix_(vertices[:h], vertices)]
-    blocked: NDArray[np.bool_] = np.asarray(
-        ((t[:h, None] < t[None, :]) & (reach <= t[None, :])).any(axis=0), dtype=np.bool_
-    )
-    cand = np.flatnonzero(~blocked)
-    # Events at or after the latest survivor's time cannot block any survivor.
-    n_blockers = int(np.searchsorted(t, t[cand].max(), side="left"))
-    if n_blockers > h:
-        tc = t[cand]
-        tb = t[h:n_blockers]
-        reach = tb[:, None] + dist[np.ix_(vertices[h:n_blockers], vertices[cand])]
-        late = ((tb[:, None] < tc[None, :]) & (reach <= tc[None, :])).any(axis=0)
-        blocked[cand[late]] = True
-    return np.asarray(~blocked, dtype=np.bool_)
+    alive = np.arange(k)
+    start, size = 0, PREFILTER
+    while True:
+        tc = t[alive]
+        # Events at or after the latest survivor's time cannot block any survivor.
+        end = int(np.searchsorted(t, tc[-1], side="left"))
+        if start >= end:
+            break
+        stop = min(end, start + size)
+        tb = t[start:stop]
+        reach = tb[:, None] + dist[np.ix_(vertices[start:stop], vertices[alive])]
+        hit = ((tb[:, None] < tc[None, :]) & (reach <= tc[None, :])).any(axis=0)
+        alive = alive[~hit]
+        start, size = stop, 4 * size
+    out = np.zeros(k, dtype=np.bool_)
+    out[alive] = True
+    return out
 
 
 class InfluenceBound(Protocol):

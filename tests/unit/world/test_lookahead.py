@@ -1,4 +1,5 @@
-"""The two-stage lookahead test gives exactly the plain pairwise answer."""
+"""The fast lookahead test (distinct vertices, blockers in chunks) gives exactly the plain
+pairwise answer."""
 
 from __future__ import annotations
 
@@ -30,11 +31,12 @@ def events(draw: st.DrawFn) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     # than the distances, so that the first stage leaves survivors for the second.
     raw = draw(st.lists(st.integers(1, 12), min_size=n * n, max_size=n * n))
     dist = np.asarray(raw, dtype=np.float32).reshape(n, n) / 4
-    np.fill_diagonal(dist, 0.0)
+    if draw(st.integers(0, 9)):  # a real bound's d(v, v) is 0; the rare other case too
+        np.fill_diagonal(dist, 0.0)
     times = np.sort(np.asarray(draw(st.lists(st.integers(0, 8), min_size=k, max_size=k))) / 4)
-    verts = np.asarray(
-        draw(st.lists(st.integers(0, n - 1), min_size=k, max_size=k)), dtype=np.int64
-    )
+    # Few vertices now and then: many events share one, as robots crowd a rendezvous.
+    top = draw(st.sampled_from([n - 1, min(n - 1, 2)]))
+    verts = np.asarray(draw(st.lists(st.integers(0, top), min_size=k, max_size=k)), dtype=np.int64)
     return times.astype(np.float64), verts, dist
 
 
