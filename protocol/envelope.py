@@ -58,7 +58,7 @@ def encode_envelope(payloads: list[bytes]) -> bytes:
     shared part once (the shared form); an envelope without any is the plain form.
     """
     if not any(isinstance(p, SharedBytes) for p in payloads):
-        return msgpack.packb([ENVELOPE_VERSION, payloads], use_bin_type=True)  # type: ignore[no-any-return]
+        return _encode_plain(payloads)
     blobs: list[bytes] = []
     index: dict[int, int] = {}
     out: list[Any] = []
@@ -78,6 +78,10 @@ def encode_envelope(payloads: list[bytes]) -> bytes:
             parts.append(i)
         out.append(parts)
     return msgpack.packb([SHARED_VERSION, out, blobs], use_bin_type=True)  # type: ignore[no-any-return]
+
+
+def _encode_plain(payloads: list[bytes]) -> bytes:
+    return msgpack.packb([ENVELOPE_VERSION, payloads], use_bin_type=True)  # type: ignore[no-any-return]
 
 
 def decode_envelope(payload: bytes) -> list[bytes]:
@@ -167,6 +171,8 @@ class Batcher:
         self._put = put
         self._immediate = immediate
         self._pending: dict[str, list[bytes]] = {}
+        #: Destinations with a shared payload queued this turn (the others need no part sums).
+        self._shared: set[str] = set()
         self._scheduled = False
         self.envelopes = 0
         self.messages = 0
@@ -178,6 +184,8 @@ class Batcher:
             self._send(dest, [payload])
             return
         self._pending.setdefault(dest, []).append(payload)
+        if type(payload) is not bytes:
+            self._shared.add(dest)
         if not self._scheduled:
             self._scheduled = True
             asyncio.get_running_loop().call_soon(self.flush)
@@ -187,7 +195,17 @@ class Batcher:
         more than :data:`MAX_ITEMS` payloads or :data:`SPLIT_AT` bytes."""
         self._scheduled = False
         pending, self._pending = self._pending, {}
+        shared, self._shared = self._shared, set()
         for dest, payloads in pending.items():
+            if (
+                dest not in shared
+                and len(payloads) <= MAX_ITEMS
+                and sum(map(len, payloads)) <= SPLIT_AT
+            ):
+                # Plain bytes that fit: one envelope, as the loop below would make it.
+                self._put(dest, _encode_plain(payloads))
+                self.envelopes += 1
+                continue
             start, size, seen = 0, 0, set[int]()
             for i, payload in enumerate(payloads):
                 add = _size(payload, seen)

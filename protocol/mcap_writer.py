@@ -43,6 +43,7 @@ _MAGIC = b"\x89MCAP0\r\n"
 _MESSAGE_HEAD = struct.Struct("<BQHIQQ")
 _MESSAGE_FIELDS = 2 + 4 + 8 + 8
 _INDEX_HEAD = struct.Struct("<BQHI")  # opcode, record length, channel id, entries' byte length
+_MESSAGE = int(Opcode.MESSAGE)
 
 
 class FastWriter:
@@ -92,7 +93,7 @@ class FastWriter:
         n = len(data)
         self._chunk_parts.append(
             _MESSAGE_HEAD.pack(
-                Opcode.MESSAGE, _MESSAGE_FIELDS + n, channel_id, sequence, log_time, publish_time
+                _MESSAGE, _MESSAGE_FIELDS + n, channel_id, sequence, log_time, publish_time
             )
         )
         self._chunk_parts.append(data)

@@ -190,7 +190,8 @@ class TurnQueue:
             raise RuntimeError(f"recorder {self.path} is closed")
         if kind not in KINDS:
             raise ValueError(f"unknown record kind {kind!r}; one of {', '.join(KINDS)}")
-        _ns(vtime, "virtual time")
+        if not 0.0 <= vtime < math.inf:  # NaN fails too
+            _ns(vtime, "virtual time")
         self._queue.append((kind, key, payload, vtime, time.time() if wall is None else wall))
         if not self._scheduled:
             self._scheduled = True

@@ -161,7 +161,7 @@ class WorldCore:
             arrival_rank=robot.arrival_rank,
             traveled=traveled,
             convex=self.env.is_convex(v),
-            targets=self._targets_seen(robot, v),
+            targets=() if self.targets is None else self._targets_seen(robot, v),
         )
 
     def _targets_seen(self, robot: RobotState, v: int) -> tuple[m.TargetView, ...]:

@@ -89,6 +89,9 @@ def new_nonce() -> int:
     return secrets.randbits(63) or 1
 
 
+#: Command keys whose robot id is remembered at most (then the memory starts afresh).
+KEY_CACHE = 4096
+
 #: Log lines per kind of bad or refused input before the oracle only counts them (a flood of
 #: hostile messages must not become a flood of log lines).
 LOG_FIRST = 20
@@ -124,6 +127,11 @@ class Oracle:
         self.stats = WireStats()
         self._logged: dict[str, int] = {}
         self._raw: dict[int, bytes] = {}
+        #: The robot named by each command key seen (``None``: a host's key), parsed once.
+        self._key_robot: dict[str, int | None] = {}
+        #: Each robot's recording channels (commands, replies), built once.
+        self._cmd_key: dict[int, str] = {}
+        self._obs_key: dict[int, str] = {}
         self.stalled = False
         #: Why the run ended before it was complete, for ``metrics.json`` (``None``: it did not).
         self.ended: dict[str, Any] | None = None
@@ -165,7 +173,12 @@ class Oracle:
     def _on_command(self, key: str, payload: bytes, cmd: m.Command, host: int | None) -> None:
         core = self.core
         rid = cmd.robot
-        key_robot = keys.robot_of_command_key(self.run_id, key)
+        key_robot = self._key_robot.get(key, -1)
+        if key_robot == -1:
+            key_robot = keys.robot_of_command_key(self.run_id, key)
+            if len(self._key_robot) > KEY_CACHE:  # only hostile keys vary this much
+                self._key_robot.clear()
+            self._key_robot[key] = key_robot
         if key_robot is not None and key_robot != rid:
             self._bad(key, payload, f"robot {rid} on robot {key_robot}'s key")
             return
@@ -321,7 +334,10 @@ class Oracle:
         raw = self._raw.pop(rid, None)
         if raw is not None:
             robot = self.core.robots[rid]
-            self.record("rx", keys.robot_cmd(self.run_id, rid), raw, robot.local_time)
+            key = self._cmd_key.get(rid)
+            if key is None:
+                key = self._cmd_key[rid] = keys.robot_cmd(self.run_id, rid)
+            self.record("rx", key, raw, robot.local_time)
 
     def resend_overdue(self) -> int:
         """Re-send the latest reply of every robot the barrier is waiting for.
@@ -371,7 +387,7 @@ class Oracle:
                     payload = self._oversize(reply, len(payload))
                 robots[reply.robot].cached_reply = payload
                 self.stats.replies += 1
-                self.record("tx", keys.robot_obs(self.run_id, reply.robot), payload, reply.time)
+                self.record("tx", self.obs_key(reply.robot), payload, reply.time)
                 self._send(reply.robot, payload)
         if self.core.mission_over and not self.mission_over:
             log.info("oracle: the team knows every target; the run is over")
@@ -402,6 +418,13 @@ class Oracle:
         return codec.encode(
             m.Reply(reply.robot, reply.seq, reply.time, m.Refused("too_large", why))
         )
+
+    def obs_key(self, rid: int) -> str:
+        """Robot ``rid``'s recording channel of replies (:func:`keys.robot_obs`)."""
+        key = self._obs_key.get(rid)
+        if key is None:
+            key = self._obs_key[rid] = keys.robot_obs(self.run_id, rid)
+        return key
 
     def record(self, kind: str, key: str, payload: bytes, vtime: float) -> None:
         """Write one record of ``kind`` into the run's recording (if it has one)."""

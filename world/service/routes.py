@@ -30,6 +30,13 @@ class HostRoutes:
         self.hosts = hosts
         self._batcher = Batcher(out.put)
         self.unrouted = 0
+        self._obs_keys: dict[int, str] = {}
+
+    def _obs_key(self, host: int) -> str:
+        key = self._obs_keys.get(host)
+        if key is None:
+            key = self._obs_keys[host] = keys.host_obs(self._run, host)
+        return key
 
     def send(self, rid: int, payload: bytes) -> None:
         """Send one answer to robot ``rid``, on its owner's key."""
@@ -38,11 +45,11 @@ class HostRoutes:
             self.unrouted += 1
             log.warning("oracle: no host owns robot %d; its reply stays here", rid)
             return
-        self._batcher.add(keys.host_obs(self._run, host), payload)
+        self._batcher.add(self._obs_key(host), payload)
 
     def send_host(self, host: int, payload: bytes) -> None:
         """Send one answer to host ``host`` (the answer to a join, which it may not own)."""
-        self._batcher.add(keys.host_obs(self._run, host), payload)
+        self._batcher.add(self._obs_key(host), payload)
 
     def on_envelope(self, key: str, payload: bytes, oracle: Oracle) -> None:
         """Unpack an envelope from a host's command key; hand each message on. Never raises."""

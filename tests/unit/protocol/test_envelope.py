@@ -249,3 +249,42 @@ async def test_shared_parts_count_once_when_splitting() -> None:
     await asyncio.sleep(0)
     assert len(sent) == 1
     assert decode_envelope(sent[0]) == [bytes(p) for p in payloads]
+
+
+def _greedy_splits(sizes: list[int], max_items: int, split_at: int) -> list[int]:
+    """How many payloads each envelope of one turn holds, by the definition: a new envelope
+    starts when the next payload would make the open one hold over ``max_items`` payloads or
+    ``split_at`` bytes (an empty one takes any payload)."""
+    out: list[int] = []
+    count = size = 0
+    for n in sizes:
+        if count and (count + 1 > max_items or size + n > split_at):
+            out.append(count)
+            count = size = 0
+        count += 1
+        size += n
+    if count:
+        out.append(count)
+    return out
+
+
+@given(st.lists(st.integers(0, 60), max_size=30), st.integers(1, 6), st.integers(1, 150))
+def test_a_turn_of_plain_payloads_is_split_exactly_at_the_caps(
+    sizes: list[int], max_items: int, split_at: int
+) -> None:
+    import circumnav.protocol.envelope as envelope
+
+    async def turn() -> list[bytes]:
+        sent: list[bytes] = []
+        b = Batcher(lambda d, p: sent.append(p))
+        for i, n in enumerate(sizes):
+            b.add("A", bytes([i % 256]) * n)
+        await asyncio.sleep(0)
+        return sent
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(envelope, "MAX_ITEMS", max_items)
+        mp.setattr(envelope, "SPLIT_AT", split_at)
+        sent = asyncio.run(turn())
+    assert [len(decode_envelope(p)) for p in sent] == _greedy_splits(sizes, max_items, split_at)
+    assert [len(x) for p in sent for x in decode_envelope(p)] == sizes

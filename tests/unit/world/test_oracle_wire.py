@@ -144,6 +144,10 @@ def test_a_robot_cannot_speak_for_another() -> None:
     d = Driver(robots=2)
     d.raw(1, d.command(1, 0, m.Observe()), key_robot=0)
     assert d.oracle.stats.bad == 1 and d.sent[1] == []
+    # Also on a key the oracle has seen (and parsed) before, for its own robot.
+    d.raw(0, d.command(0, 0, m.Observe()))
+    d.raw(1, d.command(1, 0, m.Observe()), key_robot=0)
+    assert d.oracle.stats.bad == 2 and d.sent[1] == []
 
 
 def test_illegal_actions_are_refused_and_change_nothing() -> None:
