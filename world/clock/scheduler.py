@@ -133,13 +133,24 @@ class Scheduler:
         The whole heap is filtered and sorted in one go (C speed) rather than popped entry by
         entry; stale entries are dropped here. The caller rebuilds the heap from the rest.
         """
-        live = [e for e in self._heap if _current(e)]
-        world = [e[0] for e in live if e[1] == _WORLD]
-        before = min(world) if world else math.inf
+        live: list[Any] = []
+        before = math.inf  # the first world event's time
+        for e in self._heap:
+            if e[1] == _WORLD:
+                live.append(e)
+                before = min(before, e[0])
+            elif e[5].token == e[4]:  # _current, inline: this runs over every pending event
+                live.append(e)
         cap = math.inf if until is None else until
-        candidates = sorted(e for e in live if e[1] == _ROBOT and e[0] < before and e[0] <= cap)
-        chosen = {id(e) for e in candidates}
-        return candidates, [e for e in live if id(e) not in chosen]
+        candidates: list[Any] = []
+        rest: list[Any] = []
+        for e in live:
+            if e[1] == _ROBOT and e[0] < before and e[0] <= cap:
+                candidates.append(e)
+            else:
+                rest.append(e)
+        candidates.sort()
+        return candidates, rest
 
     def _scan_window(self, horizon: float, until: float | None) -> tuple[list[Any], list[Any]]:
         """Robot events popped in heap order while they lie in ``[t0, horizon)`` (or tie with
