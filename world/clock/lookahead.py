@@ -99,6 +99,8 @@ def _releasable_sorted(
     if k <= 1:
         return np.ones(k, dtype=np.bool_)
     t = times
+    # A bound computed pair by pair may test the pairs itself (see _StraightLine.blocks).
+    blocks = getattr(dist, "blocks", None)
     alive = np.arange(k)
     start, size = 0, PREFILTER
     while True:
@@ -109,8 +111,11 @@ def _releasable_sorted(
             break
         stop = min(end, start + size)
         tb = t[start:stop]
-        reach = tb[:, None] + dist[np.ix_(vertices[start:stop], vertices[alive])]
-        hit = ((tb[:, None] < tc[None, :]) & (reach <= tc[None, :])).any(axis=0)
+        if blocks is not None:
+            hit = blocks(tb, vertices[start:stop], tc, vertices[alive]).any(axis=0)
+        else:
+            reach = tb[:, None] + dist[np.ix_(vertices[start:stop], vertices[alive])]
+            hit = ((tb[:, None] < tc[None, :]) & (reach <= tc[None, :])).any(axis=0)
         alive = alive[~hit]
         start, size = stop, 4 * size
     out = np.zeros(k, dtype=np.bool_)
@@ -192,9 +197,41 @@ class _StraightLine:
         self.x = xy[:, 0] * scale
         self.y = xy[:, 1] * scale
 
+        span = max(float(np.ptp(self.x)), float(np.ptp(self.y))) if len(xy) else 0.0
+        #: No two vertices are farther apart than this (the reach test's error margin uses it).
+        self.diameter = 2.0 * span
+
     def __getitem__(self, ix: tuple[NDArray[np.int64], NDArray[np.int64]]) -> NDArray[np.float64]:
         rows, cols = ix
         return np.hypot(self.x[rows] - self.x[cols], self.y[rows] - self.y[cols])
+
+    def blocks(
+        self,
+        tb: NDArray[np.float64],
+        rows: NDArray[np.int64],
+        tc: NDArray[np.float64],
+        cols: NDArray[np.int64],
+    ) -> NDArray[np.bool_]:
+        """``(tb[:, None] < tc) & (tb[:, None] + self[np.ix_(rows, cols)] <= tc)``, exactly, with
+        ``np.hypot`` (about 25 ns a pair here, most of a batch selection on big maps) only for
+        the pairs whose answer the cheap ``sqrt(dx^2 + dy^2)`` leaves in doubt.
+
+        The two distances differ by a few ulps, and so do the sums with ``tb``: a pair whose
+        cheap reach is more than ``tol`` (far above those ulps) on either side of ``tc`` gets
+        the same answer from both; the pairs within ``tol`` are tested with ``np.hypot``.
+        """
+        dx = self.x[rows][:, None] - self.x[cols][None, :]
+        dy = self.y[rows][:, None] - self.y[cols][None, :]
+        reach = tb[:, None] + np.sqrt(dx * dx + dy * dy)
+        tol = 1e-9 * (1.0 + np.abs(tc) + self.diameter)
+        earlier = tb[:, None] < tc[None, :]
+        out = earlier & (reach < (tc - tol)[None, :])
+        doubt = np.nonzero(earlier & ~out & (reach <= (tc + tol)[None, :]))
+        if doubt[0].size:
+            i, j = doubt
+            exact = tb[i] + np.hypot(dx[i, j], dy[i, j]) <= tc[j]
+            out[i[exact], j[exact]] = True
+        return out
 
 
 class StraightLineBound:

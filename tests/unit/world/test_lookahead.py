@@ -7,7 +7,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from circumnav.world.clock.lookahead import PREFILTER, releasable
+from circumnav.world.clock.lookahead import PREFILTER, StraightLineBound, releasable
 
 
 def pairwise(times: np.ndarray, vertices: np.ndarray, dist: np.ndarray) -> np.ndarray:
@@ -49,3 +49,42 @@ def test_two_stage_equals_pairwise(case: tuple[np.ndarray, np.ndarray, np.ndarra
     assert got.tolist() == pairwise(times, verts, dist).tolist()
     if len(times):
         assert got[0]  # the earliest event is always released
+
+
+@st.composite
+def straight_line_events(
+    draw: st.DrawFn,
+) -> tuple[np.ndarray, np.ndarray, StraightLineBound, np.ndarray]:
+    """Events on vertices with coordinates, many of them exactly on the reach boundary (and
+    one ulp either side), where a rounding difference in the distance would show."""
+    n = draw(st.integers(1, 25))
+    cells = st.tuples(st.integers(0, 20), st.integers(0, 20))
+    coords = draw(st.lists(cells, min_size=n, max_size=n, unique=True))
+    xy = np.asarray(coords, dtype=np.float64) * draw(st.sampled_from([1.0, 0.1, 3.7, 1e4]))
+    bound = StraightLineBound(xy, draw(st.sampled_from([1.0, 0.3, 2.5])))
+    x, y = bound._dist.x, bound._dist.y
+    # The plain straight-line matrix, pair by pair, as the bound defines it.
+    dist = np.hypot(x[:, None] - x[None, :], y[:, None] - y[None, :])
+    k = draw(st.integers(0, 40))
+    verts = np.asarray(draw(st.lists(st.integers(0, n - 1), min_size=k, max_size=k)))
+    times = np.asarray(draw(st.lists(st.integers(0, 40), min_size=k, max_size=k)), float) / 4
+    times *= float(xy.max(initial=1.0)) / 20
+    for j in range(k):
+        if j and draw(st.booleans()):  # on the boundary of an earlier event's reach
+            i = draw(st.integers(0, j - 1))
+            edge = times[i] + dist[verts[i], verts[j]]
+            times[j] = draw(
+                st.sampled_from([edge, np.nextafter(edge, 0), np.nextafter(edge, 2 * edge + 1)])
+            )
+    order = np.argsort(times, kind="stable")
+    return times[order], verts[order].astype(np.int64), bound, dist
+
+
+@settings(max_examples=600, deadline=None)
+@given(straight_line_events())
+def test_straight_line_bound_equals_pairwise(
+    case: tuple[np.ndarray, np.ndarray, StraightLineBound, np.ndarray],
+) -> None:
+    times, verts, bound, dist = case
+    got = bound.releasable(times, verts)
+    assert got.tolist() == pairwise(times, verts, dist).tolist()
