@@ -7,11 +7,13 @@ from __future__ import annotations
 
 import json
 import math
-from bisect import bisect_right
 from collections import deque
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
 
 from circumnav.world.core import WorldCore
 from circumnav.world.environment import Environment
@@ -74,36 +76,69 @@ def head_on_collisions(core: WorldCore) -> int:
     the same instant at the crossing point (see docs/algorithms.md, "Collisions").
 
     Read from each robot's arrivals (``RobotState.path``) and moves (``RobotState.moves``): move
-    ``k`` goes from ``path[k]`` to ``path[k + 1]``. O(M log M) for M moves.
+    ``k`` goes from ``path[k]`` to ``path[k + 1]``. O(M log M) for M moves, in numpy (one sort).
     """
-    by_segment: dict[tuple[int, int], tuple[list[tuple[float, float]], list[tuple[float, float]]]]
-    by_segment = {}
+    segment, forward, dep, arr = _moves(core)
+    if segment.size == 0:
+        return 0
+    # Segments as small ids; per segment the moves each way, and the pairs of opposite moves.
+    ids, segment = np.unique(segment, return_inverse=True)
+    n = ids.size
+    a, b = forward, ~forward
+    pairs = int((np.bincount(segment[a], minlength=n) * np.bincount(segment[b], minlength=n)).sum())
+    # A pair does not overlap when one move ends before (or as) the other starts.
+    b_first = _ends_by(segment[b], arr[b], segment[a], dep[a] + _slack(dep[a]))
+    a_first = _ends_by(segment[a], arr[a], segment[b], dep[b] + _slack(dep[b]))
+    return pairs - b_first - a_first
+
+
+def _moves(core: WorldCore) -> tuple[NDArray[np.int64], NDArray[np.bool_], Any, Any]:
+    """Every robot's moves as columns: segment key (``min * V + max`` of its two vertices),
+    whether it goes from the smaller vertex to the larger, departure, arrival."""
+    us, ws, deps, arrs = [], [], [], []
     for robot in core.robots.values():
-        path = robot.path
-        for k, (dep, arr, _length) in enumerate(robot.moves):
-            u, w = path[k][1], path[k + 1][1]
-            both = by_segment.setdefault((min(u, w), max(u, w)), ([], []))
-            both[0 if u < w else 1].append((dep, arr))
-    return sum(_overlapping(a, b) for a, b in by_segment.values() if a and b)
+        moves = robot.moves
+        if not moves:
+            continue
+        times = np.asarray(moves, dtype=np.float64)
+        vertices = np.fromiter((v for _, v in robot.path), dtype=np.int64, count=len(robot.path))
+        us.append(vertices[: len(moves)])
+        ws.append(vertices[1 : len(moves) + 1])
+        deps.append(times[:, 0])
+        arrs.append(times[:, 1])
+    if not us:
+        empty = np.zeros(0, dtype=np.int64)
+        return empty, np.zeros(0, dtype=np.bool_), np.zeros(0), np.zeros(0)
+    u, w = np.concatenate(us), np.concatenate(ws)
+    top = int(max(u.max(), w.max())) + 1
+    key = np.minimum(u, w) * top + np.maximum(u, w)
+    return key, u < w, np.concatenate(deps), np.concatenate(arrs)
 
 
-def _overlapping(a: list[tuple[float, float]], b: list[tuple[float, float]]) -> int:
-    """Pairs ``(x, y)``, ``x`` in ``a`` and ``y`` in ``b``, whose open time intervals overlap:
-    all pairs but those where one ends before (or as) the other starts.
+def _ends_by(
+    end_segment: NDArray[np.int64], ends: Any, at_segment: NDArray[np.int64], at: Any
+) -> int:
+    """Sum over the instants ``at`` of the ends in the same segment at or before each of them
+    (``bisect_right`` within the segment, done for all at once by one sort: by segment, then
+    time, then ends before instants, so that an end equal to an instant counts)."""
+    if end_segment.size == 0 or at_segment.size == 0:
+        return 0
+    segment = np.concatenate([end_segment, at_segment])
+    value = np.concatenate([ends, at])
+    is_end = np.concatenate([np.ones(ends.size, bool), np.zeros(at.size, bool)])
+    order = np.lexsort((~is_end, value, segment))
+    segment, is_end = segment[order], is_end[order]
+    seen = np.cumsum(is_end)  # ends so far, over all segments
+    first = np.flatnonzero(np.r_[True, segment[1:] != segment[:-1]])
+    before = np.r_[0, seen][first]  # ends of earlier segments, at each segment's start
+    runs = np.diff(np.r_[first, segment.size])
+    mine = seen - np.repeat(before, runs)
+    return int(mine[~is_end].sum())
 
-    "As" allows a few ulps: a move's departure is recorded as its arrival minus its duration,
-    which can land an ulp before the instant the robot really left (for instance the instant
-    another robot, or itself, arrived there).
-    """
-    a_end = sorted(arr for _, arr in a)
-    b_end = sorted(arr for _, arr in b)
-    b_first = sum(bisect_right(b_end, dep + _slack(dep)) for dep, _ in a)
-    a_first = sum(bisect_right(a_end, dep + _slack(dep)) for dep, _ in b)
-    return len(a) * len(b) - b_first - a_first
 
-
-def _slack(t: float) -> float:
-    return 1e-9 * max(1.0, abs(t))
+def _slack(t: Any) -> Any:
+    """A few ulps of ``t`` (vectorised ``1e-9 * max(1, |t|)``)."""
+    return 1e-9 * np.maximum(1.0, np.abs(t))
 
 
 def compute_metrics(

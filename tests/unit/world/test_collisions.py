@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from circumnav.agents.robot import Robot
 from circumnav.agents.strategies.registry import StrategyConfig
@@ -148,3 +150,59 @@ def test_hand_made_meetings(plan, expected: int) -> None:  # type: ignore[no-unt
     metrics, session = run(TWO, scripted(plan), 3)
     assert metrics["strategy_failures"] == 0
     assert metrics["collisions"] == expected == brute_force_meetings(session)
+
+
+def plain_head_on(core) -> int:  # type: ignore[no-untyped-def]
+    """The metric as first written: a dict of segments, sorted ends and bisect per move."""
+    from bisect import bisect_right
+
+    def slack(t: float) -> float:
+        return 1e-9 * max(1.0, abs(t))
+
+    by_segment: dict = {}
+    for robot in core.robots.values():
+        for k, (dep, arr, _length) in enumerate(robot.moves):
+            u, w = robot.path[k][1], robot.path[k + 1][1]
+            both = by_segment.setdefault((min(u, w), max(u, w)), ([], []))
+            both[0 if u < w else 1].append((dep, arr))
+    total = 0
+    for a, b in by_segment.values():
+        if a and b:
+            a_end, b_end = sorted(x for _, x in a), sorted(x for _, x in b)
+            total += len(a) * len(b)
+            total -= sum(bisect_right(b_end, d + slack(d)) for d, _ in a)
+            total -= sum(bisect_right(a_end, d + slack(d)) for d, _ in b)
+    return total
+
+
+@given(
+    st.lists(
+        st.lists(st.tuples(st.integers(0, 4), st.integers(0, 12), st.integers(1, 6)), max_size=12),
+        max_size=6,
+    ),
+    st.sampled_from([1.0, 0.25, 1e4]),
+)
+@settings(max_examples=400, deadline=None)
+def test_metric_equals_the_plain_count(walks, unit: float) -> None:  # type: ignore[no-untyped-def]
+    """Random walks on 5 vertices with coarse times, so that moves share segments and one
+    move's end often equals (or is a slack away from) another's start."""
+    from types import SimpleNamespace
+
+    robots = {}
+    for rid, steps in enumerate(walks):
+        path, moves, here = [(0.0, 0)], [], 0
+        for to, start, length in steps:
+            if to == here:
+                continue
+            dep = start * unit
+            arr = dep + length * unit
+            if len(moves) % 3 == 2:  # a departure recorded a slack after another's arrival
+                dep = dep + 1e-9 * max(1.0, abs(dep))
+            elif len(moves) % 3 == 1:  # ... or a slack before: dep + slack may equal it exactly
+                dep = dep - 1e-9 * max(1.0, abs(dep))
+            moves.append((dep, arr, float(length)))
+            path.append((arr, to))
+            here = to
+        robots[rid] = SimpleNamespace(path=path, moves=moves)
+    core = SimpleNamespace(robots=robots)
+    assert head_on_collisions(core) == plain_head_on(core)  # type: ignore[arg-type]
