@@ -56,6 +56,8 @@ def draw_run(
     ax.set_aspect("equal")
     ax.axis("off")
     fig.tight_layout()
+    # Laid out once: without this, savefig lays it out again, by drawing everything once more.
+    fig.set_layout_engine(None)
     fig.savefig(path)
     plt.close(fig)
 
