@@ -139,6 +139,31 @@ class Recorder:
         """Record oracle bookkeeping: ``data`` is stored as a msgpack dict."""
         self.record("event", key, msgpack.packb(dict(data), use_bin_type=True), vtime, wall)
 
+    def record_all(self, items: list[tuple[str, str, bytes, float, float]]) -> None:
+        """:meth:`record` of each ``(kind, key, payload, vtime, wall)`` in turn (the same
+        checks and the same file), without a call per message: a run records two per action."""
+        if self._closed:
+            raise RuntimeError(f"recorder {self.path} is closed")
+        channels = self._channels
+        add = self._writer.add_message
+        monotonic = time.monotonic
+        inf = math.inf
+        for kind, key, payload, vtime, w in items:
+            channel = channels.get((key, kind))
+            if channel is None:
+                self.record(kind, key, payload, vtime, w)  # a new channel: the full path
+                continue
+            if not (0.0 <= w < inf and 0.0 <= vtime < inf):  # NaN fails too
+                _ns(w, "wall time")
+                _ns(vtime, "virtual time")
+            add(
+                channel, round(w * 1e9), bytes(payload), round(vtime * 1e9), self.count & 0xFFFFFFFF
+            )
+            self.count += 1
+            now = monotonic()
+            if now - self._last_flush >= self._flush_interval:
+                self.flush(now)
+
     def flush(self, now: float | None = None) -> None:
         """Close the open chunk and hand everything to the OS now (e.g. when the run is idle)."""
         if self._closed:
@@ -245,9 +270,7 @@ class DeferredRecorder(TurnQueue):
         return self._inner.count + len(self._queue)
 
     def _hand_on(self, queue: list[tuple[str, str, bytes, float, float]]) -> None:
-        record = self._inner.record
-        for item in queue:
-            record(*item)
+        self._inner.record_all(queue)
 
     def flush(self, now: float | None = None) -> None:
         """Write the queue and close the open chunk (see :meth:`Recorder.flush`)."""

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import msgpack
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from mcap.reader import make_reader
 
 from circumnav.protocol import codec, keys
@@ -188,3 +190,38 @@ def test_deferred_recorder_writes_in_order_after_the_loop_turn(tmp_path: Path) -
     back = list(read_recording(path))
     assert len(back) == len(records)
     assert all(same(a, b) for a, b in zip(records, back, strict=True))
+
+
+@given(
+    st.lists(
+        st.tuples(
+            st.sampled_from(["rx", "tx", "event"]),
+            st.integers(0, 3),
+            st.binary(max_size=300),
+            st.integers(0, 10**6),
+        ),
+        max_size=60,
+    ),
+    st.integers(1, 4),
+)
+@settings(max_examples=100, deadline=None)
+def test_record_all_writes_what_record_writes(
+    tmp_path_factory: pytest.TempPathFactory,
+    items: list[tuple[str, int, bytes, int]],
+    parts: int,
+) -> None:
+    """The bulk path (what the deferred recorder hands each loop turn to) gives the same file
+    byte for byte, new channels appearing mid-batch included."""
+    folder = tmp_path_factory.mktemp("bulk")
+    rows = [(kind, f"k/{i}", p, t / 1000, 1.7e9 + t / 100) for kind, i, p, t in items]
+    one, bulk = folder / "one.mcap", folder / "bulk.mcap"
+    # Small chunks, so that chunks close inside a batch; no flush by the wall clock.
+    with Recorder(one, {"a": "b"}, chunk_size=512, flush_interval=1e9) as rec:
+        for row in rows:
+            rec.record(*row)
+    with Recorder(bulk, {"a": "b"}, chunk_size=512, flush_interval=1e9) as rec:
+        step = max(1, len(rows) // parts)
+        for i in range(0, len(rows), step):
+            rec.record_all(rows[i : i + step])
+        assert rec.count == len(rows)
+    assert one.read_bytes() == bulk.read_bytes()
