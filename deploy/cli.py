@@ -24,10 +24,20 @@ app = typer.Typer(
 )
 
 
-def _attach() -> None:
+#: The commands the launcher starts in every process of a run: they need only run_cli, and
+#: a run's start waits for them (the other modules cost each process about 0.1 s of CPU).
+_RUN_PROCESSES = ("oracle", "agents")
+
+
+def _attach(command: str | None = None) -> None:
     # Imported here so that `circumnav --help` stays cheap and a broken optional part
     # cannot stop the others from loading.
-    from circumnav.deploy import deploy_cli, map_cli, run_cli, sweep_cli
+    from circumnav.deploy import run_cli
+
+    if command in _RUN_PROCESSES:
+        run_cli.register(app)
+        return
+    from circumnav.deploy import deploy_cli, map_cli, sweep_cli
 
     app.add_typer(map_cli.app, name="map")
     app.add_typer(deploy_cli.app, name="deploy")
@@ -56,7 +66,8 @@ def main(argv: list[str] | None = None) -> None:
     # CPython's default 5 ms switch interval a waiting thread can sit idle for whole milliseconds
     # (the convoy effect), which the virtual clock's barrier pays on every batch.
     sys.setswitchinterval(float(os.environ.get("CIRCUMNAV_SWITCH_INTERVAL", "0.0002")))
-    _attach()
+    args = sys.argv[1:] if argv is None else argv
+    _attach(args[0] if args else None)
     try:
         app(args=argv, standalone_mode=False)
     except UserError as exc:
