@@ -14,7 +14,7 @@ BAD = [
     (["--max-speed", "inf"], "max_speed must be a positive number"),
     (["--control-step", "0"], "control_step must be a positive number"),
     # The start of the room map is a corner with no room for a disc this large.
-    (["--robot-radius", "3"], "room for only 0 discs"),
+    (["--robot-radius", "3"], "start has no room for 4 discs of radius 3"),
 ]
 
 

@@ -26,6 +26,7 @@ from shapely.geometry import Polygon
 
 from circumnav.world.environment import BOUNDARY
 from circumnav.world.geometry.layout import VertexLayout
+from circumnav.world.motion.disc.walls import Walls
 
 Point = tuple[float, float]
 
@@ -84,6 +85,7 @@ class SlotField:
         else:
             dist = np.full((nx, ny), np.inf)
         self.clear = np.where(solid, -1.0, dist)
+        self.walls = Walls(layout)
 
     # ------------------------------------------------------------------ cells
 
@@ -98,18 +100,27 @@ class SlotField:
     def clear_line(
         self, a: Point, b: Point, need: float, bodies: NDArray[np.float64] | None = None
     ) -> bool:
-        """Every grid sample along ``a -> b`` has at least ``need`` clearance from the walls
-        (and keeps a diameter from ``bodies``)."""
+        """The segment ``a -> b`` keeps R from the walls, exactly, and every grid sample along it
+        has at least ``need`` clearance (and keeps a diameter from ``bodies``). The exact test
+        matters at the ends: a station is exactly R from its corner, closer than the grid can
+        tell, and a walk that arrives at it at a slant cut the corner."""
+        ends = (np.array([a], dtype=np.float64), np.array([b], dtype=np.float64))
+        if float(self.walls.segment_clearance(*ends)[0]) < self.radius * (1.0 - 1e-9):
+            return False
         length = math.hypot(b[0] - a[0], b[1] - a[1])
         n = max(1, math.ceil(length / (0.5 * self.cell)))
-        for k in range(n + 1):
+        for k in range(1, n):
             f = k / n
             p = (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]))
-            if self.clear[self.cell_of(p)] < need:
+            if self.clear[self.cell_of(p)] < need and not self._near_end(p, a, b):
                 return False
-            if bodies is not None and k > 0 and not self._apart(p, bodies, 2.0 * self.radius):
+            if bodies is not None and not self._apart(p, bodies, 2.0 * self.radius):
                 return False
         return True
+
+    def _near_end(self, p: Point, a: Point, b: Point) -> bool:
+        # Within a cell of an end the grid cannot tell; the exact wall test above decides.
+        return min(math.dist(p, a), math.dist(p, b)) <= 2.0 * self.cell
 
     # ------------------------------------------------------------------ slots
 
@@ -167,6 +178,47 @@ class SlotField:
                     parent[n] = c
                     queue.append(n)
         raise NoRoom(f"no slot within {visits} cells of the station")
+
+    def start_formation(
+        self, station: Point, normal: Point, robots: int, pitch: float
+    ) -> list[tuple[Point, list[Point]]]:
+        """Slots for the whole team at the start, nearest first, and each one's walk there.
+
+        The team is deployed, not walked in, so the search ignores the bodies it has placed
+        (a slot search that walks round them walls itself in after a ring of six). Slots are
+        ``pitch`` apart; with ``pitch`` above ``4 R`` every two neighbours leave a lane for a
+        third disc, so a robot further out can walk to the station through the formation.
+        Raises :class:`NoRoom` when fewer than ``robots`` slots are found.
+        """
+        r = self.radius
+        stand = 3.0 * r + 0.5 * self.gap
+        walk = r + 0.5 * self.cell
+        seed = self._seed(station, normal, walk)
+        if seed is None:
+            raise NoRoom("no free cell next to the station")
+        parent: dict[tuple[int, int], tuple[int, int] | None] = {seed: None}
+        queue = deque([seed])
+        chosen: list[tuple[int, int]] = []
+        placed = np.zeros((0, 2), dtype=np.float64)
+        nx, ny = self.shape
+        visits = 0
+        while queue and len(chosen) < robots and visits < MAX_VISITS * 4:
+            c = queue.popleft()
+            visits += 1
+            p = self.centre(c)
+            away = math.hypot(p[0] - station[0], p[1] - station[1]) >= pitch + r
+            if self.clear[c] >= stand and away and self._apart(p, placed, pitch):
+                chosen.append(c)
+                placed = np.vstack([placed, np.asarray([p], dtype=np.float64)])
+            i, j = c
+            for d in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+                n = (i + d[0], j + d[1])
+                if 0 <= n[0] < nx and 0 <= n[1] < ny and n not in parent and self.clear[n] >= walk:
+                    parent[n] = c
+                    queue.append(n)
+        if len(chosen) < robots:
+            raise NoRoom(f"only {len(chosen)} slots within {visits} cells of the start")
+        return [(self.centre(c), self._walk(station, c, parent, walk, placed[:0])) for c in chosen]
 
     def _seed(self, station: Point, normal: Point, walk: float) -> tuple[int, int] | None:
         for k in range(1, 17):

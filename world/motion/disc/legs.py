@@ -110,3 +110,28 @@ def capture_arc(arc: Arc, p: Point, tolerance: float) -> float | None:
     if rel > abs(arc.sweep):
         return None
     return rel * arc.radius
+
+
+#: Arcs are retraced through points this many radians apart (the chords stay within
+#: ``R (1 - cos(RETRACE_STEP / 2))``, 0.015% of R, of the arc).
+RETRACE_STEP = math.radians(2.0)
+
+
+def traversed(legs: list[Leg], leg: int, s: float, here: Point) -> list[Point]:
+    """The points a body went through from its legs' start to ``here`` (at ``s`` along leg
+    ``leg``), arcs sampled finely: the way to retrace when a move is given up mid-way, so that
+    the walk back never cuts a corner of the grown obstacles."""
+    out: list[Point] = []
+    for i, lg in enumerate(legs[: leg + 1]):
+        c = lg.curve
+        upto = c.length if i < leg else min(max(s, 0.0), c.length)
+        out.append(c.start)
+        if isinstance(c, Arc) and c.radius > 0.0:
+            n = math.ceil((upto / c.radius) / RETRACE_STEP)
+            out.extend(c.point_at(upto * k / n) for k in range(1, n))
+        if i < leg:
+            out.append(c.end)
+        elif upto > 0.0:
+            out.append(c.point_at(upto))
+    out.append(here)
+    return out

@@ -33,7 +33,7 @@ from circumnav.world.motion.base import Arrival, Refusal
 from circumnav.world.motion.disc.bodies import Body
 from circumnav.world.motion.disc.field import NoRoom, SlotField
 from circumnav.world.motion.disc.frames import Frames
-from circumnav.world.motion.disc.legs import path_legs, walk_legs
+from circumnav.world.motion.disc.legs import path_legs, traversed, walk_legs
 from circumnav.world.motion.disc.measure import Measure
 from circumnav.world.motion.disc.sensing import build_steer, neighbours_of
 from circumnav.world.motion.disc.stepper import Stepper
@@ -50,6 +50,9 @@ REPLAN_SECONDS = 1.0
 MAX_REPLANS = 10
 #: A robot that finds no slot for this long (virtual s) stays where it stands.
 REST_SEARCH_SECONDS = 30.0
+#: Centre distance of neighbours in the start formation, in R: above 4 R two neighbours leave a
+#: lane for a third disc, so robots further out can walk through to the station.
+START_PITCH = 5.0
 #: Waits shorter than this do not send the robot to a slot (acknowledgement windows).
 REST_MIN_WAIT = 1.0
 
@@ -98,15 +101,15 @@ class DiscMotion:
     def _place_start(self, robots: int) -> None:
         start = self.env.start_vertex
         station, normal = self._station(start)
-        for rid in range(robots):
-            try:
-                slot, walk = self.field.find_slot(station, normal, self._taken(rid))
-            except NoRoom:
-                from circumnav.protocol.errors import UserError
+        try:
+            slots = self.field.start_formation(station, normal, robots, START_PITCH * self.radius)
+        except NoRoom as e:
+            from circumnav.protocol.errors import UserError
 
-                raise UserError(
-                    f"the start has room for only {rid} discs of radius {self.radius:g}"
-                ) from None
+            raise UserError(
+                f"the start has no room for {robots} discs of radius {self.radius:g} ({e})"
+            ) from None
+        for rid, (slot, walk) in enumerate(slots):
             body = Body(rid, slot[0], slot[1], slot=slot, walk=walk, reached=len(walk))
             self.bodies[rid] = body
 
@@ -347,11 +350,26 @@ class DiscMotion:
                     body.legs[body.leg].free,
                     near,
                 )
-                body.moving = False
+                self._give_up(body)
                 robot.moving = False
                 core.wake(rid, t, m.Refused("blocked", "no progress for a long time"))
             elif self._wants_steer(body, k):
                 core.wake(rid, t, self._steer(body))
+
+    def _give_up(self, body: Body) -> None:
+        """A jammed move is given up where the body stands; its robot is still at the move's
+        origin, so its next move first retraces the way it came (never a straight line back
+        to the station, which may cross an obstacle)."""
+        way = traversed(body.legs, body.leg, body.s, body.pos)
+        station, _ = self._station(body.origin)
+        at = [
+            i for i, p in enumerate(way) if math.hypot(p[0] - station[0], p[1] - station[1]) < 1e-9
+        ]
+        if at:  # from where it last left the station (not the walk from its slot before)
+            way = way[at[-1] + 1 :]
+        body.walk, body.reached = way, len(way)
+        body.moving = False
+        body.legs = []
 
     def crashed(self, rid: int) -> bool:
         """Robot ``rid`` crashed: its body stops where it is."""

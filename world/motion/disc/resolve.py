@@ -38,6 +38,9 @@ class Proposal:
     reach: float
     #: Check the walls (free-space moves); contact moves follow the grown boundary exactly.
     walls: bool
+    #: The straight velocity (map units per step) of a free-space move, if it is one: a move
+    #: the walls stop short slides along them instead (:func:`slide`).
+    velocity: Point | None = None
 
 
 def swept_apart(a0: Point, a1: Point, b0: Point, b1: Point, limit: float) -> bool:
@@ -76,16 +79,60 @@ def resolve(
             limit + 2.0 * pr.reach + max(reach.values(), default=0.0)
         )
         near = [ids[k] for k in np.flatnonzero(near_mask).tolist() if ids[k] != pr.rid]
-        chosen = (0.0, pr.start)
-        for f in FRACTIONS:
-            end = pr.end(f) if f > 0.0 else pr.start
-            if f > 0.0 and not _clear(pr, end, near, where, limit, radius, walls):
-                continue
-            chosen = (f, end)
-            break
+        chosen = _settle(pr, near, where, limit, radius, walls)
+        if chosen[0] < 1.0 and pr.velocity is not None:
+            along = slide(pr, walls)
+            if along is not None:
+                alt = _settle(along, near, where, limit, radius, walls)
+                if _gone(alt[1], pr.start) > _gone(chosen[1], pr.start):
+                    chosen = alt
         out[pr.rid] = chosen
         where[pr.rid] = (pr.start, chosen[1])
     return out
+
+
+def _settle(
+    pr: Proposal,
+    near: list[int],
+    where: dict[int, tuple[Point, Point]],
+    limit: float,
+    radius: float,
+    walls: Walls,
+) -> tuple[float, Point]:
+    for f in FRACTIONS:
+        end = pr.end(f) if f > 0.0 else pr.start
+        if f > 0.0 and not _clear(pr, end, near, where, limit, radius, walls):
+            continue
+        return f, end
+    return 0.0, pr.start
+
+
+def _gone(a: Point, b: Point) -> float:
+    return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+def slide(pr: Proposal, walls: Walls) -> Proposal | None:
+    """The part of a free move's velocity along the nearest wall, if the move pushes into it:
+    a robot that drives into a wall slides along it (a frictionless bumper) instead of stopping.
+    The slid move is settled by the same rules, so it never comes closer than R to a wall."""
+    assert pr.velocity is not None
+    foot = walls.nearest(pr.start)
+    if foot is None:
+        return None
+    nx, ny = pr.start[0] - foot[0], pr.start[1] - foot[1]
+    n = math.hypot(nx, ny)
+    if n == 0.0:
+        return None
+    nx, ny = nx / n, ny / n
+    vx, vy = pr.velocity
+    into = vx * nx + vy * ny
+    if into >= 0.0:
+        return None
+    sx, sy = vx - into * nx, vy - into * ny
+    x0, y0 = pr.start
+    return Proposal(
+        pr.rid, pr.start, lambda f: (x0 + f * sx, y0 + f * sy), math.hypot(sx, sy), True
+    )
 
 
 def _clear(

@@ -17,6 +17,7 @@ import numpy as np
 
 from circumnav.world.geometry.cspace.curves import Arc, Segment
 from circumnav.world.motion.disc.bodies import Body
+from circumnav.world.motion.disc.give_way import blockers, sidestep
 from circumnav.world.motion.disc.legs import advance, capture_arc, project, pursuit_point
 from circumnav.world.motion.disc.resolve import Proposal, resolve
 
@@ -71,12 +72,54 @@ class Stepper:
         for b in bodies.values():
             if b.rid not in moving:
                 b.vx = b.vy = 0.0
+        moved += self._give_way(movers, t)
         ids = sorted(bodies)
         pos = np.array([bodies[i].pos for i in ids], dtype=np.float64).reshape(-1, 2)
         mo.measure.pairs(ids, pos)
         if moved:
             mp = np.array([bodies[i].pos for i in moved], dtype=np.float64).reshape(-1, 2)
             mo.measure.walls(moved, mo.walls.clearance(mp))
+
+    def _give_way(self, movers: list[Body], t: float) -> list[int]:
+        """Standing robots in a mover's way for the next stretch step aside (:mod:`.give_way`)."""
+        mo = self.mo
+        idle = [
+            b
+            for b in mo.bodies.values()
+            if not b.moving and not b.aside and (mo._core is None or not mo.crashed(b.rid))
+        ]
+        if not idle:
+            return []
+        ahead = 2.0 * mo.radius + mo.max_speed * mo.dt
+        stepped: list[int] = []
+        for m in sorted(movers, key=lambda b: b.rid):
+            if not m.legs:
+                continue
+            way = self._way(m, ahead)
+            for b in blockers(m.pos, way, idle, mo.radius):
+                others = [o.pos for o in mo.bodies.values() if o.rid != b.rid]
+                p = sidestep(b, m.pos, way, mo.max_speed * mo.dt, others, mo.radius, mo.walls)
+                if p is None:
+                    continue
+                # Its way back to the station retraces the step (checked clear of the walls),
+                # then the walk it had come by.
+                here = b.pos
+                b.walk = [*b.walk[: b.reached], here]
+                b.reached = len(b.walk)
+                b.x, b.y = p
+                b.slot = None  # it no longer stands at its slot
+                b.trace.append((t, b.x, b.y))
+                stepped.append(b.rid)
+        return stepped
+
+    def _way(self, b: Body, ahead: float) -> Point:
+        """Where ``b`` means to be after ``ahead`` more distance along its legs."""
+        if b.on_path:
+            return advance(b.legs, b.leg, b.s, ahead)[2]
+        g = self.goal(b)
+        dx, dy = g[0] - b.x, g[1] - b.y
+        d = math.hypot(dx, dy) or 1.0
+        return (b.x + ahead * dx / d, b.y + ahead * dy / d)
 
     def _propose(self, b: Body) -> Proposal | None:
         mo = self.mo
@@ -90,6 +133,7 @@ class Stepper:
                 lambda f: (x0 + f * sx * dt, y0 + f * sy * dt),
                 math.hypot(sx, sy) * dt,
                 True,
+                (sx * dt, sy * dt),
             )
         if b.owes:
             return None  # asked for a velocity and did not answer in time: it stands
@@ -111,7 +155,12 @@ class Stepper:
         ux, uy = (dx / d, dy / d) if d > 0 else (0.0, 0.0)
         x0, y0 = b.x, b.y
         return Proposal(
-            b.rid, b.pos, lambda f: (x0 + f * step * ux, y0 + f * step * uy), step, True
+            b.rid,
+            b.pos,
+            lambda f: (x0 + f * step * ux, y0 + f * step * uy),
+            step,
+            True,
+            (step * ux, step * uy),
         )
 
     # ------------------------------------------------------------------ settling
@@ -169,7 +218,7 @@ class Stepper:
         near = LAND * self.mo.radius
         if nxt is not None and nxt.free:
             near = max(near, self.mo.max_speed * self.mo.dt)
-        if to_end <= near:
+        if to_end <= near and self._room_at(b, seg.end):
             if nxt is None or not nxt.free:
                 b.x, b.y = seg.end
             if last:
@@ -182,13 +231,23 @@ class Stepper:
             return
         if nxt is not None and isinstance(nxt.curve, Arc):
             s = capture_arc(nxt.curve, b.pos, CAPTURE * self.mo.radius)
-            if s is not None:
+            if s is not None and self._room_at(b, nxt.curve.point_at(s)):
                 b.leg += 1
                 b.s = s
                 b.x, b.y = nxt.curve.point_at(s)
                 b.on_path = True
                 return
         self._on_line(b)
+
+    def _room_at(self, b: Body, p: Point) -> bool:
+        """``b`` may be put at ``p`` (a snap onto its path) without overlapping anyone: the
+        snap is not checked by :func:`.resolve`, so it is checked here."""
+        limit = 2.0 * self.mo.radius * (1.0 - 1e-9)
+        return all(
+            math.hypot(o.x - p[0], o.y - p[1]) >= limit
+            for o in self.mo.bodies.values()
+            if o.rid != b.rid
+        )
 
     @staticmethod
     def _on_line(b: Body) -> None:

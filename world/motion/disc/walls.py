@@ -87,6 +87,19 @@ class Walls:
             return np.full(x.shape[0], np.inf)
         return np.asarray(point_segment_distance(x, self.p, self.q).min(axis=1), dtype=np.float64)
 
+    def nearest(self, x: tuple[float, float]) -> tuple[float, float] | None:
+        """The wall point nearest to ``x`` (None on a map without walls)."""
+        if len(self.p) == 0:
+            return None
+        d = self.q - self.p
+        dd = np.einsum("ij,ij->i", d, d)
+        dd = np.where(dd > 0.0, dd, 1.0)
+        rel = np.asarray(x, dtype=np.float64)[None, :] - self.p
+        t = np.clip(np.einsum("mk,mk->m", rel, d) / dd, 0.0, 1.0)
+        foot = self.p + t[:, None] * d
+        k = int(np.argmin(np.einsum("mk,mk->m", rel - t[:, None] * d, rel - t[:, None] * d)))
+        return float(foot[k, 0]), float(foot[k, 1])
+
     def segment_clearance(self, a: FloatArray, b: FloatArray) -> FloatArray:
         """Smallest distance from each segment ``a[i] -> b[i]`` to any wall (0 if it crosses)."""
         if len(self.p) == 0:
