@@ -42,6 +42,11 @@ class Body:
     walk: list[Point] = field(default_factory=list)
     #: Walk points reached so far (for the way back).
     reached: int = 0
+    #: The current move's first legs that walk back to the station (from a slot or from
+    #: where a given-up move left the body): while on them the body queues for the station.
+    returning: int = 0
+    #: Waiting its turn for the station this step (it is not steered meanwhile).
+    held: bool = False
     #: The current move: where from, where to, its kind, when it began, how far it went.
     origin: int = -1
     target: int = -1

@@ -173,6 +173,7 @@ class DiscMotion:
         station, _ = self._station(v)
         back = [*list(reversed(body.walk[: body.reached])), station]
         legs = walk_legs(body.pos, back) if body.pos != station else []
+        body.returning = len(legs)
         legs += path_legs(path, bitangent=body.bitangent)
         body.legs, body.leg, body.s, body.on_path = legs, 0, 0.0, True
         body.moving, body.aside, body.wants_rest = True, False, False
@@ -387,7 +388,7 @@ class DiscMotion:
     # ------------------------------------------------------------------ steering
 
     def _wants_steer(self, body: Body, k: int) -> bool:
-        if not body.current_free() or body.attention <= 0.0:
+        if not body.current_free() or body.attention <= 0.0 or body.held:
             return False
         ids, pos = self._positions()
         return bool(neighbours_of(body, ids, pos, body.attention, self.walls))

@@ -53,6 +53,7 @@ class Stepper:
         ]
         # A crashed robot's body stops where it is; a finished one still walks to its slot.
         movers = [b for b in movers if mo._core is None or not mo.crashed(b.rid)]
+        movers = self._queue(movers, t)
         first = sorted((b for b in movers if not b.current_free()), key=lambda b: b.rid)
         then = sorted((b for b in movers if b.current_free()), key=lambda b: b.rid)
         wishes = [self._propose(b) for b in first + then]
@@ -79,6 +80,27 @@ class Stepper:
         if moved:
             mp = np.array([bodies[i].pos for i in moved], dtype=np.float64).reshape(-1, 2)
             mo.measure.walls(moved, mo.walls.clearance(mp))
+
+    def _queue(self, movers: list[Body], t: float) -> list[Body]:
+        """Robots walking back to the same station go one at a time (Sec 6.3 item 3's line,
+        left in order): the one whose move began first, then by id; the others stand and wait
+        their turn (not a jam). A crowd converging on one point by velocity obstacles alone
+        locks up."""
+        first: dict[int, Body] = {}
+        for b in movers:
+            if b.moving and b.leg < b.returning:
+                head = first.get(b.origin)
+                if head is None or (b.depart_time, b.rid) < (head.depart_time, head.rid):
+                    first[b.origin] = b
+        out = []
+        for b in movers:
+            b.held = b.moving and b.leg < b.returning and first[b.origin] is not b
+            if b.held:
+                b.progress_time = t
+                b.steer = None
+                continue
+            out.append(b)
+        return out
 
     def _give_way(self, movers: list[Body], t: float) -> list[int]:
         """Standing robots in a mover's way for the next stretch step aside (:mod:`.give_way`)."""
