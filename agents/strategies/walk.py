@@ -11,6 +11,10 @@ from circumnav.protocol.messages import Observation
 
 log = logging.getLogger(__name__)
 
+#: A travel refused as ``blocked`` (a disc that made no progress for a long time) is tried
+#: again this many times before the robot gives it up.
+BLOCKED_RETRIES = 2
+
 
 async def follow(robot: Robot, count: int) -> Observation | None:
     """Follow the boundary ``count`` vertices counter-clockwise; the last observation."""
@@ -30,11 +34,18 @@ async def travel(robot: Robot, rank: int) -> Observation | None:
     if obs is None or not 0 <= rank < len(obs.bitangents):
         log.warning("robot %d: no bitangent of rank %d here", robot.id, rank)
         return None
-    try:
-        return await robot.travel(rank)
-    except ActionRefused as exc:
-        log.warning("robot %d: travel refused: %s", robot.id, exc)
-        return None
+    for attempt in range(1 + BLOCKED_RETRIES):
+        try:
+            return await robot.travel(rank)
+        except ActionRefused as exc:
+            if exc.code == "blocked" and attempt < BLOCKED_RETRIES:
+                # A disc stuck in a crowd: its body retraces to the station and tries again
+                # (the walk back is the back-off; the crowd has moved on meanwhile).
+                log.info("robot %d: travel blocked, trying again: %s", robot.id, exc)
+                continue
+            log.warning("robot %d: travel refused: %s", robot.id, exc)
+            return None
+    return None
 
 
 class Position:
