@@ -7,7 +7,8 @@ after a move given up mid-way.
   R from the walls (checked by dense sampling, not by the field's own test).
 * :func:`~circumnav.world.motion.disc.legs.traversed`: the retraced way of a move given up at any
   point of a real bitangent path never comes closer than R to a wall (a straight line back to
-  the station crossed obstacles, and arcs retraced as one chord cut the corners).
+  the station crossed obstacles, and arcs retraced through points on them cut the corners by
+  up to R (1 - cos(step / 2))).
 """
 
 from __future__ import annotations
@@ -69,4 +70,4 @@ def test_the_way_back_from_a_move_given_up_keeps_clear_of_the_walls(path, where,
     here = legs[leg].curve.point_at(at)
     way = traversed(legs, leg, at, here)
     assert way[0] == legs[0].curve.start and way[-1] == here
-    assert _polyline_clearance(WALLS, way) >= R * (1 - 1e-3)
+    assert _polyline_clearance(WALLS, way) >= R * (1 - 1e-9)

@@ -112,26 +112,43 @@ def capture_arc(arc: Arc, p: Point, tolerance: float) -> float | None:
     return rel * arc.radius
 
 
-#: Arcs are retraced through points this many radians apart (the chords stay within
-#: ``R (1 - cos(RETRACE_STEP / 2))``, 0.015% of R, of the arc).
-RETRACE_STEP = math.radians(2.0)
+#: Arcs are retraced as polygons of at most this many radians a side.
+RETRACE_STEP = math.radians(5.0)
 
 
 def traversed(legs: list[Leg], leg: int, s: float, here: Point) -> list[Point]:
     """The points a body went through from its legs' start to ``here`` (at ``s`` along leg
-    ``leg``), arcs sampled finely: the way to retrace when a move is given up mid-way, so that
-    the walk back never cuts a corner of the grown obstacles."""
+    ``leg``): the way to retrace when a move is given up mid-way, so that the walk back never
+    cuts a corner of the grown obstacles. An arc is retraced as the polygon circumscribed about
+    it (its sides touch the circle), so the walk keeps at least R from the corner."""
     out: list[Point] = []
     for i, lg in enumerate(legs[: leg + 1]):
         c = lg.curve
         upto = c.length if i < leg else min(max(s, 0.0), c.length)
         out.append(c.start)
-        if isinstance(c, Arc) and c.radius > 0.0:
-            n = math.ceil((upto / c.radius) / RETRACE_STEP)
-            out.extend(c.point_at(upto * k / n) for k in range(1, n))
+        if isinstance(c, Arc) and c.radius > 0.0 and upto > 0.0:
+            out.extend(_circumscribed(c, upto))
         if i < leg:
             out.append(c.end)
         elif upto > 0.0:
             out.append(c.point_at(upto))
     out.append(here)
     return out
+
+
+def _circumscribed(arc: Arc, upto: float) -> list[Point]:
+    """Corners of the polygon about the first ``upto`` of ``arc``: at angles (k + 1/2) d, at
+    distance R / cos(d / 2), so that every side (and the first and last half-sides, which lie
+    on the end tangents) touches the circle."""
+    sweep = math.copysign(upto / arc.radius, arc.sweep)
+    n = max(1, math.ceil(abs(sweep) / RETRACE_STEP))
+    d = sweep / n
+    far = arc.radius / math.cos(d / 2.0)
+    cx, cy = arc.centre
+    return [
+        (
+            cx + far * math.cos(arc.start_angle + (k + 0.5) * d),
+            cy + far * math.sin(arc.start_angle + (k + 0.5) * d),
+        )
+        for k in range(n)
+    ]
