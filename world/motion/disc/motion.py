@@ -176,7 +176,7 @@ class DiscMotion:
         body.returning = len(legs)
         legs += path_legs(path, bitangent=body.bitangent)
         body.legs, body.leg, body.s, body.on_path = legs, 0, 0.0, True
-        body.moving, body.aside, body.wants_rest = True, False, False
+        body.moving, body.aside, body.wants_rest, body.held = True, False, False, False
         body.slot, body.walk, body.reached = None, [], 0
         body.origin, body.target = v, target
         body.depart_time = t

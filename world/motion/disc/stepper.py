@@ -73,7 +73,7 @@ class Stepper:
         for b in bodies.values():
             if b.rid not in moving:
                 b.vx = b.vy = 0.0
-        moved += self._give_way(movers, t)
+        moved += self._give_way(movers, settled, t)
         ids = sorted(bodies)
         pos = np.array([bodies[i].pos for i in ids], dtype=np.float64).reshape(-1, 2)
         mo.measure.pairs(ids, pos)
@@ -102,37 +102,56 @@ class Stepper:
             out.append(b)
         return out
 
-    def _give_way(self, movers: list[Body], t: float) -> list[int]:
-        """Standing robots in a mover's way for the next stretch step aside (:mod:`.give_way`)."""
+    def _give_way(
+        self, movers: list[Body], settled: dict[int, tuple[float, Point]], t: float
+    ) -> list[int]:
+        """Robots in a mover's way for the next stretch step aside (:mod:`.give_way`): those
+        that stand (waiting, finished, or queueing for a station), and, in a boundary
+        follower's way, travellers on a free leg that could not move this step (followers keep
+        their speed and contact; the others give way, item 4)."""
         mo = self.mo
-        idle = [
+        alive = [b for b in mo.bodies.values() if mo._core is None or not mo.crashed(b.rid)]
+        standing = [b for b in alive if (not b.moving and not b.aside) or b.held]
+        stalled = [
             b
-            for b in mo.bodies.values()
-            if not b.moving and not b.aside and (mo._core is None or not mo.crashed(b.rid))
+            for b in alive
+            if b.current_free() and not b.held and b.rid in settled and settled[b.rid][0] == 0.0
         ]
-        if not idle:
+        if not standing and not stalled:
             return []
         ahead = 2.0 * mo.radius + mo.max_speed * mo.dt
         stepped: list[int] = []
         for m in sorted(movers, key=lambda b: b.rid):
-            if not m.legs:
+            if not m.legs or m.held:
                 continue
             way = self._way(m, ahead)
+            follower = m.moving and not m.current_free()
+            idle = standing + stalled if follower else standing
             for b in blockers(m.pos, way, idle, mo.radius):
+                if b.rid == m.rid or b.rid in stepped:
+                    continue
                 others = [o.pos for o in mo.bodies.values() if o.rid != b.rid]
                 p = sidestep(b, m.pos, way, mo.max_speed * mo.dt, others, mo.radius, mo.walls)
-                if p is None:
-                    continue
-                # Its way back to the station retraces the step (checked clear of the walls),
-                # then the walk it had come by.
-                here = b.pos
-                b.walk = [*b.walk[: b.reached], here]
-                b.reached = len(b.walk)
-                b.x, b.y = p
-                b.slot = None  # it no longer stands at its slot
-                b.trace.append((t, b.x, b.y))
-                stepped.append(b.rid)
+                if p is not None:
+                    self._step_aside(b, p, t)
+                    stepped.append(b.rid)
         return stepped
+
+    @staticmethod
+    def _step_aside(b: Body, p: Point, t: float) -> None:
+        if b.moving:
+            # Off its free leg now: pure pursuit (wall-checked) brings it back.
+            if b.legs and b.legs[b.leg].free:
+                b.on_path = False
+        else:
+            # Its way back to the station retraces the step (checked clear of the walls),
+            # then the walk it had come by.
+            b.walk = [*b.walk[: b.reached], b.pos]
+            b.reached = len(b.walk)
+            b.slot = None  # it no longer stands at its slot
+        b.x, b.y = p
+        b.vx = b.vy = 0.0
+        b.trace.append((t, b.x, b.y))
 
     def _way(self, b: Body, ahead: float) -> Point:
         """Where ``b`` means to be after ``ahead`` more distance along its legs."""
