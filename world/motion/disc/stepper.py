@@ -27,6 +27,8 @@ Point = tuple[float, float]
 LAND = 1e-4
 #: A body is back on its segment when this close to its line.
 ON_LINE = 1e-9
+#: Robots closing in on one station: within this many R of it, one at a time.
+APPROACH = 3.0
 #: Capture by the roll after a free leg: within this fraction of R outside its circle.
 CAPTURE = 0.02
 
@@ -36,6 +38,7 @@ class Stepper:
 
     def __init__(self, motion: Any):
         self.mo = motion
+        self._stations: dict[int, Point] = {}
 
     def goal(self, body: Body) -> Point:
         """The point of its free leg a body steers for."""
@@ -92,14 +95,39 @@ class Stepper:
                 head = first.get(b.origin)
                 if head is None or (b.depart_time, b.rid) < (head.depart_time, head.rid):
                     first[b.origin] = b
+        arriving = self._arrivals(movers)
         out = []
         for b in movers:
             b.held = b.moving and b.leg < b.returning and first[b.origin] is not b
+            b.held = b.held or (b.rid in arriving and arriving[b.rid] is not b)
             if b.held:
                 b.progress_time = t
                 b.steer = None
                 continue
             out.append(b)
+        return out
+
+    def _arrivals(self, movers: list[Body]) -> dict[int, Body]:
+        """Robots closing in on the same station arrive one at a time: within
+        :data:`APPROACH` R of it only the nearest (then the lower id) goes on; the others stand
+        until it has arrived and walked off. ``rid -> the one that goes`` for each of them."""
+        mo = self.mo
+        zone = APPROACH * mo.radius
+        near: dict[int, list[tuple[float, int, Body]]] = {}
+        for b in movers:
+            if not b.moving or b.leg < b.returning or b.target < 0:
+                continue
+            st = self._stations.get(b.target)
+            if st is None:
+                st = self._stations[b.target] = mo._station(b.target)[0]
+            d = math.hypot(b.x - st[0], b.y - st[1])
+            if d < zone:
+                near.setdefault(b.target, []).append((d, b.rid, b))
+        out: dict[int, Body] = {}
+        for group in near.values():
+            head = min(group, key=lambda e: (e[0], e[1]))[2]
+            for _, rid, _b in group:
+                out[rid] = head
         return out
 
     def _give_way(
@@ -111,7 +139,11 @@ class Stepper:
         their speed and contact; the others give way, item 4)."""
         mo = self.mo
         alive = [b for b in mo.bodies.values() if mo._core is None or not mo.crashed(b.rid)]
-        standing = [b for b in alive if (not b.moving and not b.aside) or b.held]
+        # A held body on a contact leg (closing in on a station) cannot be moved off it: it
+        # would be put back on its curve at the next step.
+        standing = [
+            b for b in alive if (not b.moving and not b.aside) or (b.held and b.current_free())
+        ]
         stalled = [
             b
             for b in alive
