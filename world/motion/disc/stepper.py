@@ -17,6 +17,7 @@ import numpy as np
 
 from circumnav.world.geometry.cspace.curves import Arc, Segment
 from circumnav.world.motion.disc.bodies import Body
+from circumnav.world.motion.disc.give_way import blockers, sidestep
 from circumnav.world.motion.disc.legs import advance, capture_arc, project, pursuit_point
 from circumnav.world.motion.disc.resolve import Proposal, resolve
 
@@ -26,6 +27,8 @@ Point = tuple[float, float]
 LAND = 1e-4
 #: A body is back on its segment when this close to its line.
 ON_LINE = 1e-9
+#: Robots closing in on one station: within this many R of it, one at a time.
+APPROACH = 3.0
 #: Capture by the roll after a free leg: within this fraction of R outside its circle.
 CAPTURE = 0.02
 
@@ -35,6 +38,7 @@ class Stepper:
 
     def __init__(self, motion: Any):
         self.mo = motion
+        self._stations: dict[int, Point] = {}
 
     def goal(self, body: Body) -> Point:
         """The point of its free leg a body steers for."""
@@ -52,6 +56,7 @@ class Stepper:
         ]
         # A crashed robot's body stops where it is; a finished one still walks to its slot.
         movers = [b for b in movers if mo._core is None or not mo.crashed(b.rid)]
+        movers = self._queue(movers, t)
         first = sorted((b for b in movers if not b.current_free()), key=lambda b: b.rid)
         then = sorted((b for b in movers if b.current_free()), key=lambda b: b.rid)
         wishes = [self._propose(b) for b in first + then]
@@ -71,12 +76,123 @@ class Stepper:
         for b in bodies.values():
             if b.rid not in moving:
                 b.vx = b.vy = 0.0
+        moved += self._give_way(movers, settled, t)
         ids = sorted(bodies)
         pos = np.array([bodies[i].pos for i in ids], dtype=np.float64).reshape(-1, 2)
         mo.measure.pairs(ids, pos)
         if moved:
             mp = np.array([bodies[i].pos for i in moved], dtype=np.float64).reshape(-1, 2)
             mo.measure.walls(moved, mo.walls.clearance(mp))
+
+    def _queue(self, movers: list[Body], t: float) -> list[Body]:
+        """Robots walking back to the same station go one at a time (Sec 6.3 item 3's line,
+        left in order): the one whose move began first, then by id; the others stand and wait
+        their turn (not a jam). A crowd converging on one point by velocity obstacles alone
+        locks up."""
+        first: dict[int, Body] = {}
+        for b in movers:
+            if b.moving and b.leg < b.returning:
+                head = first.get(b.origin)
+                if head is None or (b.depart_time, b.rid) < (head.depart_time, head.rid):
+                    first[b.origin] = b
+        arriving = self._arrivals(movers)
+        out = []
+        for b in movers:
+            b.held = b.moving and b.leg < b.returning and first[b.origin] is not b
+            b.held = b.held or (b.rid in arriving and arriving[b.rid] is not b)
+            if b.held:
+                b.progress_time = t
+                b.steer = None
+                continue
+            out.append(b)
+        return out
+
+    def _arrivals(self, movers: list[Body]) -> dict[int, Body]:
+        """Robots closing in on the same station arrive one at a time: within
+        :data:`APPROACH` R of it only the nearest (then the lower id) goes on; the others stand
+        until it has arrived and walked off. ``rid -> the one that goes`` for each of them."""
+        mo = self.mo
+        zone = APPROACH * mo.radius
+        near: dict[int, list[tuple[float, int, Body]]] = {}
+        for b in movers:
+            if not b.moving or b.leg < b.returning or b.target < 0:
+                continue
+            st = self._stations.get(b.target)
+            if st is None:
+                st = self._stations[b.target] = mo._station(b.target)[0]
+            d = math.hypot(b.x - st[0], b.y - st[1])
+            if d < zone:
+                near.setdefault(b.target, []).append((d, b.rid, b))
+        out: dict[int, Body] = {}
+        for group in near.values():
+            head = min(group, key=lambda e: (e[0], e[1]))[2]
+            for _, rid, _b in group:
+                out[rid] = head
+        return out
+
+    def _give_way(
+        self, movers: list[Body], settled: dict[int, tuple[float, Point]], t: float
+    ) -> list[int]:
+        """Robots in a mover's way for the next stretch step aside (:mod:`.give_way`): those
+        that stand (waiting, finished, or queueing for a station), and, in a boundary
+        follower's way, travellers on a free leg that could not move this step (followers keep
+        their speed and contact; the others give way, item 4)."""
+        mo = self.mo
+        alive = [b for b in mo.bodies.values() if mo._core is None or not mo.crashed(b.rid)]
+        # A held body on a contact leg (closing in on a station) cannot be moved off it: it
+        # would be put back on its curve at the next step.
+        standing = [
+            b for b in alive if (not b.moving and not b.aside) or (b.held and b.current_free())
+        ]
+        stalled = [
+            b
+            for b in alive
+            if b.current_free() and not b.held and b.rid in settled and settled[b.rid][0] == 0.0
+        ]
+        if not standing and not stalled:
+            return []
+        ahead = 2.0 * mo.radius + mo.max_speed * mo.dt
+        stepped: list[int] = []
+        for m in sorted(movers, key=lambda b: b.rid):
+            if not m.legs or m.held:
+                continue
+            way = self._way(m, ahead)
+            follower = m.moving and not m.current_free()
+            idle = standing + stalled if follower else standing
+            for b in blockers(m.pos, way, idle, mo.radius):
+                if b.rid == m.rid or b.rid in stepped:
+                    continue
+                others = [o.pos for o in mo.bodies.values() if o.rid != b.rid]
+                p = sidestep(b, m.pos, way, mo.max_speed * mo.dt, others, mo.radius, mo.walls)
+                if p is not None:
+                    self._step_aside(b, p, t)
+                    stepped.append(b.rid)
+        return stepped
+
+    @staticmethod
+    def _step_aside(b: Body, p: Point, t: float) -> None:
+        if b.moving:
+            # Off its free leg now: pure pursuit (wall-checked) brings it back.
+            if b.legs and b.legs[b.leg].free:
+                b.on_path = False
+        else:
+            # Its way back to the station retraces the step (checked clear of the walls),
+            # then the walk it had come by.
+            b.walk = [*b.walk[: b.reached], b.pos]
+            b.reached = len(b.walk)
+            b.slot = None  # it no longer stands at its slot
+        b.x, b.y = p
+        b.vx = b.vy = 0.0
+        b.trace.append((t, b.x, b.y))
+
+    def _way(self, b: Body, ahead: float) -> Point:
+        """Where ``b`` means to be after ``ahead`` more distance along its legs."""
+        if b.on_path:
+            return advance(b.legs, b.leg, b.s, ahead)[2]
+        g = self.goal(b)
+        dx, dy = g[0] - b.x, g[1] - b.y
+        d = math.hypot(dx, dy) or 1.0
+        return (b.x + ahead * dx / d, b.y + ahead * dy / d)
 
     def _propose(self, b: Body) -> Proposal | None:
         mo = self.mo
@@ -90,6 +206,7 @@ class Stepper:
                 lambda f: (x0 + f * sx * dt, y0 + f * sy * dt),
                 math.hypot(sx, sy) * dt,
                 True,
+                (sx * dt, sy * dt),
             )
         if b.owes:
             return None  # asked for a velocity and did not answer in time: it stands
@@ -111,7 +228,12 @@ class Stepper:
         ux, uy = (dx / d, dy / d) if d > 0 else (0.0, 0.0)
         x0, y0 = b.x, b.y
         return Proposal(
-            b.rid, b.pos, lambda f: (x0 + f * step * ux, y0 + f * step * uy), step, True
+            b.rid,
+            b.pos,
+            lambda f: (x0 + f * step * ux, y0 + f * step * uy),
+            step,
+            True,
+            (step * ux, step * uy),
         )
 
     # ------------------------------------------------------------------ settling
@@ -169,7 +291,7 @@ class Stepper:
         near = LAND * self.mo.radius
         if nxt is not None and nxt.free:
             near = max(near, self.mo.max_speed * self.mo.dt)
-        if to_end <= near:
+        if to_end <= near and self._room_at(b, seg.end):
             if nxt is None or not nxt.free:
                 b.x, b.y = seg.end
             if last:
@@ -182,13 +304,23 @@ class Stepper:
             return
         if nxt is not None and isinstance(nxt.curve, Arc):
             s = capture_arc(nxt.curve, b.pos, CAPTURE * self.mo.radius)
-            if s is not None:
+            if s is not None and self._room_at(b, nxt.curve.point_at(s)):
                 b.leg += 1
                 b.s = s
                 b.x, b.y = nxt.curve.point_at(s)
                 b.on_path = True
                 return
         self._on_line(b)
+
+    def _room_at(self, b: Body, p: Point) -> bool:
+        """``b`` may be put at ``p`` (a snap onto its path) without overlapping anyone: the
+        snap is not checked by :func:`.resolve`, so it is checked here."""
+        limit = 2.0 * self.mo.radius * (1.0 - 1e-9)
+        return all(
+            math.hypot(o.x - p[0], o.y - p[1]) >= limit
+            for o in self.mo.bodies.values()
+            if o.rid != b.rid
+        )
 
     @staticmethod
     def _on_line(b: Body) -> None:
