@@ -27,7 +27,6 @@ from scipy.sparse.csgraph import dijkstra
 from circumnav.agents.strategies.frontier.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 
 _EIGHT = np.ones((3, 3), dtype=bool)
-_FOUR = ndimage.generate_binary_structure(2, 1)
 
 
 @dataclass(frozen=True)
@@ -39,9 +38,24 @@ class Goal:
     cost: float
 
 
+def _dilate(mask: NDArray[np.bool_], eight: bool) -> NDArray[np.bool_]:
+    """``mask`` grown by one cell (8- or 4-connected), nothing beyond the border: what
+    ``ndimage.binary_dilation`` gives, as a few ORs of shifted slices (several times faster on
+    the large, mostly unknown grids of the report's maps)."""
+    ny, nx = mask.shape
+    pad = np.zeros((ny + 2, nx + 2), dtype=np.bool_)
+    pad[1:-1, 1:-1] = mask
+    out = mask.copy()
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            if (di or dj) and (eight or not (di and dj)):
+                out |= pad[1 + di : 1 + di + ny, 1 + dj : 1 + dj + nx]
+    return out
+
+
 def traversable(grid: OccupancyGrid) -> NDArray[np.bool_]:
     """Free cells with one cell of clearance from every occupied cell."""
-    near = ndimage.binary_dilation(grid.cells == OCCUPIED, structure=_EIGHT)
+    near = _dilate(grid.cells == OCCUPIED, eight=True)
     return np.asarray((grid.cells == FREE) & ~near, dtype=np.bool_)
 
 
@@ -82,39 +96,59 @@ def distances(
     return dist, pred  # type: ignore[return-value]
 
 
+#: The eight steps in the order of their flat offsets (so each row of the graph is sorted).
+_STEPS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
+
+
 def _box_distances(
     ok: NDArray[np.bool_], source: tuple[int, int]
 ) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
+    """Dijkstra over the ``ok`` cells of a box, 8-connected without corner cutting.
+
+    The graph holds only the ``ok`` cells (numbered in row-major order) and is written in CSR
+    form directly: a cell's edges are its steps in the order of ``_STEPS``, which is the order
+    of their flat indices, so the rows come out sorted and no conversion or sort is needed. The
+    numbering and the edge order are those of a graph over the whole box whose rows are sorted,
+    so the search visits cells in the same order and returns the same distances and
+    predecessors (tests/unit/baselines/test_frontier_planner.py)."""
     ny, nx = ok.shape
     ok = ok.copy()
     ok[source] = True
-    idx = np.arange(ny * nx).reshape(ny, nx)
-    rows, cols, vals = [], [], []
-    for di, dj in ((0, 1), (1, 0), (1, 1), (1, -1)):
-        a = ok[max(0, -di) : ny - max(0, di), max(0, -dj) : nx - max(0, dj)]
-        b = ok[max(0, di) : ny - max(0, -di), max(0, dj) : nx - max(0, -dj)]
-        both = a & b
+    pad = np.zeros((ny + 2, nx + 2), dtype=np.bool_)
+    pad[1:-1, 1:-1] = ok
+
+    def shifted(di: int, dj: int) -> NDArray[np.bool_]:
+        return pad[1 + di : 1 + di + ny, 1 + dj : 1 + dj + nx]
+
+    cells = np.flatnonzero(ok)
+    node = np.full(ny * nx, -1, dtype=np.int64)
+    node[cells] = np.arange(cells.size)
+    steps = np.empty((cells.size, 8), dtype=np.bool_)
+    for k, (di, dj) in enumerate(_STEPS):
+        step = shifted(di, dj)
         if di and dj:  # a diagonal step needs both orthogonal neighbours (no corner cutting)
-            side1 = ok[max(0, di) : ny - max(0, -di), max(0, -dj) : nx - max(0, dj)]
-            side2 = ok[max(0, -di) : ny - max(0, di), max(0, dj) : nx - max(0, -dj)]
-            both = both & side1 & side2
-        ia = idx[max(0, -di) : ny - max(0, di), max(0, -dj) : nx - max(0, dj)][both]
-        ib = idx[max(0, di) : ny - max(0, -di), max(0, dj) : nx - max(0, -dj)][both]
-        w = math.sqrt(2.0) if di and dj else 1.0
-        rows += [ia, ib]
-        cols += [ib, ia]
-        vals += [np.full(ia.size, w), np.full(ia.size, w)]
-    graph = csr_matrix(
-        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(ny * nx,) * 2
-    )
-    dist, pred = dijkstra(graph, indices=int(idx[source]), return_predecessors=True)
-    return dist.reshape(ny, nx), pred.reshape(ny, nx)
+            step = step & shifted(di, 0) & shifted(0, dj)
+        steps[:, k] = step.ravel()[cells]
+    offsets = np.array([di * nx + dj for di, dj in _STEPS], dtype=np.int64)
+    weights = np.array([math.sqrt(2.0) if di and dj else 1.0 for di, dj in _STEPS])
+    rows, ks = np.nonzero(steps)
+    indices = node[cells[rows] + offsets[ks]]
+    indptr = np.zeros(cells.size + 1, dtype=np.int64)
+    np.cumsum(steps.sum(axis=1), out=indptr[1:])
+    graph = csr_matrix((weights[ks], indices, indptr), shape=(cells.size,) * 2)
+    start = int(node[source[0] * nx + source[1]])
+    dist_c, pred_c = dijkstra(graph, indices=start, return_predecessors=True)
+    dist = np.full(ny * nx, np.inf)
+    dist[cells] = dist_c
+    pred = np.full(ny * nx, -9999, dtype=np.int64)
+    pred[cells] = np.where(pred_c >= 0, cells[np.maximum(pred_c, 0)], -9999)
+    return dist.reshape(ny, nx), pred.reshape(ny, nx)  # type: ignore[return-value]
 
 
 def frontier_cells(grid: OccupancyGrid, dead: NDArray[np.bool_] | None = None) -> NDArray[np.bool_]:
     """Free cells next to an unknown one, except those given up (``dead``)."""
     cells = grid.cells
-    unknown_near = ndimage.binary_dilation(cells == UNKNOWN, structure=_FOUR)
+    unknown_near = _dilate(cells == UNKNOWN, eight=False)
     frontier = (cells == FREE) & unknown_near
     if dead is not None and dead.shape == frontier.shape:
         frontier &= ~dead
@@ -127,9 +161,12 @@ def frontier_goals(
     dist: NDArray[np.float64],
     min_frontier: int,
     dead: NDArray[np.bool_] | None = None,
+    frontier: NDArray[np.bool_] | None = None,
 ) -> list[tuple[tuple[int, int], float]]:
-    """Per frontier, its goal cell and cost (reachable frontiers only)."""
-    frontier = frontier_cells(grid, dead)
+    """Per frontier, its goal cell and cost (reachable frontiers only); ``frontier`` is
+    ``frontier_cells(grid, dead)`` if the caller has it already."""
+    if frontier is None:
+        frontier = frontier_cells(grid, dead)
     labels, n = ndimage.label(frontier, structure=_EIGHT)
     if n == 0:
         return []
@@ -160,17 +197,21 @@ def choose(
     if not goals:
         return None
     longest = max(c for _, c in goals) or 1.0
-    best = None
-    for cell, cost in goals:
-        x, y = grid.centre(*cell)
-        utility = 1.0
-        for cx, cy in claims:
-            utility -= max(0.0, 1.0 - math.hypot(x - cx, y - cy) / claim_radius)
-        score = (max(utility, 0.0) - cost / longest, -cost, cell)
-        if best is None or score > best[0]:
-            best = (score, (cell, cost))
-    assert best is not None
-    return best[1]
+    ij = np.array([cell for cell, _ in goals], dtype=np.int64).reshape(-1, 2)
+    cost = np.array([c for _, c in goals], dtype=np.float64)
+    x = grid.origin[0] + (ij[:, 1] + 0.5) * grid.cell
+    y = grid.origin[1] + (ij[:, 0] + 0.5) * grid.cell
+    # Claim by claim, as the plain loop subtracted them (the same roundings).
+    utility = np.ones(len(goals))
+    for cx, cy in claims:
+        utility -= np.maximum(0.0, 1.0 - np.hypot(x - cx, y - cy) / claim_radius)
+    score = np.maximum(utility, 0.0) - cost / longest
+    # The largest (score, -cost, cell), the first of equals: the plain loop's tuple order.
+    order = np.lexsort((ij[:, 1], ij[:, 0], -cost, score))
+    top = order[-1]
+    same = (score == score[top]) & (cost == cost[top]) & (ij == ij[top]).all(axis=1)
+    k = int(np.flatnonzero(same)[0])
+    return goals[k][0], goals[k][1]
 
 
 def still_a_goal(frontier: NDArray[np.bool_], cell: tuple[int, int], reach: int = 2) -> bool:

@@ -111,6 +111,9 @@ class FrontierExplorer:
         #: The current route's cell centres (team frame), start to goal.
         self.route: list[tuple[float, float]] = []
         self.legs = 0
+        self._dead_key: tuple[Any, ...] | None = None
+        self._dead_mask = np.zeros((0, 0), dtype=np.bool_)
+        self._dead_count = 0
 
     def take(self, scan: m.Scan) -> None:
         self.pose = (scan.x, scan.y)
@@ -136,21 +139,21 @@ class FrontierExplorer:
         ok = with_escape(grid, traversable(grid), here)
         if self._yields():  # a team mate with priority is headed there: choose again
             self.target, self.goal, self.route = None, None, []
-        kept = self._kept_route(ok, here)
+        dead = self._dead()
+        frontier = frontier_cells(grid, dead)
+        kept = self._kept_route(ok, here, frontier)
         if kept is not None:
             return waypoints(grid, ok, self.pose, kept, self.p.leg)
         dist, pred = distances(ok, here)
         # Keep the goal while it still borders the unknown and can be reached (a robot that
         # changes its mind every leg dithers between goals); else choose again.
-        dead = self._dead()
-        frontier = frontier_cells(grid, dead)
         cell = self.target
         if cell is not None:
             cell = grid.index(*self.goal) if self.goal is not None else None
         if cell is not None and not _inside(grid, cell):
             cell = None
         if cell is None or not (np.isfinite(dist[cell]) and still_a_goal(frontier, cell)):
-            goals = frontier_goals(grid, ok, dist, self.p.min_frontier, dead)
+            goals = frontier_goals(grid, ok, dist, self.p.min_frontier, dead, frontier)
             chosen = choose(grid, goals, self._priority_claims(), self.p.claim_radius)
             if chosen is None:
                 return None
@@ -182,7 +185,7 @@ class FrontierExplorer:
         return any(math.hypot(x - gx, y - gy) <= r for x, y in self._priority_claims())
 
     def _kept_route(
-        self, ok: NDArray[np.bool_], here: tuple[int, int]
+        self, ok: NDArray[np.bool_], here: tuple[int, int], frontier: NDArray[np.bool_]
     ) -> list[tuple[int, int]] | None:
         """The rest of the current route, if the goal still borders the unknown and every
         cell of the route is still traversable (no need to search again)."""
@@ -192,17 +195,24 @@ class FrontierExplorer:
         cells = [grid.index(x, y) for x, y in self.route]
         if here not in cells or not all(_inside(grid, c) and ok[c] for c in cells[1:]):
             return None
-        if not still_a_goal(frontier_cells(grid, self._dead()), cells[-1]):
+        if not still_a_goal(frontier, cells[-1]):
             return None
         rest = cells[cells.index(here) :]
         return rest if len(rest) > 1 else None
 
     def _dead(self) -> NDArray[np.bool_]:
-        """The given-up mask, grown with the grid (given-up places are kept in team frame)."""
-        dead = np.zeros(self.grid.shape, dtype=np.bool_)
-        for x, y in self.given_up:
-            give_up(dead, self.grid.index(x, y))
-        return dead
+        """The given-up mask, grown with the grid (given-up places are kept in team frame).
+
+        Kept between legs and remade only when the grid grew or moved: the places given up
+        only ever grow, so the new ones are added to the kept mask."""
+        grid = self.grid
+        key = (grid.shape, float(grid.origin[0]), float(grid.origin[1]))
+        if self._dead_key != key:
+            self._dead_key, self._dead_mask, self._dead_count = key, np.zeros(grid.shape, bool), 0
+        for x, y in self.given_up[self._dead_count :]:
+            give_up(self._dead_mask, grid.index(x, y))
+        self._dead_count = len(self.given_up)
+        return self._dead_mask
 
     def message(self) -> dict[str, Any]:
         out: dict[str, Any] = {"f": 1, "p": list(self.pose), "g": list(self.goal or self.pose)}
