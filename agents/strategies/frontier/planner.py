@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -74,11 +75,12 @@ def with_escape(
 
 def distances(
     ok: NDArray[np.bool_], source: tuple[int, int]
-) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
-    """Grid-path distances (in cells) and predecessors from ``source`` over ``ok`` cells.
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Grid-path distances (in cells) and predecessors (flat cell indices, -9999 for the source
+    and unreached cells) from ``source`` over ``ok`` cells.
 
     The search runs on the smallest box holding every ``ok`` cell and the source (most of a
-    grid is unknown); the answers are for the whole grid (infinite and -1 outside the box)."""
+    grid is unknown); the answers are for the whole grid (infinite outside the box)."""
     full = ok.shape
     rows = np.flatnonzero(ok.any(axis=1))
     cols = np.flatnonzero(ok.any(axis=0))
@@ -86,63 +88,64 @@ def distances(
     r1 = max(int(rows[-1]) if rows.size else source[0], source[0]) + 1
     c0 = min(int(cols[0]) if cols.size else source[1], source[1])
     c1 = max(int(cols[-1]) if cols.size else source[1], source[1]) + 1
-    dist_box, pred_box = _box_distances(ok[r0:r1, c0:c1], (source[0] - r0, source[1] - c0))
-    dist = np.full(full, np.inf)
-    dist[r0:r1, c0:c1] = dist_box
-    pred = np.full(full, -9999, dtype=np.int64)
-    bi, bj = np.divmod(np.where(pred_box >= 0, pred_box, 0), c1 - c0)
-    pred_full = (bi + r0) * full[1] + (bj + c0)
-    pred[r0:r1, c0:c1] = np.where(pred_box >= 0, pred_full, -9999)
-    return dist, pred  # type: ignore[return-value]
+    cells, dist_c, pred_c = _box_search(ok[r0:r1, c0:c1], (source[0] - r0, source[1] - c0))
+    at = (cells // (c1 - c0) + r0) * full[1] + (cells % (c1 - c0) + c0)
+    dist = np.full(full[0] * full[1], np.inf)
+    dist[at] = dist_c
+    pred = np.full(full[0] * full[1], -9999, dtype=np.int64)
+    pred[at] = np.where(pred_c >= 0, at[np.maximum(pred_c, 0)], -9999)
+    return dist.reshape(full), pred.reshape(full)
 
 
 #: The eight steps in the order of their flat offsets (so each row of the graph is sorted).
 _STEPS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
+_WEIGHTS = np.array([math.sqrt(2.0) if di and dj else 1.0 for di, dj in _STEPS])
+#: Adds up the eight 0/1 bytes of a uint64 into its top byte (a count of the set ones).
+_BYTE_SUM = np.uint64(0x0101010101010101)
 
 
-def _box_distances(
+def _box_search(
     ok: NDArray[np.bool_], source: tuple[int, int]
-) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
-    """Dijkstra over the ``ok`` cells of a box, 8-connected without corner cutting.
+) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.int32]]:
+    """Dijkstra over the ``ok`` cells of a box, 8-connected without corner cutting: the ``ok``
+    cells (flat box indices, row-major), their distances and their predecessors (positions in
+    that list, negative for none).
 
-    The graph holds only the ``ok`` cells (numbered in row-major order) and is written in CSR
-    form directly: a cell's edges are its steps in the order of ``_STEPS``, which is the order
-    of their flat indices, so the rows come out sorted and no conversion or sort is needed. The
-    numbering and the edge order are those of a graph over the whole box whose rows are sorted,
-    so the search visits cells in the same order and returns the same distances and
-    predecessors (tests/unit/baselines/test_frontier_planner.py)."""
+    The graph holds only the ``ok`` cells, numbered in row-major order, and is written in CSR
+    form directly from shifted views of the box: a cell's edges are its steps in the order of
+    ``_STEPS``, which is the order of their flat indices, so the rows come out sorted and no
+    conversion or sort is needed. The numbering and the edge order are those of a graph over the
+    whole box whose rows are sorted (what this code built before), so scipy's search visits
+    cells in the same order and returns the same distances and predecessors."""
     ny, nx = ok.shape
     ok = ok.copy()
     ok[source] = True
+    cells = np.flatnonzero(ok)
     pad = np.zeros((ny + 2, nx + 2), dtype=np.bool_)
     pad[1:-1, 1:-1] = ok
+    node = np.full((ny + 2, nx + 2), -1, dtype=np.int32)
+    node[1:-1, 1:-1][ok] = np.arange(cells.size, dtype=np.int32)
 
-    def shifted(di: int, dj: int) -> NDArray[np.bool_]:
-        return pad[1 + di : 1 + di + ny, 1 + dj : 1 + dj + nx]
+    def shifted(a: NDArray[Any], di: int, dj: int) -> NDArray[Any]:
+        return a[1 + di : 1 + di + ny, 1 + dj : 1 + dj + nx]
 
-    cells = np.flatnonzero(ok)
-    node = np.full(ny * nx, -1, dtype=np.int64)
-    node[cells] = np.arange(cells.size)
-    steps = np.empty((cells.size, 8), dtype=np.bool_)
+    step = np.empty((ny, nx, 8), dtype=np.bool_)  # step[i, j, k]: (i, j) may take step k
+    towards = np.empty((ny, nx, 8), dtype=np.int32)  # the node that step leads to
     for k, (di, dj) in enumerate(_STEPS):
-        step = shifted(di, dj)
+        can = step[:, :, k]
+        np.logical_and(shifted(pad, di, dj), ok, out=can)
         if di and dj:  # a diagonal step needs both orthogonal neighbours (no corner cutting)
-            step = step & shifted(di, 0) & shifted(0, dj)
-        steps[:, k] = step.ravel()[cells]
-    offsets = np.array([di * nx + dj for di, dj in _STEPS], dtype=np.int64)
-    weights = np.array([math.sqrt(2.0) if di and dj else 1.0 for di, dj in _STEPS])
-    rows, ks = np.nonzero(steps)
-    indices = node[cells[rows] + offsets[ks]]
-    indptr = np.zeros(cells.size + 1, dtype=np.int64)
-    np.cumsum(steps.sum(axis=1), out=indptr[1:])
-    graph = csr_matrix((weights[ks], indices, indptr), shape=(cells.size,) * 2)
-    start = int(node[source[0] * nx + source[1]])
-    dist_c, pred_c = dijkstra(graph, indices=start, return_predecessors=True)
-    dist = np.full(ny * nx, np.inf)
-    dist[cells] = dist_c
-    pred = np.full(ny * nx, -9999, dtype=np.int64)
-    pred[cells] = np.where(pred_c >= 0, cells[np.maximum(pred_c, 0)], -9999)
-    return dist.reshape(ny, nx), pred.reshape(ny, nx)  # type: ignore[return-value]
+            can &= shifted(pad, di, 0)
+            can &= shifted(pad, 0, dj)
+        towards[:, :, k] = shifted(node, di, dj)
+    counts = (step.view(np.uint64).reshape(-1) * _BYTE_SUM) >> np.uint64(56)
+    indptr = np.zeros(cells.size + 1, dtype=np.int32)
+    np.cumsum(counts[cells], out=indptr[1:])
+    weights = np.broadcast_to(_WEIGHTS, step.shape)[step]
+    graph = csr_matrix((weights, towards[step], indptr), shape=(cells.size,) * 2)
+    start = int(node[source[0] + 1, source[1] + 1])
+    dist, pred = dijkstra(graph, indices=start, return_predecessors=True)
+    return cells, dist, pred
 
 
 def frontier_cells(grid: OccupancyGrid, dead: NDArray[np.bool_] | None = None) -> NDArray[np.bool_]:
@@ -229,7 +232,7 @@ def give_up(dead: NDArray[np.bool_], cell: tuple[int, int], reach: int = 3) -> N
 
 
 def path_to(
-    pred: NDArray[np.int32], source: tuple[int, int], goal: tuple[int, int]
+    pred: NDArray[np.int64], source: tuple[int, int], goal: tuple[int, int]
 ) -> list[tuple[int, int]]:
     """The cells from ``source`` to ``goal`` along the predecessors."""
     nx = pred.shape[1]
@@ -251,26 +254,20 @@ def waypoints(
     cells: list[tuple[int, int]],
     leg: float,
 ) -> list[tuple[float, float]]:
-    """The path's cell centres pulled straight where the grid allows, cut to ``leg`` long."""
+    """The path's cell centres pulled straight where the grid allows, cut to ``leg`` long.
+
+    From each point the path is pulled to its farthest centre in a straight line over ``ok``
+    cells; pulling stops once the leg is used up (what lies beyond would be cut off)."""
     pts = [grid.centre(i, j) for i, j in cells[1:]]
     if not pts:
         return []
-    pulled: list[tuple[float, float]] = []
-    here = start
-    k = 0
-    while k < len(pts):
-        far = k
-        for m in range(len(pts) - 1, k, -1):
-            if _clear(grid, ok, here, pts[m]):
-                far = m
-                break
-        pulled.append(pts[far])
-        here = pts[far]
-        k = far + 1
     out: list[tuple[float, float]] = []
     left = leg
     here = start
-    for p in pulled:
+    k = 0
+    while k < len(pts):
+        far = _farthest_clear(grid, ok, here, pts, k)
+        p = pts[far]
         d = math.dist(here, p)
         if d >= left:
             f = left / d if d > 0 else 1.0
@@ -279,12 +276,56 @@ def waypoints(
         out.append(p)
         left -= d
         here = p
+        k = far + 1
     return out
+
+
+#: Straight lines tested at once when pulling a path (from the far end back).
+_BATCH = 32
+
+
+def _farthest_clear(
+    grid: OccupancyGrid,
+    ok: NDArray[np.bool_],
+    a: tuple[float, float],
+    pts: list[tuple[float, float]],
+    k: int,
+) -> int:
+    """The largest ``m > k`` with a clear line from ``a`` to ``pts[m]``, else ``k``.
+
+    The lines are tested a batch at a time, all samples of a batch in one array: each line is
+    sampled every third of a cell, at ``np.linspace(0, 1, n)[1:]`` of the way (the same points
+    as a line tested alone)."""
+    ax, ay = a
+    for hi in range(len(pts), k + 1, -_BATCH):
+        m = np.arange(max(k + 1, hi - _BATCH), hi)
+        b = np.array([pts[i] for i in m.tolist()], dtype=np.float64).reshape(-1, 2)
+        n = np.array([max(2, math.ceil(math.dist(a, pts[i]) / (grid.cell / 3)) + 1) for i in m])
+        line = np.repeat(np.arange(m.size), n - 1)
+        first = np.cumsum(n - 1) - (n - 1)
+        step = np.arange(line.size) - first[line] + 1  # 1 .. n - 1 along each line
+        div = (n - 1)[line].astype(np.float64)
+        t = step * (1.0 / div)
+        t[step == n[line] - 1] = 1.0  # linspace ends exactly at the stop
+        x = ax + t * (b[line, 0] - ax)
+        y = ay + t * (b[line, 1] - ay)
+        j = np.floor((x - grid.origin[0]) / grid.cell).astype(int)
+        i = np.floor((y - grid.origin[1]) / grid.cell).astype(int)
+        inside = (i >= 0) & (j >= 0) & (i < ok.shape[0]) & (j < ok.shape[1])
+        good = inside.copy()
+        good[inside] = ok[i[inside], j[inside]]
+        blocked = np.bincount(line[~good], minlength=m.size) > 0
+        clear = np.flatnonzero(~blocked)
+        if clear.size:
+            return int(m[clear[-1]])
+    return k
 
 
 def _clear(
     grid: OccupancyGrid, ok: NDArray[np.bool_], a: tuple[float, float], b: tuple[float, float]
 ) -> bool:
+    """A straight line from ``a`` to ``b`` crosses only ``ok`` cells (sampled every third of a
+    cell; the plain form of :func:`_farthest_clear`)."""
     n = max(2, math.ceil(math.dist(a, b) / (grid.cell / 3)) + 1)
     t = np.linspace(0.0, 1.0, n)[1:, None]
     pts = np.asarray(a) + t * (np.asarray(b) - np.asarray(a))

@@ -14,7 +14,13 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from circumnav.agents.strategies.frontier.grid import OccupancyGrid
-from circumnav.agents.strategies.frontier.planner import choose, distances, path_to
+from circumnav.agents.strategies.frontier.planner import (
+    _clear,
+    choose,
+    distances,
+    path_to,
+    waypoints,
+)
 
 SQRT2 = math.sqrt(2.0)
 
@@ -120,3 +126,55 @@ costs = st.one_of(st.sampled_from([0.0, 1.0, 2.0, SQRT2, 1 + SQRT2]), st.floats(
 def test_the_goal_choice_is_the_plain_loops(goals, claims, radius: float) -> None:
     grid = OccupancyGrid(0.25, half=16)
     assert choose(grid, goals, claims, radius) == plain_choose(grid, goals, claims, radius)
+
+
+def plain_waypoints(grid, ok, start, cells, leg):
+    """Pull the whole path straight, one line at a time from the far end, then cut it to
+    ``leg`` (the planner's before it pulled in batches and stopped at the leg's end)."""
+    pts = [grid.centre(i, j) for i, j in cells[1:]]
+    if not pts:
+        return []
+    pulled = []
+    here = start
+    k = 0
+    while k < len(pts):
+        far = k
+        for m in range(len(pts) - 1, k, -1):
+            if _clear(grid, ok, here, pts[m]):
+                far = m
+                break
+        pulled.append(pts[far])
+        here = pts[far]
+        k = far + 1
+    out = []
+    left = leg
+    here = start
+    for p in pulled:
+        d = math.dist(here, p)
+        if d >= left:
+            f = left / d if d > 0 else 1.0
+            out.append((here[0] + f * (p[0] - here[0]), here[1] + f * (p[1] - here[1])))
+            return out
+        out.append(p)
+        left -= d
+        here = p
+    return out
+
+
+@settings(max_examples=200, deadline=None)
+@given(grids, st.floats(0.0, 1.0), st.sampled_from([0.1, 0.25, 1.0]), st.floats(0.5, 40.0))
+def test_pulled_paths_are_the_plain_ones(case, fill: float, cell: float, leg: float) -> None:
+    ok, i, j = case
+    rng = np.random.default_rng(int(ok.sum()) + 7 * ok.size)
+    ok = ok | (rng.random(ok.shape) < fill)
+    grid = OccupancyGrid(cell, half=1)
+    grid.ensure(0.0, 0.0, (ok.shape[1] - 1) * cell, (ok.shape[0] - 1) * cell, margin=0)
+    grid.origin = np.array([0.0, 0.0])
+    grid.cells = np.zeros(ok.shape, dtype=np.int8)
+    dist, pred = distances(ok, (i, j))
+    reach = np.argwhere(np.isfinite(dist))
+    a, b = (int(v) for v in reach[rng.integers(len(reach))])
+    cells = path_to(pred, (i, j), (a, b))
+    start = grid.centre(i, j)
+    start = (start[0] + rng.uniform(-0.4, 0.4) * cell, start[1] + rng.uniform(-0.4, 0.4) * cell)
+    assert waypoints(grid, ok, start, cells, leg) == plain_waypoints(grid, ok, start, cells, leg)
