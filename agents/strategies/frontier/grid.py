@@ -9,6 +9,7 @@ over unknown.
 
 from __future__ import annotations
 
+import functools
 import math
 import zlib
 from typing import Any
@@ -46,6 +47,14 @@ def _signed_area(xy: NDArray[np.float64]) -> float:
 
 #: Cells a grid may hold at most (a hostile map, or a runaway scan, cannot exhaust memory).
 MAX_CELLS = 16_000_000
+
+
+@functools.lru_cache(maxsize=4)
+def _inflate(z: bytes, limit: int) -> bytes:
+    """At most ``limit`` bytes of the compressed cells ``z``. Cached: every team mate in range
+    hears the same grid, and robots that share a process (a simulation, an agent process with
+    many robots) then inflate it once."""
+    return zlib.decompressobj().decompress(z, limit)
 
 
 class OccupancyGrid:
@@ -171,7 +180,7 @@ class OccupancyGrid:
             ny, nx = (int(v) for v in packed["s"])
             if float(packed["c"]) != self.cell or not (0 < ny * nx <= MAX_CELLS):
                 return False
-            raw = zlib.decompressobj().decompress(packed["z"], ny * nx + 1)
+            raw = _inflate(packed["z"], ny * nx + 1)
             other = np.frombuffer(raw, dtype=np.int8).reshape(ny, nx)
         except (KeyError, TypeError, ValueError, zlib.error):
             return False
