@@ -1,6 +1,7 @@
 """A/B of the frontier baseline's planner: this tree's against another revision's, on the
 baselines report's points, in interleaved pairs (the machine may be shared: a pair's two runs see
-about the same load, and each line gives it).
+about the same load, and each line gives it, with the process's CPU seconds, which load skews
+less than wall time).
 
 Each run is its own process: ``--side old`` loads ``agents/strategies/frontier/{planner,
 strategy}.py`` as they are at ``--against`` (``git show``) in place of this tree's, everything
@@ -64,10 +65,11 @@ def one(side: str, rev: str, case: str) -> dict[str, Any]:
     map_label, robots = case.rsplit(":", 1)
     p = point(map_label, "frontier", int(robots))
     load0 = os.getloadavg()[0]
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     m = simulate_point(p, Path(tempfile.mkdtemp(prefix="frontier-ab-run-")))
-    wall = time.perf_counter() - t0
-    return {"wall": wall, "load": (load0, os.getloadavg()[0]), **{k: m.get(k) for k in KEYS}}
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    load = (load0, os.getloadavg()[0])
+    return {"wall": wall, "cpu": cpu, "load": load, **{k: m.get(k) for k in KEYS}}
 
 
 def main() -> None:
@@ -95,10 +97,12 @@ def main() -> None:
                 out = subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, text=True)
                 got[side] = json.loads(out.stdout.strip().splitlines()[-1])
             same = all(got["new"][k] == got["old"][k] for k in KEYS)
+            new, old = got["new"], got["old"]
             print(
-                f"{case}: new {got['new']['wall']:.1f} s (load {got['new']['load'][0]:.1f}), "
-                f"old {got['old']['wall']:.1f} s (load {got['old']['load'][0]:.1f}), "
-                f"old/new {got['old']['wall'] / got['new']['wall']:.2f}, "
+                f"{case}: new {new['wall']:.1f} s wall, {new['cpu']:.1f} s CPU (load "
+                f"{new['load'][0]:.1f}-{new['load'][1]:.1f}); old {old['wall']:.1f} s wall, "
+                f"{old['cpu']:.1f} s CPU (load {old['load'][0]:.1f}-{old['load'][1]:.1f}); "
+                f"old/new CPU {old['cpu'] / new['cpu']:.2f}; "
                 f"metrics {'identical' if same else 'DIFFER'}",
                 flush=True,
             )
