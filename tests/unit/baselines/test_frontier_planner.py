@@ -1,6 +1,7 @@
 """The frontier planner's vectorised parts against plain implementations on random grids: the
-grid-path search (a heap Dijkstra written out cell by cell) and the goal choice (the loop over
-goals and claims it replaced)."""
+grid-path search (a heap Dijkstra written out cell by cell), the goal choice (the loop over
+goals and claims it replaced), the pulled waypoints (the line-by-line loop) and the dilation
+(scipy.ndimage's)."""
 
 from __future__ import annotations
 
@@ -12,10 +13,12 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+from scipy import ndimage
 
 from circumnav.agents.strategies.frontier.grid import OccupancyGrid
 from circumnav.agents.strategies.frontier.planner import (
     _clear,
+    _dilate,
     choose,
     distances,
     path_to,
@@ -178,3 +181,11 @@ def test_pulled_paths_are_the_plain_ones(case, fill: float, cell: float, leg: fl
     start = grid.centre(i, j)
     start = (start[0] + rng.uniform(-0.4, 0.4) * cell, start[1] + rng.uniform(-0.4, 0.4) * cell)
     assert waypoints(grid, ok, start, cells, leg) == plain_waypoints(grid, ok, start, cells, leg)
+
+
+@settings(max_examples=200, deadline=None)
+@given(hnp.arrays(np.bool_, hnp.array_shapes(min_dims=2, max_dims=2, max_side=20)), st.booleans())
+def test_the_dilation_is_ndimages(mask: np.ndarray, eight: bool) -> None:
+    structure = np.ones((3, 3), bool) if eight else ndimage.generate_binary_structure(2, 1)
+    expected = ndimage.binary_dilation(mask, structure=structure)
+    assert np.array_equal(_dilate(mask, eight), expected)
