@@ -76,14 +76,20 @@ def _serve(conn: Connection, layout: VertexLayout, sensor_range: float | None) -
                 for v in msg[1]:
                     tracker.visit(int(v))
             elif kind == "exact":
-                conn.send(("exact", msg[1], tracker.coverage()))
+                try:
+                    conn.send(("exact", msg[1], tracker.coverage()))
+                except (BrokenPipeError, OSError):
+                    return
                 last = -1.0
             elif kind == "stop":
                 return
             continue
         value = tracker.coverage(budget=SLICE)
         if value != last:
-            conn.send(("value", value))
+            try:
+                conn.send(("value", value))
+            except (BrokenPipeError, OSError):
+                return  # the oracle closed the pipe while this figure was under way
             last = value
 
 

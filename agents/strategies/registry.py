@@ -124,15 +124,16 @@ Strategy = Callable[[Robot, StrategyConfig], Awaitable[None]]
 
 STRATEGIES: dict[str, Strategy] = {}
 
-# Modules that register strategies when imported; loaded lazily by get_strategy().
-_BUILTIN_MODULES = (
-    "circumnav.agents.strategies.circumnavigate",
-    "circumnav.agents.strategies.distinguishable",
-    "circumnav.agents.strategies.indistinguishable",
-    "circumnav.agents.strategies.centralised",
-    "circumnav.agents.strategies.frontier",
-)
-
+# The built-in strategies and the module that registers each when imported. get_strategy()
+# imports only the module it needs: the frontier baseline pulls in scipy.ndimage, which would
+# cost every agent process (and the launcher) half a second of start-up it never uses.
+_BUILTIN_MODULES = {
+    "circumnavigate": "circumnav.agents.strategies.circumnavigate",
+    "distinguishable": "circumnav.agents.strategies.distinguishable",
+    "indistinguishable": "circumnav.agents.strategies.indistinguishable",
+    "centralised": "circumnav.agents.strategies.centralised",
+    "frontier": "circumnav.agents.strategies.frontier",
+}
 
 F = TypeVar("F", bound=Callable[..., Awaitable[None]])
 
@@ -147,8 +148,11 @@ def register_strategy(name: str) -> Callable[[F], F]:
     return deco
 
 
-def _load_builtins() -> None:
-    for mod in _BUILTIN_MODULES:
+def _load_builtins(names: tuple[str, ...] | None = None) -> None:
+    """Import the modules of the built-in strategies ``names`` (all of them by default)."""
+    for name, mod in _BUILTIN_MODULES.items():
+        if (names is not None and name not in names) or name in STRATEGIES:
+            continue
         try:
             importlib.import_module(mod)
         except ModuleNotFoundError as exc:
@@ -164,10 +168,11 @@ def get_strategy(name: str) -> Strategy:
     """
     if ":" in name:
         return _import_strategy(name)
-    _load_builtins()
+    _load_builtins((name,))
     try:
         return STRATEGIES[name]
     except KeyError:
+        _load_builtins()
         known = ", ".join(sorted(STRATEGIES)) or "none"
         raise UserError(f"unknown strategy {name!r} (known: {known})") from None
 

@@ -133,3 +133,31 @@ def test_a_starved_worker_is_given_up(env, monkeypatch: pytest.MonkeyPatch) -> N
         with contextlib.suppress(ProcessLookupError):
             os.kill(pid, signal.SIGCONT)
         worker.close()
+
+
+class _ClosedAfterVisits:
+    """A pipe end whose oracle has gone: it hands over visits, then every send fails."""
+
+    def __init__(self, visits: list[int]):
+        self.inbox = [("visit", visits)]
+
+    def poll(self) -> bool:
+        return False  # nothing more arrives: the worker computes and reports
+
+    def recv(self) -> tuple[object, ...]:
+        return self.inbox.pop(0)
+
+    def send(self, _msg: object) -> None:
+        raise BrokenPipeError(32, "Broken pipe")
+
+
+def test_the_worker_ends_quietly_when_the_oracle_closes_the_pipe_mid_figure(  # type: ignore[no-untyped-def]
+    env, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The oracle closes its end when the run is over; a worker that was just sending a figure
+    # must end without a traceback (one used to land in oracle.log: BrokenPipeError).
+    # Keep this (the test) process at its own priority.
+    monkeypatch.setattr(coverage_worker, "_background", lambda: None)
+    monkeypatch.setattr(coverage_worker, "set_process_name", lambda _name: None)
+    conn = _ClosedAfterVisits(_order(env.n_vertices, 2)[:40])
+    coverage_worker._serve(conn, env.layout, None)  # type: ignore[arg-type]  # returns, no raise
