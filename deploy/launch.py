@@ -237,16 +237,19 @@ async def launch_config(
         if view is not None:
             flags += ("--view-rate", repr(view.rate))
         procs.oracle = await procs.start("oracle", "oracle", "--config", path, *flags)
+        # The agent processes start at once, not when the oracle listens: their imports and
+        # sessions overlap the oracle's start-up (half a second of a 576-robot run), and they
+        # wait for the oracle themselves (peers retry the endpoint; clients open_waiting).
+        for k in range(len(config.agents.processes)):
+            procs.agents.append(
+                await procs.start(f"agents-{k}", "agents", "--config", path, "--process", str(k))
+            )
         port = int(config.transport.endpoint.rsplit(":", 1)[1])
         await _wait_port(port, procs.oracle, 30.0)
         if procs.oracle.returncode is not None:
             raise UserError(
                 f"the oracle exited at start (status {procs.oracle.returncode}); "
                 f"see {logs / 'oracle.log'}"
-            )
-        for k in range(len(config.agents.processes)):
-            procs.agents.append(
-                await procs.start(f"agents-{k}", "agents", "--config", path, "--process", str(k))
             )
         watchers = await _watch(config, procs, plan, on_status, view)
         rcs = await _await_end(procs, out_dir, timeout)

@@ -224,6 +224,21 @@ def host_agents(
         )
 
 
+def agent_failures(rcs: list[int], logs: Path) -> list[str]:
+    """One line for each agent process that did not end well (status, and its log's last line):
+    the team may still complete without its robots, but the person must hear of it."""
+    lines = []
+    for k, rc in enumerate(rcs):
+        if rc == 0:
+            continue
+        log = logs / f"agents-{k}.log"
+        text = log.read_text(errors="replace").strip().splitlines() if log.exists() else []
+        how = "was killed" if rc < 0 else f"exited with status {rc}"
+        last = f": {text[-1]}" if text else ""
+        lines.append(f"agent process {k} {how}{last} (see {log})")
+    return lines
+
+
 def format_ids(ids: list[int]) -> str:
     """``[0, 1, 2, 5]`` as ``0-2,5``."""
     parts: list[str] = []
@@ -334,6 +349,8 @@ def run_scenario(
             )
             bar.update(task, completed=result.metrics.get("obstacles_circumnavigated", 0))
     Console().print(summary_table(result.metrics, out))
+    for line in agent_failures(result.agent_rcs, out / "logs"):
+        console.print(f"[yellow]warning:[/yellow] {line}", highlight=False)
     if judge:
         from circumnav.deploy.outcome import INCOMPLETE, incomplete_line
         from circumnav.deploy.outcome import judge as judge_run

@@ -111,7 +111,9 @@ class ZenohTransport(Transport):
         at the router's endpoint, retry for up to ``timeout`` seconds. A router that listens but
         refuses the session (credentials, certificate) is a ``UserError`` at once."""
         deadline = time.monotonic() + timeout
+        refusals = 0
         while True:
+            listening_before = _router_listening(cfg)
             try:
                 return cls.open(cfg, loop)
             except UserError as exc:
@@ -120,7 +122,11 @@ class ZenohTransport(Transport):
                     raise
                 endpoints = _connect_endpoints(config)
                 listening = [e for e in endpoints if endpoint_listening(e)]
-                if listening or not endpoints:
+                # A refusal counts only when the router listened before the attempt too, and
+                # twice in a row: a router that was still starting (it listens a moment after
+                # the attempt began) is retried, not taken for a wrong password.
+                refusals = refusals + 1 if (listening and listening_before) else 0
+                if refusals >= REFUSALS or not endpoints:
                     where = listening[0] if listening else "the router"
                     raise UserError(
                         f"{where} refused this session: wrong password, unknown user, or a "
@@ -130,7 +136,7 @@ class ZenohTransport(Transport):
                     raise UserError(
                         f"no router listened at {', '.join(endpoints)} for {timeout:.0f} s"
                     ) from None
-            await asyncio.sleep(0.5)
+            await asyncio.sleep(0.1 if listening else 0.5)
 
     @property
     def session(self) -> zenoh.Session:
@@ -234,6 +240,21 @@ class ZenohTransport(Transport):
         # Closing flushes and tears down links; it can take a few milliseconds, so keep it off
         # the loop thread.
         await asyncio.to_thread(self._session.close)
+
+
+#: Refusals in a row, by a router that listened before each attempt, that make a bad credential.
+REFUSALS = 2
+
+
+def _router_listening(cfg: TransportConfig) -> bool:
+    """True if a client configuration's router accepts TCP connections right now."""
+    try:
+        config = build_zenoh_config(cfg)
+    except UserError:
+        return False  # open() reports the configuration's own error
+    if json.loads(config.get_json("mode")) != "client":
+        return False
+    return any(endpoint_listening(e) for e in _connect_endpoints(config))
 
 
 def _connect_endpoints(config: zenoh.Config) -> list[str]:

@@ -42,3 +42,16 @@ def test_summary_shows_a_dash_for_backtrack_when_the_strategy_has_none() -> None
     assert _backtrack_cell({"strategy": "distinguishable", "backtrack": 1}) == "1"
     assert _backtrack_cell({"strategy": "indistinguishable", "backtrack": 1}) == "-"
     assert _backtrack_cell({"strategy": "circumnavigate", "backtrack": 0}) == "-"
+
+
+def test_an_agent_process_that_ended_badly_is_named_with_its_log(tmp_path: Path) -> None:
+    from circumnav.deploy.run_main import agent_failures
+
+    (tmp_path / "agents-1.log").write_text("starting\nerror: the router refused this session\n")
+    lines = agent_failures([0, 2, -9], tmp_path)
+    assert lines == [
+        "agent process 1 exited with status 2: error: the router refused this session "
+        f"(see {tmp_path / 'agents-1.log'})",
+        f"agent process 2 was killed (see {tmp_path / 'agents-2.log'})",
+    ]
+    assert agent_failures([0, 0], tmp_path) == []
