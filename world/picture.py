@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 from circumnav.world.maps.draw import draw_map
+from circumnav.world.picture_data import PictureData, picture_data
 
 
 def draw_run(
@@ -24,35 +25,28 @@ def draw_run(
 
     ``metrics`` (the run's, if already computed) gives the title; otherwise they are computed.
     """
-    env = session.env
-    core = session.core
+    draw_picture(picture_data(session, title=title, metrics=metrics), path)
+
+
+def draw_picture(data: PictureData, path: Path) -> None:
+    """Draw what :func:`~circumnav.world.picture_data.picture_data` gathered into ``path``."""
     fig, ax = plt.subplots(figsize=(8, 8), dpi=110)
-    draw_map(ax, session.map, env=env, bitangents=False)
-    n = len(core.robots)
+    draw_map(ax, data.map, bitangents=False)
+    n = data.n_robots
     cmap = plt.get_cmap("hsv" if n > 10 else "tab10")
-    # Offsets keep the paths of robots that share an edge apart, so every colour stays visible.
-    span = _span(env)
-    bodies = getattr(getattr(session, "motion", None), "bodies", None)
-    if bodies:
-        _draw_discs(ax, bodies, float(env.radius), n, cmap)
+    if data.discs:
+        _draw_discs(ax, data, cmap)
     else:
-        _draw_paths(ax, core, env, n, cmap, span)
-    _draw_markers(ax, core, env)
-    if not bodies:
+        _draw_paths(ax, data, cmap)
+    _draw_markers(ax, data)
+    if not data.discs:
         # Where each robot ended: one artist for all (an artist per robot is most of the
         # drawing time with hundreds of robots, for the same pixels).
-        ends = [env.position(robot.vertex) for robot in core.robots.values()]
+        ends = data.ends
         ax.plot([p[0] for p in ends], [p[1] for p in ends], "o", ms=3, color="k", zorder=5)
-    sx, sy = env.position(env.start_vertex)
+    sx, sy = data.start
     ax.plot(sx, sy, "s", ms=9, mfc="none", mec="red", mew=1.5, zorder=6, label="start")
-    m = metrics if metrics is not None else session.metrics(wall_seconds=0.0)
-    if title is None:
-        title = (
-            f"{m.get('strategy')} - {m.get('robots')} robots - h={m.get('backtrack')} - "
-            f"{m['obstacles_circumnavigated']}/{m['obstacles']} obstacles - "
-            f"distance {m['cumulative_distance']:.1f} - time {m['execution_time']:.1f}"
-        )
-    ax.set_title(title or "", fontsize=9)
+    ax.set_title(data.title or "", fontsize=9)
     ax.set_aspect("equal")
     ax.axis("off")
     fig.tight_layout()
@@ -62,49 +56,38 @@ def draw_run(
     plt.close(fig)
 
 
-def _draw_paths(ax: Any, core: Any, env: Any, n: int, cmap: Any, span: float) -> None:
+def _colour(cmap: Any, i: int, n: int) -> Any:
+    return cmap(i / max(1, n) if n > 10 else i % 10)
+
+
+def _draw_paths(ax: Any, data: PictureData, cmap: Any) -> None:
     """Each robot's true path in its own colour, as one collection (drawn like one line per
     robot: same widths, joins, caps, transparency and order)."""
     from matplotlib.collections import LineCollection
 
-    lines: list[list[tuple[float, float]]] = []
-    colours: list[Any] = []
-    for i, robot in enumerate(core.robots.values()):
-        pts = [env.position(v) for _, v in robot.path]
-        if len(pts) < 2:
-            continue
-        off = (i / max(1, n) - 0.5) * span * 0.004
-        lines.append([(p[0] + off, p[1] + off) for p in pts])
-        colours.append(cmap(i / max(1, n) if n > 10 else i % 10))
-    if lines:
-        ax.add_collection(
-            LineCollection(
-                lines,
-                colors=colours,
-                linewidths=1.0,
-                alpha=0.8,
-                zorder=3,
-                capstyle="projecting",
-                joinstyle="round",
-            ),
-            autolim=False,
-        )
+    if not data.paths:
+        return
+    ax.add_collection(
+        LineCollection(
+            [pts for _, pts in data.paths],
+            colors=[_colour(cmap, i, data.n_robots) for i, _ in data.paths],
+            linewidths=1.0,
+            alpha=0.8,
+            zorder=3,
+            capstyle="projecting",
+            joinstyle="round",
+        ),
+        autolim=False,
+    )
 
 
-def _draw_markers(ax: Any, core: Any, env: Any) -> None:
+def _draw_markers(ax: Any, data: PictureData) -> None:
     """The markers left, one artist per kind of marker."""
-    spots: dict[bool, tuple[list[float], list[float]]] = {True: ([], []), False: ([], [])}
-    for v, markers in core.markers.items():
-        x, y = env.position(v)
-        for mk in markers:
-            xs, ys = spots[mk.kind == "start"]
-            xs.append(x)
-            ys.append(y)
-    for start, (xs, ys) in spots.items():
-        if xs:
+    for start, spots in ((True, data.start_markers), (False, data.markers)):
+        if spots:
             ax.plot(
-                xs,
-                ys,
+                [p[0] for p in spots],
+                [p[1] for p in spots],
                 linestyle="none",
                 marker="*" if start else "o",
                 ms=8 if start else 4,
@@ -115,36 +98,26 @@ def _draw_markers(ax: Any, core: Any, env: Any) -> None:
             )
 
 
-def _draw_discs(ax: Any, bodies: dict[int, Any], radius: float, n: int, cmap: Any) -> None:
+def _draw_discs(ax: Any, data: PictureData, cmap: Any) -> None:
     """Disc robots: each body's trajectory (its centre at every control step it moved, so the
     deformations by the velocity obstacles show, Fig 19) and the disc itself to scale where it
     stands at the end (a team standing aside shows its line formation, Sec 6.3 item 3)."""
     from matplotlib.patches import Circle
 
+    radius = data.radius
     (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
-    for b in bodies.values():
-        xs = [b.x, *(p[1] for p in b.trace)]
-        ys = [b.y, *(p[2] for p in b.trace)]
+    for d in data.discs:
+        xs = [d.end[0], *(p[0] for p in d.trace)]
+        ys = [d.end[1], *(p[1] for p in d.trace)]
         x0, x1 = min(x0, min(xs) - 2 * radius), max(x1, max(xs) + 2 * radius)
         y0, y1 = min(y0, min(ys) - 2 * radius), max(y1, max(ys) + 2 * radius)
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
-    for i, rid in enumerate(sorted(bodies)):
-        b = bodies[rid]
-        colour = cmap(i / max(1, n) if n > 10 else i % 10)
-        if b.trace:
-            xs = [p[1] for p in b.trace]
-            ys = [p[2] for p in b.trace]
-            ax.plot(xs, ys, color=colour, lw=0.8, alpha=0.8, zorder=3)
+    for i, d in enumerate(data.discs):
+        colour = _colour(cmap, i, data.n_robots)
+        if d.trace:
+            ax.plot([p[0] for p in d.trace], [p[1] for p in d.trace], color=colour, lw=0.8,
+                    alpha=0.8, zorder=3)  # fmt: skip
         ax.add_patch(
-            Circle((b.x, b.y), radius, facecolor=colour, edgecolor="k", lw=0.5, alpha=0.6, zorder=5)
+            Circle(d.end, radius, facecolor=colour, edgecolor="k", lw=0.5, alpha=0.6, zorder=5)
         )
-
-
-def _span(env: Any) -> float:
-    xs, ys = [], []
-    for v in range(env.n_vertices):
-        x, y = env.position(v)
-        xs.append(x)
-        ys.append(y)
-    return max(max(xs) - min(xs), max(ys) - min(ys), 1e-9)

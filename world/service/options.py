@@ -23,6 +23,10 @@ class ServiceOptions:
     #: (:mod:`circumnav.world.coverage_worker`); ``None``: on maps of at least
     #: :data:`~circumnav.world.session.COVERAGE_WORKER_VERTICES` vertices.
     coverage_worker: bool | None = None
+    #: Draw final.png in a worker process that imports matplotlib while the run goes
+    #: (:mod:`circumnav.world.picture_worker`); ``None``: on machines with at least
+    #: :data:`PICTURE_WORKER_CORES` cores.
+    picture_worker: bool | None = None
     #: Write the recording in a child process (:mod:`circumnav.protocol.recorder_process`);
     #: ``None``: for teams of at least :data:`RECORDER_PROCESS_ROBOTS` robots on machines with
     #: at least :data:`RECORDER_PROCESS_CORES` cores.
@@ -40,3 +44,6 @@ class ServiceOptions:
 RECORDER_PROCESS_ROBOTS = 100
 #: ... and machines with at least this many cores.
 RECORDER_PROCESS_CORES = 4
+#: Machines with at least this many cores draw final.png in a worker process when the caller
+#: leaves it open: on one core its import would compete with the run itself.
+PICTURE_WORKER_CORES = 2

@@ -7,6 +7,8 @@ from pathlib import Path
 from typing import Any
 
 from circumnav.world.metrics import write_metrics
+from circumnav.world.picture_data import picture_data
+from circumnav.world.picture_worker import PictureWorker
 from circumnav.world.session import WorldSession
 
 log = logging.getLogger(__name__)
@@ -19,19 +21,27 @@ def write_results(
     wall_seconds: float,
     interrupted: bool,
     picture: bool,
+    picture_worker: PictureWorker | None = None,
 ) -> dict[str, Any]:
     """Compute the metrics, write them (and the picture, if asked); return the metrics.
 
     An interrupted run's metrics say so and are never ``complete``. A picture that cannot be
-    drawn is logged and skipped: it must never cost the run its metrics.
+    drawn is logged and skipped: it must never cost the run its metrics. With a
+    ``picture_worker`` the picture is only handed over here; ``picture_worker.finish()`` waits
+    for it (the caller does, after closing what it can close meanwhile).
     """
     metrics = session.metrics(wall_seconds=wall_seconds)
     metrics["run_id"] = session.oracle.run_id
     if interrupted:
         metrics["interrupted"] = True
         metrics["complete"] = False
+    if picture and picture_worker is not None:
+        try:
+            picture_worker.draw(picture_data(session, metrics=metrics), out_dir / "final.png")
+        except Exception:
+            log.exception("oracle: could not gather final.png")
     write_metrics(metrics, out_dir / "metrics.json")
-    if picture:
+    if picture and picture_worker is None:
         try:
             from circumnav.world.picture import draw_run
 

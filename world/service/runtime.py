@@ -12,6 +12,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+import os
 import signal
 import time
 from collections.abc import Callable, Iterable, Mapping
@@ -25,10 +26,11 @@ from circumnav.protocol.transport import Transport, TransportConfig, open_transp
 from circumnav.world.fault_log import FaultLog
 from circumnav.world.faults import FaultPlan
 from circumnav.world.hosts import HostTable
+from circumnav.world.picture_worker import PictureWorker
 from circumnav.world.service.joins import Joins
 from circumnav.world.service.link_faults import FaultReports, faulty_replies
 from circumnav.world.service.nudge import Nudger
-from circumnav.world.service.options import ServiceOptions
+from circumnav.world.service.options import PICTURE_WORKER_CORES, ServiceOptions
 from circumnav.world.service.plugin import Plugin, RunContext
 from circumnav.world.service.recording import open_recorder
 from circumnav.world.service.results import write_results
@@ -68,6 +70,7 @@ async def serve(
     loop = asyncio.get_running_loop()
     tr = transport if transport is not None else open_transport(transport_cfg, loop)
     recorder = open_recorder(out_dir, map_, settings, faults, options, loop)
+    pictures = _picture_worker(options)
     session: WorldSession | None = None
     plugins: list[Plugin] = []
     ctx: RunContext | None = None
@@ -103,6 +106,7 @@ async def serve(
             wall_seconds=time.monotonic() - ctx.started,
             interrupted=interrupted,
             picture=options.picture,
+            picture_worker=pictures,
         )
     finally:
         for p in plugins:
@@ -117,6 +121,18 @@ async def serve(
             session.close()
         if transport is None:
             await tr.close()
+        if pictures is not None:
+            # Drawn while the above closed; an error here must not hide the run's own.
+            with contextlib.suppress(Exception):
+                pictures.finish()
+
+
+def _picture_worker(options: ServiceOptions) -> PictureWorker | None:
+    """The picture worker, if final.png is wanted and the options (or the cores) allow it."""
+    use = options.picture_worker
+    if use is None:
+        use = (os.cpu_count() or 1) >= PICTURE_WORKER_CORES
+    return PictureWorker() if options.picture and use else None
 
 
 def _fault_log(session: WorldSession | None) -> FaultLog | None:

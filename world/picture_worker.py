@@ -1,0 +1,156 @@
+"""``final.png`` drawn by a process that imported matplotlib while the run went.
+
+Importing matplotlib costs a third of a CPU second, and drawing a 576-robot picture a quarter
+more: at the end of a run, when the oracle has nothing else to do but wait for them. So the
+oracle starts this worker with the run, at idle priority (it imports matplotlib only on CPU time
+nobody else wants), and at the end hands it the picture as plain data
+(:class:`~circumnav.world.picture_data.PictureData`). The worker draws while the oracle closes
+its recording and its sessions; the oracle then waits for it to finish (:meth:`wait`).
+
+A worker that did not start, died, or failed to draw costs nothing but the time: the oracle
+draws the picture itself, as before (:meth:`PictureWorker.finish`). Like the coverage worker it
+is started with ``spawn``: the oracle process runs Zenoh's threads.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing as mp
+import os
+import signal
+import time
+from multiprocessing.connection import Connection
+from pathlib import Path
+from typing import Any
+
+from circumnav.protocol.proc_name import set_process_name
+from circumnav.world.coverage_worker import _background, _cpu_seconds
+from circumnav.world.picture_data import PictureData
+
+log = logging.getLogger(__name__)
+
+#: The worker's process name, as ``top`` and ``ps -o comm`` show it.
+PROCESS_NAME = "cn-picture"
+#: Wall seconds the oracle waits for the worker's picture before drawing it itself.
+PATIENCE = 30.0
+#: A worker that got less than this much CPU time in its last STARVED_AFTER seconds of the
+#: wait is given up (an idle-priority process on a busy machine may never be served).
+STARVED_CPU = 0.05
+STARVED_AFTER = 2.0
+
+
+def _serve(conn: Connection) -> None:
+    """The worker: import the drawing code, then draw what arrives, once."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the oracle decides when the worker stops
+    set_process_name(PROCESS_NAME)
+    _background()
+    from circumnav.world.picture import draw_picture
+
+    try:
+        msg = conn.recv()
+    except (EOFError, OSError):
+        return  # the oracle is gone, or needs no picture
+    if msg[0] != "draw":
+        return
+    _foreground()  # the run is over: the picture is what the person waits for now
+    data, path = msg[1], Path(msg[2])
+    try:
+        draw_picture(data, path)
+        reply: tuple[Any, ...] = ("done", None)
+    except Exception as exc:  # the oracle logs it and draws in its own process
+        reply = ("done", f"{type(exc).__name__}: {exc}")
+    try:
+        conn.send(reply)
+    except (BrokenPipeError, OSError):
+        pass
+
+
+def _foreground(pid: int = 0) -> None:
+    """Process ``pid`` (0: this one) back to normal scheduling where allowed (an unprivileged
+    process may be refused: then the worker draws at idle priority, and if that starves it, the
+    oracle draws instead)."""
+    try:
+        os.sched_setscheduler(pid, os.SCHED_OTHER, os.sched_param(0))  # type: ignore[attr-defined]
+    except (AttributeError, OSError):
+        pass
+
+
+class PictureWorker:
+    """The oracle's handle on the picture worker."""
+
+    def __init__(self) -> None:
+        self._conn: Connection | None = None
+        self._proc: Any = None
+        self._pending: tuple[PictureData, Path] | None = None
+        try:
+            ctx = mp.get_context("spawn")
+            parent, child = ctx.Pipe()
+            proc = ctx.Process(target=_serve, args=(child,), name="circumnav-picture", daemon=True)
+            proc.start()
+            child.close()
+            self._conn, self._proc = parent, proc
+        except Exception as exc:  # no worker: the oracle draws, as it did before
+            log.warning("picture worker did not start (%s); drawing in-process", exc)
+
+    def draw(self, data: PictureData, path: Path) -> None:
+        """Hand the picture over (never waits); :meth:`finish` makes sure it is drawn."""
+        self._pending = (data, path)
+        if self._conn is None:
+            return
+        # The picture is what the person waits for now: out of idle priority (the worker may
+        # not even have imported matplotlib yet on a machine that had no idle time).
+        _foreground(self._proc.pid)
+        try:
+            self._conn.send(("draw", data, str(path)))
+        except (BrokenPipeError, OSError) as exc:
+            log.warning("picture worker lost (%s); drawing in-process", exc)
+            self._drop()
+
+    def finish(self, patience: float = PATIENCE) -> None:
+        """Wait for the handed-over picture; draw it here if the worker could not."""
+        pending, self._pending = self._pending, None
+        error = self._wait(patience) if pending is not None else None
+        self.close()
+        if pending is not None and error is not None:
+            log.warning("picture worker failed (%s); drawing in-process", error)
+            from circumnav.world.picture import draw_picture
+
+            draw_picture(*pending)
+
+    def close(self) -> None:
+        """Stop the worker (idempotent)."""
+        conn, proc = self._conn, self._proc
+        self._conn = self._proc = None
+        if conn is not None:
+            conn.close()  # a worker still waiting for a picture ends on EOF
+        if proc is not None:
+            proc.join(timeout=2.0)
+            if proc.is_alive():
+                proc.kill()
+                proc.join(timeout=30.0)
+
+    def _wait(self, patience: float) -> str | None:
+        """``None`` once the worker has drawn the picture; why not otherwise."""
+        if self._conn is None:
+            return "no worker"
+        deadline = time.monotonic() + patience
+        since, cpu = time.monotonic(), _cpu_seconds(self._proc.pid)
+        try:
+            while not self._conn.poll(0.25):
+                now = time.monotonic()
+                if now > deadline:
+                    return f"no picture within {patience:.0f} s"
+                if now - since > STARVED_AFTER:
+                    got = _cpu_seconds(self._proc.pid)
+                    if got - cpu < STARVED_CPU:
+                        return f"the worker got {got - cpu:.2f} s of CPU in {now - since:.0f} s"
+                    since, cpu = now, got
+            reply = self._conn.recv()
+        except (EOFError, OSError) as exc:
+            return f"the worker exited ({exc or type(exc).__name__})"
+        return reply[1] if isinstance(reply, tuple) and reply[0] == "done" else "bad reply"
+
+    def _drop(self) -> None:
+        if self._proc is not None:
+            self._proc.kill()
+        self._conn = self._proc = None
