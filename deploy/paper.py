@@ -22,6 +22,7 @@ import yaml
 from circumnav.deploy.findings import RULES_TEXT, Finding, check_findings
 from circumnav.deploy.paper_experiments import experiment_sections
 from circumnav.deploy.plot import ERROR_BARS, Figure, plot_all
+from circumnav.deploy.plot_discs import plot_discs
 from circumnav.deploy.plot_range import plot_range
 from circumnav.deploy.sweep import PAPER_BACKTRACK, PAPER_ROBOTS, MapSpec, SweepSpec
 from circumnav.deploy.table import latest_by_key, read_rows
@@ -89,7 +90,55 @@ def paper_plan(
         sensor_range=QUICK_RANGES if quick else PAPER_RANGES,
         **common,
     )
-    return [dist, indist, video1, video2, ranged, *ablations(maps, quick=quick, common=common)]
+    return [
+        dist,
+        indist,
+        video1,
+        video2,
+        ranged,
+        *ablations(maps, quick=quick, common=common),
+        *disc_experiments(quick=quick, common=common),
+    ]
+
+
+#: Disc robots' radius in the disc experiments: grid obstacles are 2 wide and 2 apart, so a
+#: corridor holds three discs side by side (the paper gives no radius for Figs 20-21).
+DISC_RADIUS = 0.3
+#: Fig 20's team sizes (the paper's plot runs to 50 robots on 81 obstacles).
+FIG20_ROBOTS = (1, 2, 5, 10, 20, 30, 40, 50)
+QUICK_FIG20_ROBOTS = (1, 2, 4, 8)
+
+
+def disc_experiments(*, quick: bool, common: Mapping[str, Any]) -> list[SweepSpec]:
+    """The disc-robot experiments (Sec 6.3): Fig 20 (time against team size on 81 squares,
+    discs beside points), Fig 21 (an outer boundary with convex corners, 5 obstacles, 3 robots)
+    and the video's experiment 5 (16 non-convex obstacles, 40 robots), each distinguishable
+    with h = 1; Fig 21 and experiment 5 draw their final.png."""
+    one = {"strategy": ("distinguishable",), "backtrack": (1,), **common}
+    fig20 = SweepSpec(
+        group="fig20",
+        maps=(MapSpec.parse("grid:16" if quick else "grid:81"),),
+        robots=QUICK_FIG20_ROBOTS if quick else FIG20_ROBOTS,
+        robot_radius=(0.0, DISC_RADIUS),
+        **one,
+    )
+    fig21 = SweepSpec(
+        group="fig21",
+        maps=(MapSpec.parse("room:5"),),
+        robots=(3,),
+        robot_radius=(DISC_RADIUS,),
+        pictures=True,
+        **one,
+    )
+    video5 = SweepSpec(
+        group="video5",
+        maps=(MapSpec.parse("random:6" if quick else "random:16"),),
+        robots=(8 if quick else 40,),
+        robot_radius=(DISC_RADIUS,),
+        pictures=True,
+        **one,
+    )
+    return [fig20, fig21, video5]
 
 
 #: The switchable readings measured against the default (agents/strategies/options.py):
@@ -173,7 +222,7 @@ def write_report(
     rows = read_rows(out / "results.csv")
     keys = {p.key for s in plan for p in s.points()}
     rows = [r for r in rows if r.get("key") in keys]
-    figures = plot_all(rows, out) + plot_range(rows, out)
+    figures = plot_all(rows, out) + plot_range(rows, out) + plot_discs(rows, out)
     findings = check_findings(rows)
     experiments = experiment_sections(rows, out)
     text = render_report(
@@ -199,6 +248,10 @@ def _plan_lines(plan: Sequence[SweepSpec]) -> list[str]:
         if s.sensor_range != (None,):
             extra += "; sensor range " + ", ".join(
                 "∞" if r is None else f"{r:g}" for r in s.sensor_range
+            )
+        if s.robot_radius != (0.0,):
+            extra += "; robot radius " + ", ".join(
+                "0 (points)" if r == 0 else f"{r:g}" for r in s.robot_radius
             )
         if s.strategy_params != ({},):
             extra += "; params " + " | ".join(

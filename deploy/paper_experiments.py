@@ -31,6 +31,10 @@ _COLUMNS = (
 )
 
 
+#: Columns shown as they are (names, and counts that must not read 0.000).
+_AS_TEXT = ("status", "strategy", "seed", "robots", "collisions", "jams")
+
+
 def _num(v: Any) -> str:
     x = number(v)
     return "" if x is None else (f"{x:.3f}" if abs(x) < 10 else f"{x:.0f}")
@@ -40,10 +44,7 @@ def _table(rows: Sequence[Mapping[str, Any]], first: Sequence[tuple[str, str]]) 
     cols = [*first, *_COLUMNS]
     lines = ["| " + " | ".join(h for _, h in cols) + " |", "|" + "---|" * len(cols)]
     for r in rows:
-        cells = [
-            str(r.get(k, "")) if k in ("status", "strategy", "seed") else _num(r.get(k))
-            for k, _ in cols
-        ]
+        cells = [str(r.get(k, "")) if k in _AS_TEXT else _num(r.get(k)) for k, _ in cols]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 
@@ -202,4 +203,55 @@ def ablation_section(rows: Sequence[Mapping[str, Any]]) -> list[str]:
 def experiment_sections(rows: Sequence[Mapping[str, Any]], out: Path) -> list[str]:
     """Every experiment section the table has runs for, as markdown lines."""
     latest = latest_by_key(rows)
-    return video_sections(latest, out) + range_section(latest) + ablation_section(latest)
+    return (
+        video_sections(latest, out)
+        + range_section(latest)
+        + ablation_section(latest)
+        + disc_sections(latest, out)
+    )
+
+
+DISC_EXPERIMENTS = (
+    ("fig21", "Fig 21: an outer boundary with convex corners, 5 obstacles, 3 disc robots"),
+    ("video5", "Experiment 5: 16 non-convex obstacles, 40 disc robots"),
+)
+
+
+def disc_sections(rows: Sequence[Mapping[str, Any]], out: Path) -> list[str]:
+    """The disc robots' experiments (Sec 6.3): Fig 20's runs by radius and team size (every
+    run, complete or not: jams and collisions are what a reader checks first), then Fig 21 and
+    experiment 5 with their runs and the final.png of the first seed."""
+    lines: list[str] = []
+    fig20 = sorted(
+        (r for r in rows if r.get("group") == "fig20"),
+        key=lambda r: (number(r.get("robot_radius")) or 0.0, number(r.get("robots")) or 0),
+    )
+    if fig20:
+        lines += [
+            f"### Fig 20: time against team size, map {fig20[0].get('map')}",
+            "",
+            *_table(fig20, _DISC_FIRST),
+            "",
+        ]
+    for group, title in DISC_EXPERIMENTS:
+        runs = [r for r in rows if r.get("group") == group]
+        if not runs:
+            continue
+        runs.sort(key=lambda r: int(r.get("seed") or 0))
+        lines += [f"### {title}", "", f"Map {runs[0].get('map')}.", ""]
+        lines += [*_table(runs, _DISC_FIRST), ""]
+        pic = _picture(runs[0], out, f"{group}_final.png")
+        if pic:
+            lines += [f"![{group}, seed {runs[0].get('seed')}]({pic})", ""]
+    if lines:
+        lines = ["## Disc robots (Sec 5, 6.3)", "", *lines]
+    return lines
+
+
+_DISC_FIRST = (
+    ("robot_radius", "radius"),
+    ("robots", "robots"),
+    ("seed", "seed"),
+    ("collisions", "collisions"),
+    ("jams", "jams"),
+)

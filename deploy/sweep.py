@@ -17,6 +17,7 @@ import asyncio
 import contextlib
 import hashlib
 import json
+import math
 import time
 from collections.abc import AsyncIterator, Awaitable, Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
@@ -96,9 +97,10 @@ def params_label(params: Params) -> str:
 class Point:
     """One run of a sweep: the settings that decide its outcome.
 
-    ``sensor_range`` (Sec 6.4), ``params`` (the strategy's ``strategy_params``, sorted pairs)
-    and ``group`` (which experiment of a plan the run belongs to) enter the table and, when
-    they are not the defaults, the key; ``picture`` (draw final.png) decides nothing."""
+    ``sensor_range`` (Sec 6.4), ``params`` (the strategy's ``strategy_params``, sorted pairs),
+    ``group`` (which experiment of a plan the run belongs to) and ``robot_radius`` (disc robots,
+    Sec 5; 0: points) enter the table and, when they are not the defaults, the key;
+    ``picture`` (draw final.png) decides nothing."""
 
     map: MapSpec
     robots: int
@@ -110,6 +112,7 @@ class Point:
     params: Params = ()
     group: str = ""
     picture: bool = field(default=False, compare=False)
+    robot_radius: float = 0.0
 
     def settings(self) -> dict[str, Any]:
         """The point's settings as table columns."""
@@ -124,23 +127,27 @@ class Point:
             "sensor_range": self.sensor_range,
             "params": params_label(self.params),
             "group": self.group,
+            "robot_radius": self.robot_radius,
         }
 
     @property
     def key(self) -> str:
         """Deterministic, readable and unique: ``grid-144_dist_r10_h1_s0_<hash>``. The settings
-        added later (range, params, group) are hashed only when set, so older tables' keys stay
-        valid."""
+        added later (range, params, group, radius) are hashed only when set, so older tables'
+        keys stay valid."""
         canon_d = self.settings()
-        for k, default in (("sensor_range", None), ("params", ""), ("group", "")):
+        defaults = (("sensor_range", None), ("params", ""), ("group", ""), ("robot_radius", 0.0))
+        for k, default in defaults:
             if canon_d[k] == default:
                 del canon_d[k]
         canon = json.dumps(canon_d, sort_keys=True)
         digest = hashlib.sha1(canon.encode()).hexdigest()[:8]
         m = self.map.label.replace(":", "-").replace("@", "-m")
         tag = f"{self.group}_" if self.group else ""
+        disc = f"_R{self.robot_radius:g}" if self.robot_radius else ""
         return (
-            f"{tag}{m}_{self.strategy[:5]}_r{self.robots}_h{self.backtrack}_s{self.seed}_{digest}"
+            f"{tag}{m}_{self.strategy[:5]}_r{self.robots}{disc}_h{self.backtrack}_s{self.seed}"
+            f"_{digest}"
         )
 
 
@@ -168,6 +175,24 @@ def _ranges(v: Any) -> tuple[float | None, ...]:
             out.append(float(x))
         else:
             raise UserError(f"sensor_range: give positive numbers or none (got {x!r})")
+    return tuple(out)
+
+
+def _radii(v: Any) -> tuple[float, ...]:
+    if isinstance(v, str):
+        v = [p for p in v.split(",") if p.strip()]
+    items = v if isinstance(v, (list, tuple)) else [v]
+    out: list[float] = []
+    for x in items:
+        try:
+            r = float(x)
+        except (TypeError, ValueError):
+            r = float("nan")
+        if isinstance(x, bool) or not (math.isfinite(r) and r >= 0):
+            raise UserError(f"robot_radius: give non-negative numbers, e.g. 0,0.3 (got {x!r})")
+        out.append(r)
+    if not out:
+        raise UserError("robot_radius: give at least one radius (0: point robots)")
     return tuple(out)
 
 
@@ -209,6 +234,8 @@ class SweepSpec:
     strategy_params: tuple[Mapping[str, Any], ...] = ({},)
     #: The experiment these points belong to (a plan's ``group`` column; empty: the main one).
     group: str = ""
+    #: Robot radii to run (0: point robots; above 0: discs, Sec 5 and 6.3).
+    robot_radius: tuple[float, ...] = (0.0,)
 
     _KEYS = (
         "robots",
@@ -223,6 +250,7 @@ class SweepSpec:
         "sensor_range",
         "strategy_params",
         "group",
+        "robot_radius",
     )
 
     @classmethod
@@ -260,6 +288,8 @@ class SweepSpec:
             kw["sensor_range"] = _ranges(d["sensor_range"])
         if d.get("strategy_params") is not None:
             kw["strategy_params"] = _param_sets(d["strategy_params"], source)
+        if d.get("robot_radius") is not None:
+            kw["robot_radius"] = _radii(d["robot_radius"])
         if not isinstance(kw.get("pictures", False), bool):
             raise UserError(f"{source}: pictures must be true or false, got {kw['pictures']!r}")
         return replace(s, **kw)
@@ -286,33 +316,42 @@ class SweepSpec:
         for n in self.robots:
             for mp in self.maps:
                 for strat in self.strategy:
-                    hs = (0,) if strat in IGNORES_BACKTRACK else self.backtrack
-                    for h in hs:
-                        for seed in self.seeds:
-                            for r in self.sensor_range:
-                                for params in self.strategy_params:
-                                    p = Point(
-                                        mp,
-                                        n,
-                                        strat,
-                                        h,
-                                        seed,
-                                        self.wait_timeout,
-                                        sensor_range=r,
-                                        params=tuple(sorted(params.items())),
-                                        group=self.group,
-                                        picture=self.pictures,
-                                    )
-                                    if p.key not in seen:
-                                        seen.add(p.key)
-                                        out.append(p)
+                    for p in self._points_of(n, mp, strat):
+                        if p.key not in seen:
+                            seen.add(p.key)
+                            out.append(p)
         return out
+
+    def _points_of(self, n: int, mp: MapSpec, strat: str) -> list[Point]:
+        """The points of one team size, map and strategy, in the order of :meth:`points`."""
+        hs = (0,) if strat in IGNORES_BACKTRACK else self.backtrack
+        return [
+            Point(
+                mp,
+                n,
+                strat,
+                h,
+                seed,
+                self.wait_timeout,
+                sensor_range=r,
+                params=tuple(sorted(params.items())),
+                group=self.group,
+                picture=self.pictures,
+                robot_radius=radius,
+            )
+            for h in hs
+            for seed in self.seeds
+            for r in self.sensor_range
+            for params in self.strategy_params
+            for radius in self.robot_radius
+        ]
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["maps"] = [m.label for m in self.maps]
         d["sensor_range"] = list(self.sensor_range)
         d["strategy_params"] = [dict(p) for p in self.strategy_params]
+        d["robot_radius"] = list(self.robot_radius)
         return d
 
 
@@ -402,6 +441,7 @@ async def run_point(
             wait_timeout=point.wait_timeout,
             sensor_range=point.sensor_range,
             strategy_params=dict(point.params),
+            robot_radius=point.robot_radius,
             name=point.key,
             out=str(out),
         )

@@ -114,6 +114,10 @@ def sweep_cmd(
         bool | None,
         typer.Option("--pictures/--no-pictures", help="Draw each run's final.png (off)."),
     ] = None,
+    robot_radius: Annotated[
+        str | None,
+        typer.Option("--robot-radius", help="Robot radii, e.g. 0,0.3 (0: points; Sec 5)."),
+    ] = None,
     retry_failed: Annotated[
         bool, typer.Option("--retry-failed", help="Run failed points again.")
     ] = False,
@@ -131,6 +135,7 @@ def sweep_cmd(
         "robots_per_process": robots_per_process,
         "timeout": timeout,
         "pictures": pictures,
+        "robot_radius": robot_radius,
     }
     if seeds is not None:
         flags["seeds"] = int(seeds) if seeds.strip().isdigit() else seeds

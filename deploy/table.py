@@ -115,8 +115,9 @@ def _blank(v: Any) -> bool:
 
 def is_baseline(row: Mapping[str, Any]) -> bool:
     """A run of a plan's main sweep: no experiment group, an unbounded sensor and the
-    strategy's default parameters (older tables have none of these columns)."""
-    return all(_blank(row.get(k)) for k in ("group", "sensor_range", "params"))
+    strategy's default parameters, point robots (older tables have none of these columns)."""
+    radius = number(row.get("robot_radius"))
+    return all(_blank(row.get(k)) for k in ("group", "sensor_range", "params")) and not radius
 
 
 def number(v: Any) -> float | None:

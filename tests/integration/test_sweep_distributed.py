@@ -62,3 +62,21 @@ def test_sweep_runs_resumes_and_records_failures(tmp_path: Path) -> None:
     failed = [r for r in rows if r["status"] == "failed"]
     assert len(failed) == 1 and failed[0]["backtrack"] == 2
     assert "did not finish" in failed[0]["error"] or "oracle" in failed[0]["error"]
+
+
+def test_a_disc_sweep_runs_discs_beside_points(tmp_path: Path) -> None:
+    # --robot-radius reaches the runs: the disc row has the disc metrics and its run folder's
+    # run.yaml says discs; the point row is a point run.
+    out = tmp_path / "discs"
+    grid = ["--map", "grid:4", "--robots", "2", "--strategy", "distinguishable", "--seeds", "1"]
+    res = sweep(*grid, "--backtrack", "1", "--robot-radius", "0,0.3", "-o", str(out))
+    assert res.returncode == 0, res.stderr
+    rows = {float(r["robot_radius"]): r for r in read_rows(out / "results.csv")}
+    assert sorted(rows) == [0.0, 0.3]
+    disc, point = rows[0.3], rows[0.0]
+    assert disc["status"] == "ok" and disc["collisions"] == 0 and disc["min_separation"] >= 0.6
+    assert "_R0.3_" in str(disc["key"]) and "_R" not in str(point["key"])
+    assert "robot_radius: 0.3" in (out / "runs" / str(disc["key"]) / "run.yaml").read_text()
+    assert "robot_radius: 0.0" in (out / "runs" / str(point["key"]) / "run.yaml").read_text()
+    bad = sweep("--map", "grid:4", "--robot-radius", "-1", "-o", str(out))
+    assert bad.returncode == 2 and "robot_radius" in bad.stderr and "Traceback" not in bad.stderr
