@@ -50,6 +50,34 @@ def _path(env: Any, tr: _Track, t: float) -> tuple[list[float], list[float]]:
     return [p[0] for p in pts], [p[1] for p in pts]
 
 
+@dataclass
+class _DiscTrack:
+    """A disc robot's centre over time (its body's trace: the start, then every control step
+    it moved)."""
+
+    times: list[float]
+    xy: list[tuple[float, float]]
+
+    def at(self, t: float) -> tuple[float, float]:
+        return self.xy[max(0, bisect.bisect_right(self.times, t) - 1)]
+
+    def path(self, t: float) -> tuple[list[float], list[float]]:
+        pts = self.xy[: max(1, bisect.bisect_right(self.times, t))]
+        return [p[0] for p in pts], [p[1] for p in pts]
+
+
+def _disc_tracks(session: Any) -> dict[int, _DiscTrack] | None:
+    """The disc bodies' tracks of a replayed session, or ``None`` for point robots."""
+    bodies = getattr(getattr(session, "motion", None), "bodies", None)
+    if not bodies:
+        return None
+    out = {}
+    for rid, b in bodies.items():
+        trace = b.trace or [(0.0, b.x, b.y)]
+        out[rid] = _DiscTrack([p[0] for p in trace], [(p[1], p[2]) for p in trace])
+    return out
+
+
 def _events(run: Any, tracks: dict[int, _Track]) -> tuple[list[Any], list[Any]]:
     """(time, vertex, kind, owner, +1/-1) marker changes and (time, robot) deliveries."""
     commands: dict[tuple[int, int], m.Action] = {}
@@ -79,6 +107,30 @@ def _events(run: Any, tracks: dict[int, _Track]) -> tuple[list[Any], list[Any]]:
     markers.sort()
     deliveries.sort()
     return markers, deliveries
+
+
+def _disc_patches(
+    ax: Any, discs: dict[int, _DiscTrack] | None, radius: float, colours: list[Any], dots: Any
+) -> list[Any]:
+    """Disc robots drawn to scale (one circle each, moved every frame); the dots stay hidden."""
+    if discs is None or radius <= 0:
+        return []
+    from matplotlib.patches import Circle
+
+    dots.set_visible(False)
+    # The view takes in every place a disc stood (the start's formation lies off the map's box).
+    xs = [p[0] for d in discs.values() for p in d.xy]
+    ys = [p[1] for d in discs.values() for p in d.xy]
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    ax.set_xlim(min(x0, min(xs) - 2 * radius), max(x1, max(xs) + 2 * radius))
+    ax.set_ylim(min(y0, min(ys) - 2 * radius), max(y1, max(ys) + 2 * radius))
+    patches = []
+    for i, r in enumerate(sorted(discs)):
+        c = Circle(discs[r].at(0.0), radius, facecolor=colours[i], edgecolor="k", lw=0.5,
+                   alpha=0.7, zorder=6)  # fmt: skip
+        ax.add_patch(c)
+        patches.append(c)
+    return patches
 
 
 def check_writer(path: Path) -> None:
@@ -119,7 +171,18 @@ def render_run(run: Any, path: Path, *, frames: int = 120, fps: int = 12) -> Non
         tracks[rid] = _Track(times, verts, deps, out)
     markers, deliveries = _events(run, tracks)
     t_end = max((r.local_time for r in core.robots.values()), default=0.0) or 1.0
+    discs = _disc_tracks(session)
+    if discs is not None:  # a finished disc still walks off to its slot in the line
+        t_end = max(t_end, *(d.times[-1] for d in discs.values()))
     flash = FLASH * t_end
+
+    radius = float(getattr(env, "radius", 0.0))
+
+    def position(r: int, t: float) -> tuple[float, float]:
+        return discs[r].at(t) if discs is not None else _position(env, tracks[r], t)
+
+    def path_of(r: int, t: float) -> tuple[list[float], list[float]]:
+        return discs[r].path(t) if discs is not None else _path(env, tracks[r], t)
 
     fig, ax = plt.subplots(figsize=(6, 6), dpi=80)
     try:
@@ -137,6 +200,7 @@ def render_run(run: Any, path: Path, *, frames: int = 120, fps: int = 12) -> Non
     colours = [cmap(i / max(1, n) if n > 10 else i % 10) for i in range(n)]
     lines = [ax.plot([], [], color=colours[i], lw=1.0, alpha=0.7, zorder=3)[0] for i in range(n)]
     dots = ax.scatter([0] * n, [0] * n, s=30, c=colours, edgecolors="k", linewidths=0.5, zorder=6)
+    bodies = _disc_patches(ax, discs, radius, colours, dots)
     dead = ax.scatter([], [], s=60, marker="x", c="red", zorder=7)
     rings = ax.scatter([], [], s=160, facecolors="none", edgecolors="tab:blue", zorder=5)
     start_marks = ax.scatter([], [], s=90, marker="*", c="gold", edgecolors="k", zorder=4)
@@ -147,11 +211,13 @@ def render_run(run: Any, path: Path, *, frames: int = 120, fps: int = 12) -> Non
     with Progress(transient=True) as bar:
         task = bar.add_task("rendering", total=frames)
         for t in np.linspace(0.0, t_end, frames):
-            pos = np.array([_position(env, tracks[r], float(t)) for r in ids])
+            pos = np.array([position(r, float(t)) for r in ids])
             for i, r in enumerate(ids):
-                xs, ys = _path(env, tracks[r], float(t))
+                xs, ys = path_of(r, float(t))
                 lines[i].set_data(xs, ys)
             dots.set_offsets(pos)
+            for patch, p in zip(bodies, pos, strict=False):
+                patch.center = (float(p[0]), float(p[1]))
             gone = [i for i, r in enumerate(ids) if (tracks[r].out_at or np.inf) <= t]
             dead.set_offsets(pos[gone] if gone else np.empty((0, 2)))
             heard = sorted({r for (td, r) in deliveries if t - flash <= td <= t})

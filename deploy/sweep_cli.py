@@ -152,13 +152,16 @@ def plot_cmd(
         "figures"
     ),
 ) -> None:
-    """Draw the paper's figure types (Figs 9-12, 14-17) from a sweep's table."""
+    """Draw the paper's figure types (Figs 9-12, 14-17, 20, 22) from a sweep's table."""
     from circumnav.deploy.plot import plot_all
+    from circumnav.deploy.plot_discs import plot_discs
+    from circumnav.deploy.plot_range import plot_range
     from circumnav.deploy.table import read_rows
 
     if not table.exists():
         raise UserError(f"{table}: no such file")
-    figures = plot_all(read_rows(table), out)
+    rows = read_rows(table)
+    figures = plot_all(rows, out) + plot_range(rows, out) + plot_discs(rows, out)
     for f in figures:
         typer.echo(str(f.path))
     if not figures:

@@ -53,3 +53,14 @@ def test_disc_run_over_zenoh_with_two_agent_processes(tmp_path: Path) -> None:
     assert (out / "logs" / "agents-1.log").exists()  # two agent processes ran
     assert got["cspace_components"] == 1 and got["obstacles_reachable"] == 4
     assert got["control_steps"] > 0 and got["steer_requests"] > 0
+
+    # The animation shows the discs to scale, along their true trajectories (issue 12, item 8).
+    gif = tmp_path / "run.gif"
+    res = subprocess.run(
+        [*CLI, "replay", str(out), "--render", str(gif), "--frames", "6"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert gif.stat().st_size > 10_000

@@ -64,7 +64,7 @@ class Body:
     rest_since: float = 0.0
     #: Times the current walk to a slot was planned again.
     replans: int = 0
-    #: (time, x, y) at every step it moved, for pictures.
+    #: (time, x, y) where it started and at every step it moved, for pictures and replays.
     trace: list[tuple[float, float, float]] = field(default_factory=list)
 
     @property

@@ -111,6 +111,7 @@ class DiscMotion:
             ) from None
         for rid, (slot, walk) in enumerate(slots):
             body = Body(rid, slot[0], slot[1], slot=slot, walk=walk, reached=len(walk))
+            body.trace.append((0.0, slot[0], slot[1]))  # where its trajectory begins
             self.bodies[rid] = body
 
     def bind(self, core: Any, scheduler: Any) -> None:
