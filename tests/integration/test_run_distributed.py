@@ -335,6 +335,7 @@ def test_oracle_survives_garbage_on_its_keys(tmp_path: Path) -> None:
     assert metrics["complete"] is True
 
 
+@pytest.mark.slow  # 30 s of waiting for the oracle to notice; CI runs the slow tests too
 def test_a_killed_agent_process_does_not_hang_the_run(tmp_path: Path) -> None:
     port = free_port()
     ep = f"tcp/127.0.0.1:{port}"

@@ -68,7 +68,8 @@ CASES = [
     ("few", 10, 2, "distinguishable", 6, 1),
     ("random", 20, 3, "indistinguishable", 5, 0),
     ("grid", 16, 1, "indistinguishable", 4, 0),
-    ("world", None, 0, "indistinguishable", 6, 0),
+    # The world map's case takes most of this test's time: in the slow run (CI runs it too).
+    pytest.param("world", None, 0, "indistinguishable", 6, 0, marks=pytest.mark.slow),
     ("chain", 8, 0, "indistinguishable", 5, 0),
     ("room", 6, 1, "indistinguishable", 4, 0),
 ]
