@@ -7,7 +7,7 @@
 | 3 | ended incomplete: stalled, every robot crashed, no progress, a time limit, or every robot
   finished with obstacles left |
 | 2 | bad input (a :class:`~circumnav.protocol.errors.UserError`, before or while starting) |
-| 130 | interrupted (Ctrl-C, SIGTERM to the launcher) |
+| 130 | interrupted (Ctrl-C, SIGTERM to the launcher or to the oracle) |
 
 Status 3 comes with one line naming why (which robots waited for what, or that no robot is left)
 and where the metrics are. The reasons come from ``metrics.json`` alone, so a run folder can be

@@ -19,7 +19,7 @@ from circumnav.deploy.run_config import (
 from circumnav.deploy.scenario import Scenario, resolve_map
 from circumnav.protocol import event_loop
 from circumnav.protocol import messages as m
-from circumnav.protocol.errors import Incomplete, UserError
+from circumnav.protocol.errors import Incomplete, Interrupted, UserError
 from circumnav.protocol.transport import TransportConfig
 
 
@@ -352,10 +352,12 @@ def run_scenario(
     for line in agent_failures(result.agent_rcs, out / "logs"):
         console.print(f"[yellow]warning:[/yellow] {line}", highlight=False)
     if judge:
-        from circumnav.deploy.outcome import INCOMPLETE, incomplete_line
+        from circumnav.deploy.outcome import INCOMPLETE, INTERRUPTED, incomplete_line
         from circumnav.deploy.outcome import judge as judge_run
 
         outcome = judge_run(result.metrics)
         if outcome.status == INCOMPLETE:
             raise Incomplete(incomplete_line(outcome, out / "metrics.json"))
+        if outcome.status == INTERRUPTED:  # the oracle was stopped (SIGTERM) by someone else
+            raise Interrupted(f"what was measured so far is in {out / 'metrics.json'}")
     return result.metrics

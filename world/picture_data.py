@@ -30,9 +30,9 @@ class PictureData:
     title: str
     n_robots: int
     start: Point
-    #: Each robot's path (already offset so that shared edges stay apart), with its robot's
-    #: index in the team (its colour).
-    paths: list[tuple[int, list[Point]]] = field(default_factory=list)
+    #: Each robot's path (an ``(n, 2)`` array, already offset so that shared edges stay
+    #: apart), with its robot's index in the team (its colour).
+    paths: list[tuple[int, Any]] = field(default_factory=list)
     ends: list[Point] = field(default_factory=list)  #: point robots: where each one ended
     start_markers: list[Point] = field(default_factory=list)
     markers: list[Point] = field(default_factory=list)
@@ -80,16 +80,19 @@ def _replace(data: PictureData, **changes: Any) -> PictureData:
     return dataclasses.replace(data, **changes)
 
 
-def _paths(core: Any, env: Any, n: int, span: float) -> list[tuple[int, list[Point]]]:
-    """Each robot's true path; offsets keep the paths of robots that share an edge apart, so
-    every colour stays visible."""
+def _paths(core: Any, env: Any, n: int, span: float) -> list[tuple[int, Any]]:
+    """Each robot's true path (an array of points: a long run's paths pickle as buffers, not
+    as millions of tuples); offsets keep the paths of robots that share an edge apart, so every
+    colour stays visible."""
+    import numpy as np
+
+    xy = np.array([env.position(v) for v in range(env.n_vertices)], dtype=float).reshape(-1, 2)
     paths = []
     for i, robot in enumerate(core.robots.values()):
-        pts = [env.position(v) for _, v in robot.path]
-        if len(pts) < 2:
+        if len(robot.path) < 2:
             continue
         off = (i / max(1, n) - 0.5) * span * 0.004
-        paths.append((i, [(p[0] + off, p[1] + off) for p in pts]))
+        paths.append((i, xy[[v for _, v in robot.path]] + off))
     return paths
 
 

@@ -18,6 +18,7 @@ import logging
 import multiprocessing as mp
 import os
 import signal
+import threading
 import time
 from multiprocessing.connection import Connection
 from pathlib import Path
@@ -82,6 +83,8 @@ class PictureWorker:
         self._conn: Connection | None = None
         self._proc: Any = None
         self._pending: tuple[PictureData, Path] | None = None
+        self._sending: threading.Thread | None = None
+        self._lost: str | None = None
         try:
             ctx = mp.get_context("spawn")
             parent, child = ctx.Pipe()
@@ -93,18 +96,30 @@ class PictureWorker:
             log.warning("picture worker did not start (%s); drawing in-process", exc)
 
     def draw(self, data: PictureData, path: Path) -> None:
-        """Hand the picture over (never waits); :meth:`finish` makes sure it is drawn."""
+        """Hand the picture over (never waits); :meth:`finish` makes sure it is drawn.
+
+        The hand-over runs in a thread: a long run's paths make megabytes, and the pipe takes
+        them only as fast as the worker reads, which it does once its imports are done."""
         self._pending = (data, path)
         if self._conn is None:
             return
         # The picture is what the person waits for now: out of idle priority (the worker may
         # not even have imported matplotlib yet on a machine that had no idle time).
         _foreground(self._proc.pid)
+        self._sending = threading.Thread(
+            target=self._send, args=(("draw", data, str(path)),), name="picture-handover"
+        )
+        self._sending.daemon = True
+        self._sending.start()
+
+    def _send(self, msg: tuple[Any, ...]) -> None:
+        conn = self._conn
+        if conn is None:
+            return
         try:
-            self._conn.send(("draw", data, str(path)))
-        except (BrokenPipeError, OSError) as exc:
-            log.warning("picture worker lost (%s); drawing in-process", exc)
-            self._drop()
+            conn.send(msg)
+        except Exception as exc:  # a broken pipe, or the pipe closed meanwhile
+            self._lost = f"the hand-over failed ({type(exc).__name__}: {exc})"
 
     def finish(self, patience: float = PATIENCE) -> None:
         """Wait for the handed-over picture; draw it here if the worker could not."""
@@ -130,13 +145,16 @@ class PictureWorker:
                 proc.join(timeout=30.0)
 
     def _wait(self, patience: float) -> str | None:
-        """``None`` once the worker has drawn the picture; why not otherwise."""
+        """``None`` once the worker has drawn the picture; why not otherwise. The wait covers
+        the hand-over and the drawing, in slices, so that a starved worker is given up."""
         if self._conn is None:
             return "no worker"
         deadline = time.monotonic() + patience
         since, cpu = time.monotonic(), _cpu_seconds(self._proc.pid)
         try:
-            while not self._conn.poll(0.25):
+            while not self._answered():
+                if self._lost is not None:
+                    return self._lost
                 now = time.monotonic()
                 if now > deadline:
                     return f"no picture within {patience:.0f} s"
@@ -149,6 +167,14 @@ class PictureWorker:
         except (EOFError, OSError) as exc:
             return f"the worker exited ({exc or type(exc).__name__})"
         return reply[1] if isinstance(reply, tuple) and reply[0] == "done" else "bad reply"
+
+    def _answered(self) -> bool:
+        """Wait a slice for the worker's answer (after the hand-over has gone through)."""
+        assert self._conn is not None
+        if self._sending is not None and self._sending.is_alive():
+            self._sending.join(0.25)
+            return False
+        return self._conn.poll(0.25)
 
     def _drop(self) -> None:
         if self._proc is not None:

@@ -127,3 +127,33 @@ def test_ctrl_c_keeps_partial_metrics_and_a_closed_recording(
         [*CLI, "replay", str(out)], capture_output=True, text=True, timeout=120, env=env
     )
     assert replay.returncode == 0 and "measures match" in replay.stdout, replay.stdout
+
+
+def test_a_sigterm_right_after_the_ctrl_c_does_not_cost_the_metrics(tmp_path: Path) -> None:
+    # The launcher answers a Ctrl-C with SIGTERM to the oracle, a moment after the Ctrl-C
+    # itself reached the oracle: that SIGTERM used to find the oracle writing its results with
+    # no handler left, and killed it (no metrics.json; one CI run in three).
+    out = tmp_path / "run"
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "CIRCUMNAV_BENCH_STEPS": "1000000"}
+    args = ["run", "--generate", "grid", "--obstacles", "16", "--robots", "4"]
+    args += ["--strategy", "bench.walkers:walk", "--out", str(out), "--quiet"]
+    proc = subprocess.Popen(
+        [*CLI, *args], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        deadline = time.monotonic() + 90
+        recording = out / "recording.mcap"
+        while not (recording.exists() and recording.stat().st_size > 20_000):
+            assert proc.poll() is None and time.monotonic() < deadline, "the run did not start"
+            time.sleep(0.05)
+        oracle = next(p for p in _descendants(proc.pid).values() if _role(p) == "oracle")
+        oracle.send_signal(signal.SIGINT)
+        time.sleep(0.02)  # the loop has been cancelled and the results are being written
+        oracle.send_signal(signal.SIGTERM)
+        proc.communicate(timeout=90)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["interrupted"] is True and metrics["complete"] is False
+    assert proc.returncode == 130

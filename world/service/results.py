@@ -35,12 +35,13 @@ def write_results(
     if interrupted:
         metrics["interrupted"] = True
         metrics["complete"] = False
+    # The metrics first: an interrupted run's launcher gives the oracle only so long.
+    write_metrics(metrics, out_dir / "metrics.json")
     if picture and picture_worker is not None:
         try:
             picture_worker.draw(picture_data(session, metrics=metrics), out_dir / "final.png")
         except Exception:
             log.exception("oracle: could not gather final.png")
-    write_metrics(metrics, out_dir / "metrics.json")
     if picture and picture_worker is None:
         try:
             from circumnav.world.picture import draw_run

@@ -125,6 +125,12 @@ async def serve(
             # Drawn while the above closed; an error here must not hide the run's own.
             with contextlib.suppress(Exception):
                 pictures.finish()
+        with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
+            loop.remove_signal_handler(signal.SIGTERM)
+
+
+def _already_ending() -> None:
+    log.info("oracle: SIGTERM while writing the results; finishing them first")
 
 
 def _picture_worker(options: ServiceOptions) -> PictureWorker | None:
@@ -204,5 +210,8 @@ async def _loop(ctx: RunContext, plugins: list[Plugin]) -> bool:
                 p.tick(now)
         return False
     finally:
+        # The run is over, the results are being written: a SIGTERM now (the launcher's, a
+        # moment after a Ctrl-C that reached the whole process group) must not kill the
+        # process before its metrics are on disk. serve() removes this at its very end.
         with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
-            loop.remove_signal_handler(signal.SIGTERM)
+            loop.add_signal_handler(signal.SIGTERM, _already_ending)

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from circumnav.deploy.sim import simulate
@@ -76,3 +78,30 @@ def test_draw_run_is_gathering_then_drawing(data: PictureData, tmp_path: Path) -
     draw_run(out[0], tmp_path / "a.png")
     draw_picture(picture_data(out[0]), tmp_path / "b.png")
     assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
+
+
+def test_a_large_hand_over_to_a_stopped_worker_never_blocks_the_oracle(
+    data: PictureData, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # An interrupted long run's paths make megabytes; a pipe takes them only as fast as the
+    # worker reads. The oracle must go on at once (its metrics, its recording), and a worker
+    # that never reads (stopped here, as a starved idle process is) is given up.
+    import dataclasses
+
+    import psutil
+
+    monkeypatch.setattr(picture_worker, "STARVED_AFTER", 0.5)
+    big = dataclasses.replace(data, paths=[(0, np.zeros((2_000_000, 2)))])  # 32 MB
+    worker = PictureWorker()
+    stopped = psutil.Process(worker._proc.pid)
+    stopped.suspend()
+    try:
+        started = time.monotonic()
+        worker.draw(big, tmp_path / "final.png")
+        assert time.monotonic() - started < 1.0  # handed to a thread, not written here
+        worker.finish(patience=60.0)
+        assert (tmp_path / "final.png").exists()
+    finally:
+        with contextlib.suppress(psutil.Error):
+            stopped.resume()
+        worker.close()
