@@ -233,6 +233,30 @@ class _StraightLine:
             out[i[exact], j[exact]] = True
         return out
 
+    def reach(
+        self,
+        tb: NDArray[np.float64],
+        rows: NDArray[np.int64],
+        tc: NDArray[np.float64],
+        cols: NDArray[np.int64],
+    ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+        """Per column: blocked by some row (exactly as :meth:`blocks`), and reached by some
+        row to within the error margin (a superset: what may be blocked with float error)."""
+        dx = self.x[rows][:, None] - self.x[cols][None, :]
+        dy = self.y[rows][:, None] - self.y[cols][None, :]
+        reach = tb[:, None] + np.sqrt(dx * dx + dy * dy)
+        tol = 1e-9 * (1.0 + np.abs(tc) + self.diameter)
+        earlier = tb[:, None] < tc[None, :]
+        near = earlier & (reach <= (tc + tol)[None, :])
+        sure = near & (reach < (tc - tol)[None, :])
+        hit = sure.any(axis=0)
+        doubt = np.nonzero(near & ~sure & ~hit[None, :])
+        if doubt[0].size:
+            i, j = doubt
+            exact = tb[i] + np.hypot(dx[i, j], dy[i, j]) <= tc[j]
+            hit[j[exact]] = True
+        return hit, near.any(axis=0)
+
 
 class StraightLineBound:
     """Influence travels from vertex ``u`` to ``v`` in no less than their straight-line
@@ -250,7 +274,63 @@ class StraightLineBound:
     def releasable(
         self, times: NDArray[np.float64], places: NDArray[np.int64]
     ) -> NDArray[np.bool_]:
-        return releasable(times, places, self._dist)  # type: ignore[arg-type]
+        return releasable_metric(times, places, self._dist)
+
+
+#: The first chunk of :func:`releasable_metric` (then four times bigger each round); 16 was the
+#: fastest of 2-64 on the batches of the 1,000-robot lattice run.
+METRIC_CHUNK = 16
+
+
+def releasable_metric(
+    times: NDArray[np.float64], vertices: NDArray[np.int64], dist: _StraightLine
+) -> NDArray[np.bool_]:
+    """:func:`releasable` for a bound that is a metric (the straight line): the same answer,
+    with far fewer pairs tested.
+
+    A metric obeys the triangle inequality, so blocking is transitive: if ``h`` blocks ``i``
+    (``t_h + d(h, i) <= t_i``) and ``i`` blocks ``j``, then ``t_h + d(h, j) <= t_j`` and ``h``
+    blocks ``j``. Following blockers back in time ends at an event nothing blocks -- one that is
+    released -- so an event is blocked exactly when a *released* event blocks it, and only the
+    few released events (a batch's) need testing against the rest, not every earlier one.
+
+    Events are decided in time order, in chunks (:data:`METRIC_CHUNK`, then four times bigger):
+    a chunk's members are tested against each other (every pair, exactly), the free ones among
+    them are released, and those are tested against every later event still open.
+
+    Float rounding may break the triangle inequality by a few ulps. So an event that a released
+    event misses by less than the error margin of :meth:`_StraightLine.blocks` (far above those
+    ulps, times the length of any chain) is in doubt, and if nothing released blocks it, it is
+    tested against every earlier event, exactly as :func:`releasable` would. A property test
+    compares the two, with times on the reach boundaries and one ulp either side.
+    """
+    k = times.shape[0]
+    if k <= 1:
+        return np.ones(k, dtype=np.bool_)
+    t, v = times, vertices
+    open_ = np.arange(k)  # not known to be blocked, in time order; [:pos] are released
+    doubt = np.zeros(k, dtype=np.bool_)
+    pos, size = 0, METRIC_CHUNK
+    while pos < open_.shape[0]:
+        chunk = open_[pos : pos + size]
+        tc, vc = t[chunk], v[chunk]
+        free = chunk
+        if chunk.shape[0] > 1 and tc[0] < tc[-1]:  # all tied: none can block another
+            free = chunk[~dist.blocks(tc, vc, tc, vc).any(axis=0)]
+        rest = open_[pos + size :]
+        if rest.shape[0]:
+            hit, near = dist.reach(t[free], v[free], t[rest], v[rest])
+            doubt[rest[near & ~hit]] = True
+            rest = rest[~hit]
+        open_ = np.concatenate((open_[:pos], free, rest))
+        pos += free.shape[0]
+        size *= 4
+    out = np.zeros(k, dtype=np.bool_)
+    out[open_] = True
+    unsure = open_[doubt[open_]]
+    if unsure.shape[0]:
+        out[unsure[dist.blocks(t, v, t[unsure], v[unsure]).any(axis=0)]] = False
+    return out
 
 
 def reach_bound(
