@@ -497,12 +497,58 @@ def encode(msg: Any) -> bytes:
 def encode_reply(reply: m.Reply) -> bytes:
     """:func:`encode` of a reply; the message data it carries are shared parts of the result
     (:class:`~circumnav.protocol.blobs.SharedBytes`), so that an envelope of replies carries
-    each message said to many listeners once."""
-    payload = encode(reply)
+    each message said to many listeners once. An observation's bytes come from a cache
+    (:func:`_observation_bytes`): the same bytes as :func:`encode`."""
     result = reply.result
+    if type(result) is m.Observation:
+        body = _observation_bytes(result)
+        if body is not None:
+            # [version, tag, robot, seq, time] packed, then the result: one array of six.
+            head = msgpack.packb(
+                [m.SCHEMA_VERSION, _REPLY_TAG, reply.robot, reply.seq, reply.time],
+                use_bin_type=True,
+            )
+            return b"\x96" + head[1:] + body
+    payload = encode(reply)
     if isinstance(result, m.Messages) and len(payload) >= SHARE_MIN:
         return with_shared(payload, [d.data for d in result.messages])
     return payload
+
+
+_REPLY_TAG = m.Reply.TAG
+# The oracle encodes an observation per robot action, and they repeat: the same vertex seen
+# again after the same kind of step, mostly with nobody and no marker there. Packing the
+# bitangent angles again each time was most of a reply's encoding, so the packed bytes of such
+# observations are cached, keyed by the bitangent list (by identity: the entry holds the list,
+# as _BT_CACHE does) and the scalar fields by value. Only types that pack one way are keyed (no
+# bool for an int, no int for a float), and a zero odometry by its sign too, so that equal keys
+# always mean equal bytes.
+_OBS_CACHE: dict[tuple[Any, ...], tuple[Any, bytes]] = {}
+_OBS_CACHE_MAX = 100_000
+
+
+def _observation_bytes(obs: m.Observation) -> bytes | None:
+    """The packed bytes of ``obs`` (``[TAG, ...fields]``) if it may be cached, else ``None``."""
+    if obs.markers or obs.robots or obs.targets:
+        return None
+    colour, rank, traveled, convex = obs.colour, obs.arrival_rank, obs.traveled, obs.convex
+    if (
+        type(traveled) is not float
+        or (colour is not None and type(colour) is not int)
+        or (rank is not None and type(rank) is not int)
+        or (convex is not True and convex is not False)
+    ):
+        return None
+    views = obs.bitangents
+    key = (id(views), colour, rank, traveled if traveled else repr(traveled), convex)
+    hit = _OBS_CACHE.get(key)
+    if hit is not None:  # the entry holds the list, so its id cannot have been reused
+        return hit[1]
+    body: bytes = msgpack.packb(_ENCODERS[m.Observation](obs), use_bin_type=True)
+    if len(_OBS_CACHE) >= _OBS_CACHE_MAX:
+        _OBS_CACHE.clear()
+    _OBS_CACHE[key] = (views, body)
+    return body
 
 
 def decode(payload: bytes | bytearray | memoryview, expect: type[T] | None = None) -> T:
