@@ -17,6 +17,7 @@ Only what the recorder uses is offered: no schemas, no attachments.
 
 from __future__ import annotations
 
+import itertools
 import struct
 import zlib
 from typing import IO, Any
@@ -43,6 +44,10 @@ _MAGIC = b"\x89MCAP0\r\n"
 _MESSAGE_HEAD = struct.Struct("<BQHIQQ")
 _MESSAGE_FIELDS = 2 + 4 + 8 + 8
 _INDEX_HEAD = struct.Struct("<BQHI")  # opcode, record length, channel id, entries' byte length
+# A chunk index record up to its channel offsets: opcode, record length, message start and end
+# time, chunk start offset, chunk length, the offsets' byte length (see mcap.records.ChunkIndex)
+_CHUNK_INDEX_HEAD = struct.Struct("<BQQQQQI")
+_CHUNK_INDEX_TAIL = struct.Struct("<QI4sQQ")  # index length, "zstd" (prefixed), sizes
 _MESSAGE = int(Opcode.MESSAGE)
 
 
@@ -53,7 +58,8 @@ class FastWriter:
         self._stream = stream
         self._chunk_size = chunk_size
         self._channels: dict[int, Channel] = {}
-        self._chunk_indexes: list[ChunkIndex] = []
+        #: Each chunk's index record, packed when the chunk is closed (see _chunk_index_bytes).
+        self._chunk_indexes: list[bytes] = []
         self._metadata_indexes: list[MetadataIndex] = []
         self._channel_counts: dict[int, int] = {}
         self._message_count = 0
@@ -100,6 +106,64 @@ class FastWriter:
         self._chunk_len += 9 + _MESSAGE_FIELDS + n
         if self._chunk_len > self._chunk_size:
             self._finalize_chunk()
+
+    def add_messages(self, messages: list[tuple[int, int, bytes, int, int]]) -> None:
+        """:meth:`add_message` of each ``(channel_id, log_time, data, publish_time, sequence)``
+        in turn: the same file, with the bookkeeping kept in locals between messages."""
+        head = _MESSAGE_HEAD.pack
+        counts = self._channel_counts
+        limit = self._chunk_size
+        i, n = 0, len(messages)
+        while i < n:
+            # One open chunk's worth: its state in locals, written back when it is full.
+            parts = self._chunk_parts
+            index = self._chunk_index
+            length = self._chunk_len
+            chunk_messages = self._chunk_messages
+            chunk_start, chunk_end = self._chunk_start, self._chunk_end
+            start, end = self._start_time, self._end_time
+            total = self._message_count
+            while i < n:
+                channel_id, log_time, data, publish_time, sequence = messages[i]
+                i += 1
+                if total == 0 or log_time < start:
+                    start = log_time
+                if log_time > end:
+                    end = log_time
+                counts[channel_id] = counts.get(channel_id, 0) + 1
+                total += 1
+                if chunk_messages == 0 or log_time < chunk_start:
+                    chunk_start = log_time
+                if log_time > chunk_end:
+                    chunk_end = log_time
+                entries = index.get(channel_id)
+                if entries is None:
+                    entries = index[channel_id] = []
+                entries.append(log_time)
+                entries.append(length)
+                chunk_messages += 1
+                size = len(data)
+                parts.append(
+                    head(
+                        _MESSAGE,
+                        _MESSAGE_FIELDS + size,
+                        channel_id,
+                        sequence,
+                        log_time,
+                        publish_time,
+                    )
+                )
+                parts.append(data)
+                length += 9 + _MESSAGE_FIELDS + size
+                if length > limit:
+                    break
+            self._chunk_len = length
+            self._chunk_messages = chunk_messages
+            self._chunk_start, self._chunk_end = chunk_start, chunk_end
+            self._start_time, self._end_time = start, end
+            self._message_count = total
+            if length > limit:
+                self._finalize_chunk()
 
     # ------------------------------------------------------------------ the rest
 
@@ -169,7 +233,12 @@ class FastWriter:
         group(Opcode.SCHEMA, [])
         group(Opcode.CHANNEL, list(self._channels.values()))
         group(Opcode.STATISTICS, [statistics])
-        group(Opcode.CHUNK_INDEX, self._chunk_indexes)
+        start = builder.count
+        for packed in self._chunk_indexes:
+            builder.write(packed)
+        offsets.append(
+            SummaryOffset(Opcode.CHUNK_INDEX, summary_start + start, builder.count - start)
+        )
         group(Opcode.ATTACHMENT_INDEX, [])
         group(Opcode.METADATA_INDEX, self._metadata_indexes)
         summary_offset_start = summary_start + builder.count
@@ -241,19 +310,51 @@ class FastWriter:
             length += 9 + 6 + 8 * n
         stream.write(b"".join(parts))
         self._chunk_indexes.append(
-            ChunkIndex(
-                message_start_time=chunk.message_start_time,
-                message_end_time=chunk.message_end_time,
-                chunk_start_offset=chunk_start,
-                chunk_length=chunk_length,
-                message_index_offsets=offsets,
-                message_index_length=length,
-                compression=chunk.compression,
-                compressed_size=len(compressed),
-                uncompressed_size=chunk.uncompressed_size,
+            _chunk_index_bytes(
+                ChunkIndex(
+                    message_start_time=chunk.message_start_time,
+                    message_end_time=chunk.message_end_time,
+                    chunk_start_offset=chunk_start,
+                    chunk_length=chunk_length,
+                    message_index_offsets=offsets,
+                    message_index_length=length,
+                    compression=chunk.compression,
+                    compressed_size=len(compressed),
+                    uncompressed_size=chunk.uncompressed_size,
+                )
             )
         )
         self._new_chunk()
+
+
+def _chunk_index_bytes(index: ChunkIndex) -> bytes:
+    """``index`` as ``ChunkIndex.write`` writes it, in three packs instead of two per channel
+    (a run has a chunk index per chunk with an offset for each robot channel in it)."""
+    offsets = index.message_index_offsets
+    pairs = struct.pack("<" + "HQ" * len(offsets), *itertools.chain.from_iterable(offsets.items()))
+    compression = index.compression.encode()
+    if compression != b"zstd":  # the tail's format has four bytes for it
+        return _record_bytes(index)
+    body_length = 8 * 4 + 4 + len(pairs) + 8 + 4 + 4 + 8 + 8
+    return (
+        _CHUNK_INDEX_HEAD.pack(
+            Opcode.CHUNK_INDEX,
+            body_length,
+            index.message_start_time,
+            index.message_end_time,
+            index.chunk_start_offset,
+            index.chunk_length,
+            len(pairs),
+        )
+        + pairs
+        + _CHUNK_INDEX_TAIL.pack(
+            index.message_index_length,
+            4,
+            compression,
+            index.compressed_size,
+            index.uncompressed_size,
+        )
+    )
 
 
 def _record_bytes(record: Any) -> bytes:

@@ -141,28 +141,38 @@ class Recorder:
 
     def record_all(self, items: list[tuple[str, str, bytes, float, float]]) -> None:
         """:meth:`record` of each ``(kind, key, payload, vtime, wall)`` in turn (the same
-        checks and the same file), without a call per message: a run records two per action."""
+        checks and the same messages), without a call per message: a run records two per
+        action. The chunk is closed by time once per call (a turn's records), not per message."""
         if self._closed:
             raise RuntimeError(f"recorder {self.path} is closed")
         channels = self._channels
-        add = self._writer.add_message
-        monotonic = time.monotonic
         inf = math.inf
+        run: list[tuple[int, int, bytes, int, int]] = []
+        count = self.count
         for kind, key, payload, vtime, w in items:
             channel = channels.get((key, kind))
             if channel is None:
-                self.record(kind, key, payload, vtime, w)  # a new channel: the full path
+                # A new channel: its record goes into the chunk here, so what came first does.
+                self._writer.add_messages(run)
+                run = []
+                self.count = count
+                self.record(kind, key, payload, vtime, w)
+                count = self.count
                 continue
             if not (0.0 <= w < inf and 0.0 <= vtime < inf):  # NaN fails too
+                self._writer.add_messages(run)  # what came before is written, as record() does
+                self.count = count
                 _ns(w, "wall time")
                 _ns(vtime, "virtual time")
-            add(
-                channel, round(w * 1e9), bytes(payload), round(vtime * 1e9), self.count & 0xFFFFFFFF
+            run.append(
+                (channel, round(w * 1e9), bytes(payload), round(vtime * 1e9), count & 0xFFFFFFFF)
             )
-            self.count += 1
-            now = monotonic()
-            if now - self._last_flush >= self._flush_interval:
-                self.flush(now)
+            count += 1
+        self._writer.add_messages(run)
+        self.count = count
+        now = time.monotonic()
+        if now - self._last_flush >= self._flush_interval:
+            self.flush(now)
 
     def flush(self, now: float | None = None) -> None:
         """Close the open chunk and hand everything to the OS now (e.g. when the run is idle)."""

@@ -24,6 +24,19 @@ CALLS = st.lists(
             st.integers(0, 2**63 - 1),
             st.integers(0, 2**32 - 1),
         ),
+        st.tuples(
+            st.just("messages"),  # several at once: FastWriter.add_messages
+            st.lists(
+                st.tuples(
+                    st.integers(0, 50),
+                    st.integers(0, 2**63 - 1),
+                    st.binary(max_size=300),
+                    st.integers(0, 2**63 - 1),
+                    st.integers(0, 2**32 - 1),
+                ),
+                max_size=12,
+            ),
+        ),
         st.tuples(st.just("flush")),
         st.tuples(st.just("metadata"), st.text(max_size=8), st.text(max_size=20)),
     ),
@@ -50,6 +63,19 @@ def _run(writer: object, calls: list[tuple[object, ...]]) -> None:
                 publish_time=publish,
                 sequence=seq,
             )
+        elif call[0] == "messages" and channels:
+            batch = [(1 + int(p) % channels, lt, d, pt, sq) for p, lt, d, pt, sq in call[1]]
+            if isinstance(w, FastWriter):
+                w.add_messages(batch)
+            else:
+                for channel_id, log_time, data, publish, seq in batch:
+                    w.add_message(  # type: ignore[attr-defined]
+                        channel_id=channel_id,
+                        log_time=log_time,
+                        data=data,
+                        publish_time=publish,
+                        sequence=seq,
+                    )
         elif call[0] == "flush":
             w.flush()  # type: ignore[attr-defined]
         elif call[0] == "metadata":
