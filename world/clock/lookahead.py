@@ -249,13 +249,13 @@ class _StraightLine:
         earlier = tb[:, None] < tc[None, :]
         near = earlier & (reach <= (tc + tol)[None, :])
         sure = near & (reach < (tc - tol)[None, :])
-        hit = sure.any(axis=0)
+        hit: NDArray[np.bool_] = np.asarray(sure.any(axis=0))
         doubt = np.nonzero(near & ~sure & ~hit[None, :])
         if doubt[0].size:
             i, j = doubt
             exact = tb[i] + np.hypot(dx[i, j], dy[i, j]) <= tc[j]
             hit[j[exact]] = True
-        return hit, near.any(axis=0)
+        return hit, np.asarray(near.any(axis=0))
 
 
 class StraightLineBound:
