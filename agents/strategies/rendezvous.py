@@ -136,7 +136,29 @@ async def tell(robot: Robot, data: Any, to: Sequence[int], *, patience: int = 3)
         if set(to) <= set(obs.robots):
             break
         await _pause(robot, robot.time + MUSTER_DELAY)
+    else:
+        if robot.body is not None:
+            await _muster(robot, to)
     await robot.send(data, to=list(to))
+
+
+#: Discs: how long a speaker waits for team mates still on their way (virtual s), looking
+#: every ``MUSTER_POLL`` s.
+MUSTER_SECONDS = 120.0
+MUSTER_POLL = 1.0
+
+
+async def _muster(robot: Robot, to: Sequence[int]) -> None:
+    """A disc robot's team mates do not arrive in lockstep: they leave a station in turn and
+    give way on the road, so a scout back from its circuit may be the first there. It waits
+    for them (bounded), as a real team would; told at once, a mate that came a minute later
+    waited for a report already given and went on as if its scout had crashed."""
+    until = robot.time + MUSTER_SECONDS
+    while robot.time < until:
+        await _pause(robot, min(until, robot.time + MUSTER_POLL))
+        obs = await robot.observe()
+        if set(to) <= set(obs.robots):
+            return
 
 
 # Fault tolerance (only with a wait_timeout; docs/algorithms.md, "Faults"): how often a message

@@ -64,6 +64,8 @@ class Body:
     rest_since: float = 0.0
     #: Times the current walk to a slot was planned again.
     replans: int = 0
+    #: The direction of its last sidestep for a mover (kept while it gives way: give_way.py).
+    give_dir: Point | None = None
     #: (time, x, y) where it started and at every step it moved, for pictures and replays.
     trace: list[tuple[float, float, float]] = field(default_factory=list)
 

@@ -26,7 +26,7 @@ from shapely.geometry import Polygon
 
 from circumnav.world.environment import BOUNDARY
 from circumnav.world.geometry.layout import VertexLayout
-from circumnav.world.motion.disc.walls import Walls
+from circumnav.world.motion.disc.walls import Walls, point_segment_distance
 
 Point = tuple[float, float]
 
@@ -34,6 +34,19 @@ Point = tuple[float, float]
 MAX_CELLS = 400_000
 #: Cells a slot search may visit before giving up.
 MAX_VISITS = 60_000
+
+
+#: Segments (starts (n, 2), ends (n, 2)) that robots walk to leave their slots.
+Lanes = tuple[NDArray[np.float64], NDArray[np.float64]]
+
+
+def _off_lanes(p: Point, lanes: Lanes | None, gap: float) -> bool:
+    """``p`` is at least ``gap`` from every lane segment: a robot standing there leaves the
+    walks of the others free (a real team does not park in someone's way out)."""
+    if lanes is None or len(lanes[0]) == 0:
+        return True
+    d = point_segment_distance(np.asarray([p], dtype=np.float64), lanes[0], lanes[1])
+    return bool(d.min() >= gap)
 
 
 class NoRoom(Exception):
@@ -133,6 +146,8 @@ class SlotField:
         start: Point | None = None,
         avoid: Iterable[Point] = (),
         relaxed: bool = False,
+        lanes: Lanes | None = None,
+        see: NDArray[np.float64] | None = None,
     ) -> tuple[Point, list[Point]]:
         """The nearest free slot from ``station`` and the walk there (station excluded).
 
@@ -140,7 +155,11 @@ class SlotField:
         boundary that way). ``taken``: centres of standing robots and reserved slots.
         ``start``/``avoid``: plan from this point, round these bodies too (a blocked walk
         planned again). ``relaxed``: a spot just out of the boundary lane, touching others,
-        when no proper slot is free. Raises :class:`NoRoom` when no slot is found.
+        when no proper slot is free. ``lanes``: segments (starts, ends) other robots will walk
+        to leave their slots; a slot keeps a pitch from them (ignored when ``relaxed``).
+        ``see``: points a slot must have a clear line to (the station and the team waiting
+        there: the line-of-sight radio reaches only along such lines).
+        Raises :class:`NoRoom` when no slot is found.
         """
         r = self.radius
         pitch = 2.0 * r + self.gap
@@ -164,7 +183,13 @@ class SlotField:
             visits += 1
             p = self.centre(c)
             away = math.hypot(p[0] - station[0], p[1] - station[1]) >= pitch + r
-            if self.clear[c] >= stand and away and self._apart(p, passing, pitch):
+            if (
+                self.clear[c] >= stand
+                and away
+                and self._apart(p, passing, pitch)
+                and (relaxed or _off_lanes(p, lanes, pitch))
+                and self._sees(p, see)
+            ):
                 return p, self._walk(origin, c, parent, walk, passing)
             i, j = c
             for d in ((1, 0), (-1, 0), (0, 1), (0, -1)):
@@ -188,6 +213,9 @@ class SlotField:
         (a slot search that walks round them walls itself in after a ring of six). Slots are
         ``pitch`` apart; with ``pitch`` above ``4 R`` every two neighbours leave a lane for a
         third disc, so a robot further out can walk to the station through the formation.
+        Every slot sees the station and every other slot: the team hears its scout, and each
+        other, by line of sight (slots round a corner missed the scout's report, and their
+        robots went on as if it had crashed).
         Raises :class:`NoRoom` when fewer than ``robots`` slots are found.
         """
         r = self.radius
@@ -207,7 +235,12 @@ class SlotField:
             visits += 1
             p = self.centre(c)
             away = math.hypot(p[0] - station[0], p[1] - station[1]) >= pitch + r
-            if self.clear[c] >= stand and away and self._apart(p, placed, pitch):
+            if (
+                self.clear[c] >= stand
+                and away
+                and self._apart(p, placed, pitch)
+                and self._sees(p, np.vstack([np.asarray([station], dtype=np.float64), placed]))
+            ):
                 chosen.append(c)
                 placed = np.vstack([placed, np.asarray([p], dtype=np.float64)])
             i, j = c
@@ -227,6 +260,12 @@ class SlotField:
             if self.clear[c] >= walk:
                 return c
         return None
+
+    def _sees(self, p: Point, see: NDArray[np.float64] | None) -> bool:
+        if see is None or len(see) == 0:
+            return True
+        a = np.repeat(np.asarray([p], dtype=np.float64), len(see), axis=0)
+        return bool(self.walls.sight(a, see).all())
 
     @staticmethod
     def _apart(p: Point, others: NDArray[np.float64], gap: float) -> bool:

@@ -26,6 +26,9 @@ Point = tuple[float, float]
 #: A standing body blocks a mover when it is within this many R of the mover's intended sweep:
 #: more than the robots' own avoidance margin (2 R + 0.3 R, agents/avoidance/params.py).
 BLOCKS = 2.6
+#: A remembered sidestep direction is kept while its component along the mover's way is below
+#: this (cosine): it still takes the body across the way, not along it.
+ACROSS = 0.5
 
 
 def blockers(start: Point, way: Point, standing: Iterable[Body], radius: float) -> list[Body]:
@@ -44,7 +47,12 @@ def sidestep(
     walls: Walls,
 ) -> Point | None:
     """Where ``body`` goes to let a mover going ``start -> way`` pass, or None if it cannot
-    move without coming within a diameter of another body or R of a wall."""
+    move without coming within a diameter of another body or R of a wall.
+
+    A body keeps stepping the way it stepped last (``body.give_dir``) while that is still
+    across the mover's way: choosing its side afresh each step, a body whose own side was
+    blocked stepped to the other side, found its own side free again from there, and went back
+    and forth on the spot (the mover jammed behind it)."""
     mx, my = way[0] - start[0], way[1] - start[1]
     n = math.hypot(mx, my)
     if n == 0.0:
@@ -58,6 +66,9 @@ def sidestep(
         (uy * side, -ux * side),  # across, the other side
         (ax / away, ay / away),  # straight away from the mover
     ]
+    last = body.give_dir
+    if last is not None and abs(last[0] * ux + last[1] * uy) < ACROSS:
+        tries.insert(0, last)
     pts = np.asarray(others, dtype=np.float64).reshape(-1, 2)
     for dx, dy in tries:
         p = (body.x + step * dx, body.y + step * dy)
@@ -70,5 +81,6 @@ def sidestep(
         b = np.array([p], dtype=np.float64)
         if float(walls.segment_clearance(a, b)[0]) < radius:
             continue
+        body.give_dir = (dx, dy)
         return p
     return None

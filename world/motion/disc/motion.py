@@ -31,7 +31,7 @@ from circumnav.world.clock.lookahead import TIES_ONLY, InfluenceBound
 from circumnav.world.geometry.cspace.curves import Arc
 from circumnav.world.motion.base import Arrival, Refusal
 from circumnav.world.motion.disc.bodies import Body
-from circumnav.world.motion.disc.field import NoRoom, SlotField
+from circumnav.world.motion.disc.field import Lanes, NoRoom, SlotField
 from circumnav.world.motion.disc.frames import Frames
 from circumnav.world.motion.disc.legs import path_legs, traversed, walk_legs
 from circumnav.world.motion.disc.measure import Measure
@@ -127,6 +127,36 @@ class DiscMotion:
             out.append(b.slot if b.slot is not None and (b.aside or not b.moving) else b.pos)
         return out
 
+    def _lanes(self, rid: int) -> Lanes:
+        """The ways out of everyone else who stands at a slot (its walk back to its station)
+        or queues to leave (the rest of its walk back): a new slot keeps off them."""
+        pts: list[list[Point]] = []
+        for b in self.bodies.values():
+            if b.rid == rid:
+                continue
+            if b.slot is not None and not b.moving:
+                station = self._station(self._core.robots[b.rid].vertex)[0]
+                pts.append([station, *b.walk[: max(b.reached, len(b.walk) if b.aside else 0)]])
+            elif b.moving and b.leg < b.returning:
+                pts.append([b.pos, *(lg.curve.end for lg in b.legs[b.leg : b.returning])])
+        a = [p for line in pts for p in line[:-1]]
+        z = [p for line in pts for p in line[1:]]
+        return (
+            np.asarray(a, dtype=np.float64).reshape(-1, 2),
+            np.asarray(z, dtype=np.float64).reshape(-1, 2),
+        )
+
+    def _team_at(self, rid: int, vertex: int, station: Point) -> np.ndarray:
+        """The station and where the others waiting at ``vertex`` stand (or will): a slot
+        must see them all, or the line-of-sight radio would not carry the team's messages
+        (slots round a corner left the whole team waiting for reports it never heard)."""
+        pts = [station]
+        for b in self.bodies.values():
+            if b.rid == rid or b.moving or self._core.robots[b.rid].vertex != vertex:
+                continue
+            pts.append(b.slot if b.slot is not None else b.pos)
+        return np.asarray(pts, dtype=np.float64)
+
     # ------------------------------------------------------------------ MotionModel
 
     def handles(self, action: m.Action) -> bool:
@@ -186,6 +216,7 @@ class DiscMotion:
         body.progress_time = t
         body.best = -1.0
         body.steer, body.owes = None, False
+        body.give_dir = None
         pending.origin = v
         pending.vertex = target
         pending.bitangent_target = body.bitangent
@@ -234,13 +265,20 @@ class DiscMotion:
         station, normal = self._station(vertex)
         taken = self._taken(body.rid)
         try:
-            slot, walk = self.field.find_slot(station, normal, taken)
+            slot, walk = self.field.find_slot(
+                station,
+                normal,
+                taken,
+                lanes=self._lanes(body.rid),
+                see=self._team_at(body.rid, vertex, station),
+            )
         except NoRoom:
             try:
                 slot, walk = self.field.find_slot(station, normal, taken, relaxed=True)
             except NoRoom:
                 return  # it stands in the way for now; the tick tries again every second
         body.wants_rest = False
+        body.give_dir = None
         body.slot, body.walk, body.reached = slot, walk, 0
         body.legs = walk_legs(body.pos, walk)
         body.leg, body.s, body.on_path = 0, 0.0, True
@@ -260,7 +298,13 @@ class DiscMotion:
         station, normal = self._station(self._core.robots[body.rid].vertex)
         try:
             slot, walk = self.field.find_slot(
-                station, normal, self._taken(body.rid), start=body.pos, avoid=others
+                station,
+                normal,
+                self._taken(body.rid),
+                start=body.pos,
+                avoid=others,
+                lanes=self._lanes(body.rid),
+                see=self._team_at(body.rid, self._core.robots[body.rid].vertex, station),
             )
         except NoRoom:
             body.progress_time = t  # try again later

@@ -27,10 +27,20 @@ Point = tuple[float, float]
 LAND = 1e-4
 #: A body is back on its segment when this close to its line.
 ON_LINE = 1e-9
-#: Robots closing in on one station: within this many R of it, one at a time.
-APPROACH = 3.0
+#: Robots closing in on one station: within this many R of it, in turn.
+APPROACH = 10.0
+#: Arrivals at a station wait while someone within this many R of it walks off to a slot.
+CLEAR = 2.0
+#: Robots leaving a station in turn arrive at it at least this many R of walk apart.
+SPACING = 4.0
 #: Capture by the roll after a free leg: within this fraction of R outside its circle.
 CAPTURE = 0.02
+#: A mover with no progress along its legs for this long (virtual s) is stalled: the standing
+#: robots in its way for the next :data:`STALLED_AHEAD` s of travel step aside, not only those
+#: within its next diameter (its velocity obstacles stop it further out than that, so these
+#: never came within reach of the shorter look-ahead and the mover waited for the jam rule).
+STALL_SECONDS = 1.0
+STALLED_AHEAD = 2.0
 
 
 class Stepper:
@@ -85,21 +95,33 @@ class Stepper:
             mo.measure.walls(moved, mo.walls.clearance(mp))
 
     def _queue(self, movers: list[Body], t: float) -> list[Body]:
-        """Robots walking back to the same station go one at a time (Sec 6.3 item 3's line,
-        left in order): the one whose move began first, then by id; the others stand and wait
-        their turn (not a jam). A crowd converging on one point by velocity obstacles alone
-        locks up."""
-        first: dict[int, Body] = {}
+        """Robots walking back to the same station leave in turn (Sec 6.3 item 3's line, left
+        in order): in the order their moves began (then by id), each one going once it would
+        reach the station :data:`SPACING` R behind every one that goes before it, so they
+        arrive spaced out, one after another; the others stand and wait their turn (not a
+        jam). A crowd converging on one point by velocity obstacles alone locks up; one at a
+        time, 50 robots took over 250 virtual s to leave the start, and the first were back at
+        the gathering (and timed out waiting for the last) before the last had left."""
+        lines: dict[int, list[Body]] = {}
         for b in movers:
             if b.moving and b.leg < b.returning:
-                head = first.get(b.origin)
-                if head is None or (b.depart_time, b.rid) < (head.depart_time, head.rid):
-                    first[b.origin] = b
+                lines.setdefault(b.origin, []).append(b)
+        going: set[int] = set()
+        gap = SPACING * self.mo.radius
+        for line in lines.values():
+            line.sort(key=lambda b: (b.depart_time, b.rid))
+            ahead = -math.inf
+            for b in line:
+                left = self._left(b)
+                if ahead > -math.inf and left < ahead + gap:
+                    break  # it and everyone after it wait
+                going.add(b.rid)
+                ahead = max(ahead, left)
         arriving = self._arrivals(movers)
         out = []
         for b in movers:
-            b.held = b.moving and b.leg < b.returning and first[b.origin] is not b
-            b.held = b.held or (b.rid in arriving and arriving[b.rid] is not b)
+            b.held = b.moving and b.leg < b.returning and b.rid not in going
+            b.held = b.held or b.rid in arriving
             if b.held:
                 b.progress_time = t
                 b.steer = None
@@ -107,13 +129,26 @@ class Stepper:
             out.append(b)
         return out
 
-    def _arrivals(self, movers: list[Body]) -> dict[int, Body]:
-        """Robots closing in on the same station arrive one at a time: within
-        :data:`APPROACH` R of it only the nearest (then the lower id) goes on; the others stand
-        until it has arrived and walked off. ``rid -> the one that goes`` for each of them."""
+    @staticmethod
+    def _left(b: Body) -> float:
+        """How far ``b`` still has to walk back to its station (along its returning legs)."""
+        leg = b.legs[b.leg]
+        done = (
+            b.s if b.on_path or not isinstance(leg.curve, Segment) else project(leg.curve, b.pos)[0]
+        )
+        return (
+            leg.curve.length - done + sum(lg.curve.length for lg in b.legs[b.leg + 1 : b.returning])
+        )
+
+    def _arrivals(self, movers: list[Body]) -> set[int]:
+        """Robots closing in on the same station arrive in turn: within :data:`APPROACH` R
+        of it, spaced :data:`SPACING` R apart in their distance to it (boundary followers
+        first), the others stand until their turn comes (the ids of those that stand). A
+        crowd of 25 converging on one corner by velocity obstacles locked itself in a ring.
+        """
         mo = self.mo
         zone = APPROACH * mo.radius
-        near: dict[int, list[tuple[float, int, Body]]] = {}
+        near: dict[int, list[tuple[bool, float, int, Body]]] = {}
         for b in movers:
             if not b.moving or b.leg < b.returning or b.target < 0:
                 continue
@@ -122,13 +157,35 @@ class Stepper:
                 st = self._stations[b.target] = mo._station(b.target)[0]
             d = math.hypot(b.x - st[0], b.y - st[1])
             if d < zone:
-                near.setdefault(b.target, []).append((d, b.rid, b))
-        out: dict[int, Body] = {}
-        for group in near.values():
-            head = min(group, key=lambda e: (e[0], e[1]))[2]
-            for _, rid, _b in group:
-                out[rid] = head
-        return out
+                near.setdefault(b.target, []).append((not b.current_free(), d, b.rid, b))
+        held: set[int] = set()
+        gap = SPACING * mo.radius
+        for v, group in near.items():
+            if self._leaving(v):
+                # The station is kept clear until the last one has walked off.
+                held.update(e[2] for e in group)
+                continue
+            # Boundary followers go first: travellers give way to them (item 4) and they
+            # cannot step aside, so a traveller chosen before a follower waited behind it for
+            # ever. Then nearest first, each one going once it is SPACING R further out
+            # than every one that goes before it.
+            ahead = -math.inf
+            for _, d, rid, _b in sorted(group, key=lambda e: (not e[0], e[1], e[2])):
+                if ahead > -math.inf and d < ahead + gap:
+                    held.add(rid)
+                else:
+                    ahead = max(ahead, d)
+        return held
+
+    def _leaving(self, v: int) -> bool:
+        """Someone who arrived at station ``v`` is still on it, walking off to a slot or
+        looking for one: the next one coming would shut it in."""
+        st = self._stations[v]
+        near = CLEAR * self.mo.radius
+        return any(
+            (b.aside or b.wants_rest) and math.hypot(b.x - st[0], b.y - st[1]) < near
+            for b in self.mo.bodies.values()
+        )
 
     def _give_way(
         self, movers: list[Body], settled: dict[int, tuple[float, Point]], t: float
@@ -152,11 +209,12 @@ class Stepper:
         if not standing and not stalled:
             return []
         ahead = 2.0 * mo.radius + mo.max_speed * mo.dt
+        far = 2.0 * mo.radius + mo.max_speed * STALLED_AHEAD
         stepped: list[int] = []
         for m in sorted(movers, key=lambda b: b.rid):
             if not m.legs or m.held:
                 continue
-            way = self._way(m, ahead)
+            way = self._way(m, far if t - m.progress_time > STALL_SECONDS else ahead)
             follower = m.moving and not m.current_free()
             idle = standing + stalled if follower else standing
             for b in blockers(m.pos, way, idle, mo.radius):
@@ -167,23 +225,36 @@ class Stepper:
                 if p is not None:
                     self._step_aside(b, p, t)
                     stepped.append(b.rid)
+        for b in standing + stalled:
+            if b.rid not in stepped:
+                b.give_dir = None  # it gave way in one go; the next mover starts afresh
         return stepped
 
-    @staticmethod
-    def _step_aside(b: Body, p: Point, t: float) -> None:
+    def _step_aside(self, b: Body, p: Point, t: float) -> None:
         if b.moving:
             # Off its free leg now: pure pursuit (wall-checked) brings it back.
             if b.legs and b.legs[b.leg].free:
                 b.on_path = False
         else:
             # Its way back to the station retraces the step (checked clear of the walls),
-            # then the walk it had come by.
-            b.walk = [*b.walk[: b.reached], b.pos]
-            b.reached = len(b.walk)
+            # then the walk it had come by. A step is kept only where the straight line back
+            # from the new spot is not clear: a body that gave way a thousand times had a walk
+            # back of a thousand legs.
+            walk = b.walk[: b.reached]
+            last = walk[-1] if walk else self._station_of(b)
+            a = np.asarray([p], dtype=np.float64)
+            z = np.asarray([last], dtype=np.float64)
+            if float(self.mo.walls.segment_clearance(a, z)[0]) < self.mo.radius:
+                walk.append(b.pos)
+            b.walk, b.reached = walk, len(walk)
             b.slot = None  # it no longer stands at its slot
         b.x, b.y = p
         b.vx = b.vy = 0.0
         b.trace.append((t, b.x, b.y))
+
+    def _station_of(self, b: Body) -> Point:
+        v = self.mo._core.robots[b.rid].vertex if self.mo._core is not None else -1
+        return self.mo._station(v)[0] if v >= 0 else b.pos
 
     def _way(self, b: Body, ahead: float) -> Point:
         """Where ``b`` means to be after ``ahead`` more distance along its legs."""
@@ -211,7 +282,11 @@ class Stepper:
         if b.owes:
             return None  # asked for a velocity and did not answer in time: it stands
         leg = b.legs[b.leg]
-        if b.on_path:
+        # A walk back to the station (from a slot, a sidestep or a move given up) is pursued
+        # with the walls checked, as steered moves are: its points are where the body went,
+        # not a path known to keep R from the walls (a retrace from off its segment came
+        # 1.4% of R inside an obstacle).
+        if self._rails(b):
             legs, i, s = b.legs, b.leg, b.s
             return Proposal(
                 b.rid,
@@ -242,7 +317,7 @@ class Stepper:
         """Put ``b`` at ``end`` (fraction ``f`` of its proposal); True if it moved."""
         mo = self.mo
         x0, y0 = b.x, b.y
-        if b.on_path and b.steer is None:
+        if self._rails(b) and b.steer is None:
             b.leg, b.s, p = advance(b.legs, b.leg, b.s, f * mo.max_speed * mo.dt)
             b.x, b.y = p
             dist = f * mo.max_speed * mo.dt
@@ -266,6 +341,12 @@ class Stepper:
             b.trace.append((t, b.x, b.y))
             return True
         return False
+
+    @staticmethod
+    def _rails(b: Body) -> bool:
+        """``b`` moves exactly along its legs (no wall check): on its path, and not walking
+        back to its station."""
+        return b.on_path and not (b.moving and b.leg < b.returning)
 
     @staticmethod
     def _progress(b: Body) -> float:
@@ -326,8 +407,11 @@ class Stepper:
     def _on_line(b: Body) -> None:
         seg = b.legs[b.leg].curve
         assert isinstance(seg, Segment)
-        s, lateral = project(seg, b.pos)
-        if abs(lateral) <= ON_LINE:
+        s, _ = project(seg, b.pos)
+        # On the segment itself, not only on its line: a body pushed back past the start of
+        # its segment was put on it at the start and jumped there at the next step (0.47 R).
+        foot = seg.point_at(s)
+        if math.hypot(b.x - foot[0], b.y - foot[1]) <= ON_LINE:
             b.s, b.on_path = s, True
         else:
             b.on_path = False
