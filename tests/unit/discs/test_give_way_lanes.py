@@ -126,3 +126,28 @@ def test_a_body_pushed_past_the_start_of_its_segment_is_not_put_on_it() -> None:
         assert b.on_path is want, x
         if want:
             assert seg.point_at(b.s) == (x, 0.0)
+
+
+@given(st.integers(5, 9), st.floats(0.0, 1.0), st.floats(0.62, 0.8))
+@settings(max_examples=40, deadline=None)
+def test_a_walk_to_a_slot_may_pass_robots_that_step_aside(n, turn, ring):
+    """A ring of robots waiting their turn round the station shuts the station in for a walk
+    planned round them; planned through them (they step aside), a slot is found, and it keeps
+    a pitch from every one of them (checked with plain distances)."""
+    v = ENV.start_vertex
+    station = ENV.position(v)
+    q = ENV.layout.points[ENV.touched_vertex(v)]
+    nrm = np.array(station) - np.array(q, dtype=float)
+    normal = tuple(nrm / np.linalg.norm(nrm))
+    ringed = [
+        (
+            station[0] + ring * math.cos(2 * math.pi * (k + turn) / n),
+            station[1] + ring * math.sin(2 * math.pi * (k + turn) / n),
+        )
+        for k in range(n)
+    ]
+    ringed = [p for p in ringed if float(WALLS.clearance(np.array([p]))[0]) >= R]
+    slot, walk = FIELD.find_slot(station, normal, [], through=ringed)
+    pitch = 2 * R + FIELD.gap
+    assert all(math.dist(slot, p) >= pitch * (1 - 1e-9) for p in ringed)
+    assert walk[-1] == slot

@@ -148,6 +148,7 @@ class SlotField:
         relaxed: bool = False,
         lanes: Lanes | None = None,
         see: NDArray[np.float64] | None = None,
+        through: Iterable[Point] = (),
     ) -> tuple[Point, list[Point]]:
         """The nearest free slot from ``station`` and the walk there (station excluded).
 
@@ -158,7 +159,8 @@ class SlotField:
         when no proper slot is free. ``lanes``: segments (starts, ends) other robots will walk
         to leave their slots; a slot keeps a pitch from them (ignored when ``relaxed``).
         ``see``: points a slot must have a clear line to (the station and the team waiting
-        there: the line-of-sight radio reaches only along such lines).
+        there: the line-of-sight radio reaches only along such lines). ``through``: bodies
+        the walk may pass (they step aside for it) but a slot keeps a pitch from.
         Raises :class:`NoRoom` when no slot is found.
         """
         r = self.radius
@@ -170,6 +172,7 @@ class SlotField:
         others = np.asarray(list(taken), dtype=np.float64).reshape(-1, 2)
         # Bodies the walk must pass (moving ones too, when a blocked walk is planned again).
         passing = np.vstack([others, np.asarray(list(avoid), dtype=np.float64).reshape(-1, 2)])
+        apart = np.vstack([passing, np.asarray(list(through), dtype=np.float64).reshape(-1, 2)])
         seed = self._seed(station, normal, walk) if start is None else self.cell_of(start)
         origin = station if start is None else start
         if seed is None:
@@ -186,7 +189,7 @@ class SlotField:
             if (
                 self.clear[c] >= stand
                 and away
-                and self._apart(p, passing, pitch)
+                and self._apart(p, apart, pitch)
                 and (relaxed or _off_lanes(p, lanes, pitch))
                 and self._sees(p, see)
             ):

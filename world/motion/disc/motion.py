@@ -119,13 +119,23 @@ class DiscMotion:
         self._core = core
         self._scheduler = scheduler
 
-    def _taken(self, rid: int) -> list[Point]:
+    def _taken(self, rid: int, soft: bool = False) -> list[Point]:
+        """Where the others stand (their slots if they have one); with ``soft``, only those
+        that would not step aside for a robot walking to its slot (see :meth:`_soft`)."""
         out = []
         for b in self.bodies.values():
-            if b.rid == rid:
+            if b.rid == rid or (soft and self._soft(b)):
                 continue
             out.append(b.slot if b.slot is not None and (b.aside or not b.moving) else b.pos)
         return out
+
+    @staticmethod
+    def _soft(b: Body) -> bool:
+        """``b`` steps aside for a robot walking to its slot: it stands without a slot, or
+        waits its turn on a free leg (give_way.py)."""
+        if b.moving:
+            return b.held and b.current_free()
+        return not b.aside and b.slot is None
 
     def _lanes(self, rid: int) -> Lanes:
         """The ways out of everyone else who stands at a slot (its walk back to its station)
@@ -263,7 +273,10 @@ class DiscMotion:
 
     def _try_rest(self, body: Body, vertex: int, t: float) -> None:
         station, normal = self._station(vertex)
-        taken = self._taken(body.rid)
+        # The walk may pass those who step aside for it (a crowd waiting for its turn round
+        # the station left the robot that had just arrived standing on it, for good).
+        taken = self._taken(body.rid, soft=True)
+        soft = [b.pos for b in self.bodies.values() if b.rid != body.rid and self._soft(b)]
         try:
             slot, walk = self.field.find_slot(
                 station,
@@ -271,10 +284,13 @@ class DiscMotion:
                 taken,
                 lanes=self._lanes(body.rid),
                 see=self._team_at(body.rid, vertex, station),
+                through=soft,
             )
         except NoRoom:
             try:
-                slot, walk = self.field.find_slot(station, normal, taken, relaxed=True)
+                slot, walk = self.field.find_slot(
+                    station, normal, taken, relaxed=True, through=soft
+                )
             except NoRoom:
                 return  # it stands in the way for now; the tick tries again every second
         body.wants_rest = False
