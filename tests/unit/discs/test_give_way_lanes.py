@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LineString, Point
@@ -151,3 +152,26 @@ def test_a_walk_to_a_slot_may_pass_robots_that_step_aside(n, turn, ring):
     pitch = 2 * R + FIELD.gap
     assert all(math.dist(slot, p) >= pitch * (1 - 1e-9) for p in ringed)
     assert walk[-1] == slot
+
+
+def test_a_search_for_sight_of_a_team_round_a_corner_gives_up_within_its_budget():
+    """Mates on two sides of an obstacle cannot all be seen from one spot: the search for a
+    slot in sight of all of them ends within its budget (the oracle then settles for sight of
+    the station; searched to the end, 38 such searches took 170 s of a 5-robot run)."""
+    import re
+
+    from circumnav.world.motion.disc.field import TEAM_SIGHT_VISITS
+
+    v = ENV.start_vertex
+    station = ENV.position(v)
+    q = np.array(ENV.layout.points[ENV.touched_vertex(v)], dtype=float)
+    nrm = np.array(station) - q
+    normal = tuple(nrm / np.linalg.norm(nrm))
+    # Beside the start square's right side and above its top (it spans -1..1): a spot that
+    # sees both lies up and to the right, where the square hides the station on its left.
+    far = [(2.0, 0.0), (0.0, 2.0)]
+    see = np.array([station, *far], dtype=float)
+    with pytest.raises(NoRoom) as e:
+        FIELD.find_slot(station, normal, [], see=see, budget=TEAM_SIGHT_VISITS)
+    visits = int(re.search(r"within (\d+) cells", str(e.value)).group(1))
+    assert visits <= TEAM_SIGHT_VISITS

@@ -34,6 +34,9 @@ Point = tuple[float, float]
 MAX_CELLS = 400_000
 #: Cells a slot search may visit before giving up.
 MAX_VISITS = 60_000
+#: ... when it also asks for sight of the whole team, which may be impossible (mates on two
+#: sides of a corner): then the search settles for sight of the station.
+TEAM_SIGHT_VISITS = 4_000
 
 
 #: Segments (starts (n, 2), ends (n, 2)) that robots walk to leave their slots.
@@ -149,6 +152,7 @@ class SlotField:
         lanes: Lanes | None = None,
         see: NDArray[np.float64] | None = None,
         through: Iterable[Point] = (),
+        budget: int = MAX_VISITS,
     ) -> tuple[Point, list[Point]]:
         """The nearest free slot from ``station`` and the walk there (station excluded).
 
@@ -160,7 +164,8 @@ class SlotField:
         to leave their slots; a slot keeps a pitch from them (ignored when ``relaxed``).
         ``see``: points a slot must have a clear line to (the station and the team waiting
         there: the line-of-sight radio reaches only along such lines). ``through``: bodies
-        the walk may pass (they step aside for it) but a slot keeps a pitch from.
+        the walk may pass (they step aside for it) but a slot keeps a pitch from. ``budget``:
+        cells visited at most.
         Raises :class:`NoRoom` when no slot is found.
         """
         r = self.radius
@@ -181,7 +186,7 @@ class SlotField:
         queue = deque([seed])
         visits = 0
         nx, ny = self.shape
-        while queue and visits < MAX_VISITS:
+        while queue and visits < budget:
             c = queue.popleft()
             visits += 1
             p = self.centre(c)

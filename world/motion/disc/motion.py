@@ -31,7 +31,7 @@ from circumnav.world.clock.lookahead import TIES_ONLY, InfluenceBound
 from circumnav.world.geometry.cspace.curves import Arc
 from circumnav.world.motion.base import Arrival, Refusal
 from circumnav.world.motion.disc.bodies import Body
-from circumnav.world.motion.disc.field import Lanes, NoRoom, SlotField
+from circumnav.world.motion.disc.field import TEAM_SIGHT_VISITS, Lanes, NoRoom, SlotField
 from circumnav.world.motion.disc.frames import Frames
 from circumnav.world.motion.disc.legs import path_legs, traversed, walk_legs
 from circumnav.world.motion.disc.measure import Measure
@@ -277,22 +277,23 @@ class DiscMotion:
         # the station left the robot that had just arrived standing on it, for good).
         taken = self._taken(body.rid, soft=True)
         soft = [b.pos for b in self.bodies.values() if b.rid != body.rid and self._soft(b)]
-        try:
-            slot, walk = self.field.find_slot(
-                station,
-                normal,
-                taken,
-                lanes=self._lanes(body.rid),
-                see=self._team_at(body.rid, vertex, station),
-                through=soft,
-            )
-        except NoRoom:
+        lanes = self._lanes(body.rid)
+        tries: list[dict[str, Any]] = [
+            # In sight of the whole team if that can be had nearby, else of the station.
+            {"see": self._team_at(body.rid, vertex, station), "budget": TEAM_SIGHT_VISITS},
+            {"see": np.asarray([station], dtype=np.float64)},
+            {"relaxed": True},
+        ]
+        for extra in tries:
             try:
                 slot, walk = self.field.find_slot(
-                    station, normal, taken, relaxed=True, through=soft
+                    station, normal, taken, lanes=lanes, through=soft, **extra
                 )
+                break
             except NoRoom:
-                return  # it stands in the way for now; the tick tries again every second
+                continue
+        else:
+            return  # it stands in the way for now; the tick tries again every second
         body.wants_rest = False
         body.give_dir = None
         body.slot, body.walk, body.reached = slot, walk, 0
@@ -320,7 +321,7 @@ class DiscMotion:
                 start=body.pos,
                 avoid=others,
                 lanes=self._lanes(body.rid),
-                see=self._team_at(body.rid, self._core.robots[body.rid].vertex, station),
+                see=np.asarray([station], dtype=np.float64),
             )
         except NoRoom:
             body.progress_time = t  # try again later
