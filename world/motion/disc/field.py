@@ -213,7 +213,7 @@ class SlotField:
         raise NoRoom(f"no slot within {visits} cells of the station")
 
     def start_formation(
-        self, station: Point, normal: Point, robots: int, pitch: float
+        self, station: Point, normal: Point, robots: int, pitch: float, sight: int = 2
     ) -> list[tuple[Point, list[Point]]]:
         """Slots for the whole team at the start, nearest first, and each one's walk there.
 
@@ -223,7 +223,8 @@ class SlotField:
         third disc, so a robot further out can walk to the station through the formation.
         Every slot sees the station and every other slot: the team hears its scout, and each
         other, by line of sight (slots round a corner missed the scout's report, and their
-        robots went on as if it had crashed).
+        robots went on as if it had crashed). ``sight``: 2 asks for all of that, 1 for sight of
+        the station only, 0 for neither (the fallbacks when the team does not fit so).
         Raises :class:`NoRoom` when fewer than ``robots`` slots are found.
         """
         r = self.radius
@@ -247,7 +248,18 @@ class SlotField:
                 self.clear[c] >= stand
                 and away
                 and self._apart(p, placed, pitch)
-                and self._sees(p, np.vstack([np.asarray([station], dtype=np.float64), placed]))
+                and (
+                    sight == 0
+                    or self._sees(
+                        p,
+                        np.vstack(
+                            [
+                                np.asarray([station], dtype=np.float64),
+                                placed[: len(placed) * (sight - 1)],
+                            ]
+                        ),
+                    )
+                )
             ):
                 chosen.append(c)
                 placed = np.vstack([placed, np.asarray([p], dtype=np.float64)])

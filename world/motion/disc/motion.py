@@ -102,7 +102,7 @@ class DiscMotion:
         start = self.env.start_vertex
         station, normal = self._station(start)
         try:
-            slots = self.field.start_formation(station, normal, robots, START_PITCH * self.radius)
+            slots = self._formation(station, normal, robots)
         except NoRoom as e:
             from circumnav.protocol.errors import UserError
 
@@ -113,6 +113,20 @@ class DiscMotion:
             body = Body(rid, slot[0], slot[1], slot=slot, walk=walk, reached=len(walk))
             body.trace.append((0.0, slot[0], slot[1]))  # where its trajectory begins
             self.bodies[rid] = body
+
+    def _formation(
+        self, station: Point, normal: Point, robots: int
+    ) -> list[tuple[Point, list[Point]]]:
+        """The start formation in sight of the station and of each other, else in sight of
+        the station, else anywhere (a narrow start may not fit the team in sight)."""
+        for sight in (2, 1):
+            try:
+                return self.field.start_formation(
+                    station, normal, robots, START_PITCH * self.radius, sight
+                )
+            except NoRoom:
+                continue
+        return self.field.start_formation(station, normal, robots, START_PITCH * self.radius, 0)
 
     def bind(self, core: Any, scheduler: Any) -> None:
         """Attach the world's rules (for waking robots) and the event heap (for ticks)."""
