@@ -31,7 +31,7 @@ from circumnav.world.clock.lookahead import TIES_ONLY, InfluenceBound
 from circumnav.world.geometry.cspace.curves import Arc
 from circumnav.world.motion.base import Arrival, Refusal
 from circumnav.world.motion.disc.bodies import Body
-from circumnav.world.motion.disc.field import NoRoom, SlotField
+from circumnav.world.motion.disc.field import TEAM_SIGHT_VISITS, Lanes, NoRoom, SlotField
 from circumnav.world.motion.disc.frames import Frames
 from circumnav.world.motion.disc.legs import path_legs, traversed, walk_legs
 from circumnav.world.motion.disc.measure import Measure
@@ -102,7 +102,7 @@ class DiscMotion:
         start = self.env.start_vertex
         station, normal = self._station(start)
         try:
-            slots = self.field.start_formation(station, normal, robots, START_PITCH * self.radius)
+            slots = self._formation(station, normal, robots)
         except NoRoom as e:
             from circumnav.protocol.errors import UserError
 
@@ -114,18 +114,72 @@ class DiscMotion:
             body.trace.append((0.0, slot[0], slot[1]))  # where its trajectory begins
             self.bodies[rid] = body
 
+    def _formation(
+        self, station: Point, normal: Point, robots: int
+    ) -> list[tuple[Point, list[Point]]]:
+        """The start formation in sight of the station and of each other, else in sight of
+        the station, else anywhere (a narrow start may not fit the team in sight)."""
+        for sight in (2, 1):
+            try:
+                return self.field.start_formation(
+                    station, normal, robots, START_PITCH * self.radius, sight
+                )
+            except NoRoom:
+                continue
+        return self.field.start_formation(station, normal, robots, START_PITCH * self.radius, 0)
+
     def bind(self, core: Any, scheduler: Any) -> None:
         """Attach the world's rules (for waking robots) and the event heap (for ticks)."""
         self._core = core
         self._scheduler = scheduler
 
-    def _taken(self, rid: int) -> list[Point]:
+    def _taken(self, rid: int, soft: bool = False) -> list[Point]:
+        """Where the others stand (their slots if they have one); with ``soft``, only those
+        that would not step aside for a robot walking to its slot (see :meth:`_soft`)."""
         out = []
         for b in self.bodies.values():
-            if b.rid == rid:
+            if b.rid == rid or (soft and self._soft(b)):
                 continue
             out.append(b.slot if b.slot is not None and (b.aside or not b.moving) else b.pos)
         return out
+
+    @staticmethod
+    def _soft(b: Body) -> bool:
+        """``b`` steps aside for a robot walking to its slot: it stands without a slot, or
+        waits its turn on a free leg (give_way.py)."""
+        if b.moving:
+            return b.held and b.current_free()
+        return not b.aside and b.slot is None
+
+    def _lanes(self, rid: int) -> Lanes:
+        """The ways out of everyone else who stands at a slot (its walk back to its station)
+        or queues to leave (the rest of its walk back): a new slot keeps off them."""
+        pts: list[list[Point]] = []
+        for b in self.bodies.values():
+            if b.rid == rid:
+                continue
+            if b.slot is not None and not b.moving:
+                station = self._station(self._core.robots[b.rid].vertex)[0]
+                pts.append([station, *b.walk[: max(b.reached, len(b.walk) if b.aside else 0)]])
+            elif b.moving and b.leg < b.returning:
+                pts.append([b.pos, *(lg.curve.end for lg in b.legs[b.leg : b.returning])])
+        a = [p for line in pts for p in line[:-1]]
+        z = [p for line in pts for p in line[1:]]
+        return (
+            np.asarray(a, dtype=np.float64).reshape(-1, 2),
+            np.asarray(z, dtype=np.float64).reshape(-1, 2),
+        )
+
+    def _team_at(self, rid: int, vertex: int, station: Point) -> np.ndarray:
+        """The station and where the others waiting at ``vertex`` stand (or will): a slot
+        must see them all, or the line-of-sight radio would not carry the team's messages
+        (slots round a corner left the whole team waiting for reports it never heard)."""
+        pts = [station]
+        for b in self.bodies.values():
+            if b.rid == rid or b.moving or self._core.robots[b.rid].vertex != vertex:
+                continue
+            pts.append(b.slot if b.slot is not None else b.pos)
+        return np.asarray(pts, dtype=np.float64)
 
     # ------------------------------------------------------------------ MotionModel
 
@@ -186,6 +240,7 @@ class DiscMotion:
         body.progress_time = t
         body.best = -1.0
         body.steer, body.owes = None, False
+        body.give_dir = None
         pending.origin = v
         pending.vertex = target
         pending.bitangent_target = body.bitangent
@@ -232,15 +287,29 @@ class DiscMotion:
 
     def _try_rest(self, body: Body, vertex: int, t: float) -> None:
         station, normal = self._station(vertex)
-        taken = self._taken(body.rid)
-        try:
-            slot, walk = self.field.find_slot(station, normal, taken)
-        except NoRoom:
+        # The walk may pass those who step aside for it (a crowd waiting for its turn round
+        # the station left the robot that had just arrived standing on it, for good).
+        taken = self._taken(body.rid, soft=True)
+        soft = [b.pos for b in self.bodies.values() if b.rid != body.rid and self._soft(b)]
+        lanes = self._lanes(body.rid)
+        tries: list[dict[str, Any]] = [
+            # In sight of the whole team if that can be had nearby, else of the station.
+            {"see": self._team_at(body.rid, vertex, station), "budget": TEAM_SIGHT_VISITS},
+            {"see": np.asarray([station], dtype=np.float64)},
+            {"relaxed": True},
+        ]
+        for extra in tries:
             try:
-                slot, walk = self.field.find_slot(station, normal, taken, relaxed=True)
+                slot, walk = self.field.find_slot(
+                    station, normal, taken, lanes=lanes, through=soft, **extra
+                )
+                break
             except NoRoom:
-                return  # it stands in the way for now; the tick tries again every second
+                continue
+        else:
+            return  # it stands in the way for now; the tick tries again every second
         body.wants_rest = False
+        body.give_dir = None
         body.slot, body.walk, body.reached = slot, walk, 0
         body.legs = walk_legs(body.pos, walk)
         body.leg, body.s, body.on_path = 0, 0.0, True
@@ -260,7 +329,13 @@ class DiscMotion:
         station, normal = self._station(self._core.robots[body.rid].vertex)
         try:
             slot, walk = self.field.find_slot(
-                station, normal, self._taken(body.rid), start=body.pos, avoid=others
+                station,
+                normal,
+                self._taken(body.rid),
+                start=body.pos,
+                avoid=others,
+                lanes=self._lanes(body.rid),
+                see=np.asarray([station], dtype=np.float64),
             )
         except NoRoom:
             body.progress_time = t  # try again later
