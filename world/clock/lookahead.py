@@ -205,6 +205,28 @@ class _StraightLine:
         rows, cols = ix
         return np.hypot(self.x[rows] - self.x[cols], self.y[rows] - self.y[cols])
 
+    def _cheap(
+        self,
+        tb: NDArray[np.float64],
+        rows: NDArray[np.int64],
+        tc: NDArray[np.float64],
+        cols: NDArray[np.int64],
+    ) -> tuple[
+        NDArray[np.float64],
+        NDArray[np.float64],
+        NDArray[np.float64],
+        NDArray[np.float64],
+        NDArray[np.bool_],
+    ]:
+        """The pairs' offsets, cheap reach ``tb + sqrt(dx^2 + dy^2)``, error margin per column
+        and which rows are earlier: what :meth:`blocks` and :meth:`reach` both start from."""
+        dx = self.x[rows][:, None] - self.x[cols][None, :]
+        dy = self.y[rows][:, None] - self.y[cols][None, :]
+        reach = tb[:, None] + np.sqrt(dx * dx + dy * dy)
+        tol = 1e-9 * (1.0 + np.abs(tc) + self.diameter)
+        earlier = tb[:, None] < tc[None, :]
+        return dx, dy, reach, tol, earlier
+
     def blocks(
         self,
         tb: NDArray[np.float64],
@@ -220,11 +242,7 @@ class _StraightLine:
         cheap reach is more than ``tol`` (far above those ulps) on either side of ``tc`` gets
         the same answer from both; the pairs within ``tol`` are tested with ``np.hypot``.
         """
-        dx = self.x[rows][:, None] - self.x[cols][None, :]
-        dy = self.y[rows][:, None] - self.y[cols][None, :]
-        reach = tb[:, None] + np.sqrt(dx * dx + dy * dy)
-        tol = 1e-9 * (1.0 + np.abs(tc) + self.diameter)
-        earlier = tb[:, None] < tc[None, :]
+        dx, dy, reach, tol, earlier = self._cheap(tb, rows, tc, cols)
         out = earlier & (reach < (tc - tol)[None, :])
         doubt = np.nonzero(earlier & ~out & (reach <= (tc + tol)[None, :]))
         if doubt[0].size:
@@ -242,11 +260,7 @@ class _StraightLine:
     ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
         """Per column: blocked by some row (exactly as :meth:`blocks`), and reached by some
         row to within the error margin (a superset: what may be blocked with float error)."""
-        dx = self.x[rows][:, None] - self.x[cols][None, :]
-        dy = self.y[rows][:, None] - self.y[cols][None, :]
-        reach = tb[:, None] + np.sqrt(dx * dx + dy * dy)
-        tol = 1e-9 * (1.0 + np.abs(tc) + self.diameter)
-        earlier = tb[:, None] < tc[None, :]
+        dx, dy, reach, tol, earlier = self._cheap(tb, rows, tc, cols)
         near = earlier & (reach <= (tc + tol)[None, :])
         sure = near & (reach < (tc - tol)[None, :])
         hit: NDArray[np.bool_] = np.asarray(sure.any(axis=0))

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 
 import numpy as np
 import shapely
@@ -185,7 +185,6 @@ class SlotField:
         parent: dict[tuple[int, int], tuple[int, int] | None] = {seed: None}
         queue = deque([seed])
         visits = 0
-        nx, ny = self.shape
         while queue and visits < budget:
             c = queue.popleft()
             visits += 1
@@ -199,15 +198,8 @@ class SlotField:
                 and self._sees(p, see)
             ):
                 return p, self._walk(origin, c, parent, walk, passing)
-            i, j = c
-            for d in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-                n = (i + d[0], j + d[1])
-                inside = 0 <= n[0] < nx and 0 <= n[1] < ny and n not in parent
-                if (
-                    inside
-                    and self.clear[n] >= walk
-                    and self._apart(self.centre(n), passing, 2.0 * r)
-                ):
+            for n in self._open_neighbours(c, parent, walk):
+                if self._apart(self.centre(n), passing, 2.0 * r):
                     parent[n] = c
                     queue.append(n)
         raise NoRoom(f"no slot within {visits} cells of the station")
@@ -237,7 +229,6 @@ class SlotField:
         queue = deque([seed])
         chosen: list[tuple[int, int]] = []
         placed = np.zeros((0, 2), dtype=np.float64)
-        nx, ny = self.shape
         visits = 0
         while queue and len(chosen) < robots and visits < MAX_VISITS * 4:
             c = queue.popleft()
@@ -263,15 +254,25 @@ class SlotField:
             ):
                 chosen.append(c)
                 placed = np.vstack([placed, np.asarray([p], dtype=np.float64)])
-            i, j = c
-            for d in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-                n = (i + d[0], j + d[1])
-                if 0 <= n[0] < nx and 0 <= n[1] < ny and n not in parent and self.clear[n] >= walk:
-                    parent[n] = c
-                    queue.append(n)
+            for n in self._open_neighbours(c, parent, walk):
+                parent[n] = c
+                queue.append(n)
         if len(chosen) < robots:
             raise NoRoom(f"only {len(chosen)} slots within {visits} cells of the start")
         return [(self.centre(c), self._walk(station, c, parent, walk, placed[:0])) for c in chosen]
+
+    def _open_neighbours(
+        self, c: tuple[int, int], seen: Mapping[tuple[int, int], object], walk: float
+    ) -> list[tuple[int, int]]:
+        """The 4-neighbours of cell ``c`` inside the grid, not ``seen`` yet, with ``walk``
+        clearance: where a breadth-first search over the field goes next."""
+        nx, ny = self.shape
+        out = []
+        for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+            n = (c[0] + di, c[1] + dj)
+            if 0 <= n[0] < nx and 0 <= n[1] < ny and n not in seen and self.clear[n] >= walk:
+                out.append(n)
+        return out
 
     def _seed(self, station: Point, normal: Point, walk: float) -> tuple[int, int] | None:
         for k in range(1, 17):
