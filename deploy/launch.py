@@ -49,9 +49,21 @@ def free_port() -> int:
 STOP_GRACE = 30.0
 
 
-async def _wait_port(port: int, proc: asyncio.subprocess.Process, timeout: float) -> None:
+async def _wait_port(
+    port: int,
+    proc: asyncio.subprocess.Process,
+    timeout: float,
+    run_deadline: float | None = None,
+    run_timeout: float | None = None,
+) -> None:
+    """Wait until the oracle listens on ``port`` (or exits). ``run_deadline``: the whole run's
+    end, which may come first; then the run did not finish in its ``run_timeout``."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
+        if run_deadline is not None and time.monotonic() >= run_deadline:
+            proc.kill()
+            await proc.wait()
+            raise UserError(f"the run did not finish within {run_timeout:g} s (still starting)")
         if proc.returncode is not None:
             return
         try:
@@ -220,7 +232,11 @@ async def launch_config(
     ``config.agents.processes`` on it; await the end. ``picture=False``: no final.png (sweeps:
     drawing hundreds of them costs minutes). ``view``: a
     :class:`~circumnav.deploy.view_live.LiveView`, started before the oracle (a port in use
-    stops the run before it starts)."""
+    stops the run before it starts). ``timeout``: wall seconds for the whole run, start-up
+    included (a sweep's per-run limit means the run, not the part after the oracle listens)."""
+    # The deadline starts here: counted from when the oracle listens, a fast run could beat a
+    # limit its start-up alone exceeds, and a slow start-up was not limited at all.
+    deadline = None if timeout is None else time.monotonic() + timeout
     out_dir.mkdir(parents=True, exist_ok=True)
     logs = out_dir / "logs"
     logs.mkdir(exist_ok=True)
@@ -245,14 +261,14 @@ async def launch_config(
                 await procs.start(f"agents-{k}", "agents", "--config", path, "--process", str(k))
             )
         port = int(config.transport.endpoint.rsplit(":", 1)[1])
-        await _wait_port(port, procs.oracle, 30.0)
+        await _wait_port(port, procs.oracle, 30.0, deadline, timeout)
         if procs.oracle.returncode is not None:
             raise UserError(
                 f"the oracle exited at start (status {procs.oracle.returncode}); "
                 f"see {logs / 'oracle.log'}"
             )
         watchers = await _watch(config, procs, plan, on_status, view)
-        rcs = await _await_end(procs, out_dir, timeout)
+        rcs = await _await_end(procs, out_dir, deadline, timeout)
     finally:
         if view is not None:
             await view.stop()
@@ -266,18 +282,20 @@ async def launch_config(
     return Launch(metrics, out_dir, oracle_rc or 0, rcs)
 
 
-async def _await_end(procs: _Processes, out_dir: Path, timeout: float | None) -> list[int]:
-    """Wait for the oracle to end (Ctrl-C: stop it gracefully), then for the agents."""
+async def _await_end(
+    procs: _Processes, out_dir: Path, deadline: float | None, timeout: float | None
+) -> list[int]:
+    """Wait for the oracle to end by ``deadline`` (Ctrl-C: stop it gracefully), then for the
+    agents."""
     oracle = procs.oracle
     assert oracle is not None
+    left = None if deadline is None else max(0.0, deadline - time.monotonic())
     try:
-        await asyncio.wait_for(oracle.wait(), timeout)
+        await asyncio.wait_for(oracle.wait(), left)
     except TimeoutError:
         oracle.kill()
         await oracle.wait()
-        raise UserError(
-            f"the run did not finish within {timeout:.0f} s; see {procs.logs}"
-        ) from None
+        raise UserError(f"the run did not finish within {timeout:g} s; see {procs.logs}") from None
     except asyncio.CancelledError:
         # Ctrl-C: let the oracle write what was measured so far and close the recording
         # (SIGTERM is its "stop now"; a Ctrl-C on the terminal reached it already), then

@@ -53,7 +53,9 @@ def test_sweep_runs_resumes_and_records_failures(tmp_path: Path) -> None:
     assert (run / "metrics.json").exists() and (run / "recording.mcap").exists()
     assert not (run / "final.png").exists()
 
-    # A run that cannot finish in its time limit is a failed row, and the sweep goes on.
+    # A run that cannot finish in its time limit is a failed row, and the sweep goes on. The
+    # limit covers the whole run, start-up included: five Python processes cannot start in
+    # 0.2 s, so this run fails however fast the oracle's own part is.
     bad = sweep(*grid, "--backtrack", "2", "--timeout", "0.2", "-o", str(out))
     assert bad.returncode == 0, bad.stderr
     assert "1 runs, 1 failed" in bad.stdout
@@ -61,7 +63,7 @@ def test_sweep_runs_resumes_and_records_failures(tmp_path: Path) -> None:
     assert len(rows) == 4
     failed = [r for r in rows if r["status"] == "failed"]
     assert len(failed) == 1 and failed[0]["backtrack"] == 2
-    assert "did not finish" in failed[0]["error"] or "oracle" in failed[0]["error"]
+    assert "did not finish within 0.2 s" in failed[0]["error"]
 
 
 def test_a_disc_sweep_runs_discs_beside_points(tmp_path: Path) -> None:
