@@ -24,9 +24,10 @@ app = typer.Typer(
 )
 
 
-#: The commands the launcher starts in every process of a run: they need only run_cli, and
-#: a run's start waits for them (the other modules cost each process about 0.1 s of CPU).
-_RUN_PROCESSES = ("oracle", "agents")
+#: The commands that need only run_cli: the launcher starts ``oracle`` and ``agents`` in every
+#: process of a run, and ``run`` is the launcher; a run's start waits for them (the other
+#: sub-command modules cost each process about 0.15 s of CPU on the critical path).
+_RUN_PROCESSES = ("run", "oracle", "agents")
 
 
 def _attach(command: str | None = None) -> None:

@@ -25,7 +25,7 @@ from typing import Any
 import yaml
 
 from circumnav.protocol.errors import ScenarioError
-from circumnav.world.settings import POSE, RunSettings, radio_problem
+from circumnav.world.settings import POSE, RunSettings, default_distinguishable, radio_problem
 
 FILE_NAME = "run.yaml"
 
@@ -178,8 +178,6 @@ def world_settings(scenario: Any, run_id: str, *, tolerant: bool = False) -> Run
     """The oracle's settings of ``scenario``, with the radio resolved (the record names the
     radio the run had). Checked: called before anything is written, it costs a bad setting no
     half-made run folder. ``tolerant``: the run injects faults, so the robots expect them."""
-    from circumnav.deploy.sim import default_distinguishable
-
     s = scenario
     world = RunSettings(
         robots=s.robots,

@@ -288,13 +288,13 @@ def run_scenario(
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from circumnav.agents.strategies import get_strategy
+    from circumnav.agents.strategies.registry import check_strategy
     from circumnav.deploy.launch import launch
     from circumnav.deploy.run_config import check_faults
     from circumnav.deploy.summary import summary_table
     from circumnav.world.maps.io import save_map
 
-    get_strategy(s.strategy)
+    check_strategy(s.strategy)
     check_faults(s)
     world = world_settings(s, "")
     map_ = resolve_map(s)

@@ -25,6 +25,7 @@ from circumnav.protocol import keys
 from circumnav.world.clock.lookahead import StraightLineBound, UniformBound
 from circumnav.world.faults import FaultPlan
 from circumnav.world.session import RunSettings, WorldSession
+from circumnav.world.settings import default_distinguishable
 
 
 def body_spec(settings: RunSettings) -> BodySpec | None:
@@ -32,11 +33,6 @@ def body_spec(settings: RunSettings) -> BodySpec | None:
     if not settings.discs:
         return None
     return BodySpec(settings.robot_radius, settings.max_speed, settings.control_step)
-
-
-def default_distinguishable(strategy: str) -> bool:
-    """Obstacle colours are sensed unless the strategy is the indistinguishable one."""
-    return strategy != "indistinguishable"
 
 
 def simulate(

@@ -9,6 +9,11 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 
+def default_distinguishable(strategy: str) -> bool:
+    """Obstacle colours are sensed unless the strategy is the indistinguishable one."""
+    return strategy != "indistinguishable"
+
+
 @dataclass(frozen=True)
 class RunSettings:
     """Settings that change what happens in a run (all recorded with it)."""

@@ -6,10 +6,12 @@ import importlib
 import math
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass, field
-from typing import Any, Final, Literal, TypeVar
+from typing import TYPE_CHECKING, Any, Final, Literal, TypeVar
 
-from circumnav.agents.robot import Robot
 from circumnav.protocol.errors import UserError
+
+if TYPE_CHECKING:  # the launcher checks names without the robot's machinery (numpy, VOs)
+    from circumnav.agents.robot import Robot
 
 #: ``wait_timeout`` value (the default): waits time out adaptively, see :class:`StrategyConfig`.
 ADAPTIVE: Final = "adaptive"
@@ -120,7 +122,7 @@ def format_wait_timeout(value: WaitTimeout) -> str:
     return repr(float(value))
 
 
-Strategy = Callable[[Robot, StrategyConfig], Awaitable[None]]
+Strategy = Callable[["Robot", StrategyConfig], Awaitable[None]]
 
 STRATEGIES: dict[str, Strategy] = {}
 
@@ -175,6 +177,14 @@ def get_strategy(name: str) -> Strategy:
         _load_builtins()
         known = ", ".join(sorted(STRATEGIES)) or "none"
         raise UserError(f"unknown strategy {name!r} (known: {known})") from None
+
+
+def check_strategy(name: str) -> None:
+    """Raise :func:`get_strategy`'s :class:`UserError` if ``name`` names no strategy, without
+    importing a built-in one: the launcher checks the name before it starts the processes, and
+    the strategy's module (the robot's machinery, numpy) is theirs to import."""
+    if ":" in name or name not in _BUILTIN_MODULES:
+        get_strategy(name)
 
 
 def _import_strategy(spec: str) -> Strategy:

@@ -12,9 +12,12 @@ from __future__ import annotations
 import logging
 from collections.abc import Awaitable, Callable, Iterable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-from circumnav.agents.robot import Robot
 from circumnav.protocol.messages import BitangentView, MarkerView
+
+if TYPE_CHECKING:  # options.py (read by the launcher) imports DEFAULT_LIMIT from here
+    from circumnav.agents.robot import Robot
 
 log = logging.getLogger(__name__)
 
