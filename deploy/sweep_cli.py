@@ -107,7 +107,8 @@ def sweep_cmd(
         typer.Option("--robots-per-process", min=1, help="Robots per agent process."),
     ] = None,
     timeout: Annotated[
-        float | None, typer.Option("--timeout", help="Wall seconds allowed per run.")
+        float | None,
+        typer.Option("--timeout", help="Wall seconds allowed per run, start-up included."),
     ] = None,
     jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Runs at a time.")] = 2,
     pictures: Annotated[
@@ -176,7 +177,8 @@ def paper_cmd(
     ] = False,
     jobs: Annotated[int, typer.Option("--jobs", "-j", min=1)] = 2,
     timeout: Annotated[
-        float | None, typer.Option("--timeout", help="Wall seconds allowed per run.")
+        float | None,
+        typer.Option("--timeout", help="Wall seconds allowed per run, start-up included."),
     ] = None,
     report_only: Annotated[
         bool,
