@@ -58,4 +58,10 @@ def test_distributed_run_matches_golden(name: str, tmp_path: Path) -> None:
     got = stable(json.loads((out / "metrics.json").read_text()))
     want = expected(case)
     want.pop("strategy_failures")
+    # Over real processes an agent resends a command whose reply is slow in wall time (under
+    # load), and the oracle counts each copy it receives: "received" is pinned in process
+    # (test_golden_metrics.py), where nothing is resent; here "actions" pins the commands.
+    assert got["actions"] == want["actions"]
+    for wire in (got["wire"], want["wire"]):
+        wire.pop("received")
     assert got == want
