@@ -96,6 +96,7 @@ class Explorer:
         self.travels = 0  # bitangents travelled this round: the team's shared token
         self.depth = 0  # depth of the current node in this round's tree
         self.round_started = 0.0  # when this round left the root (virtual s)
+        self.arrived = 0.0  # when this robot last reached a gathering (virtual s)
         self._serial = 0
 
     # ---- the main loop -----------------------------------------------------------------------
@@ -288,6 +289,7 @@ class Explorer:
     async def gather(self) -> share.Assignment:
         """Return to the round's root, merge with everybody of the group, get the next split."""
         await self.go_to(self.round_root)
+        self.arrived = self.robot.time
         leader = self.group[0]
         others = [r for r in self.group if r != self.me]
         if others:
@@ -301,10 +303,14 @@ class Explorer:
         # With fault tolerance any lower id of the group may have taken the lead (see below).
         lower = {r for r in self.group if r < self.me}
         gone: set[int] = set()
+        # The patience counts the round up to this robot's arrival or the leader's latest word,
+        # never up to now: each wait that ran out made the next one GATHER_FACTOR times longer
+        # (disc teams on random:16 waited 1.65 million virtual s after 2,065 s of work).
+        heard = self.arrived
         while True:
             # Only the leader's messages matter here: the others' arrivals are not even decoded.
             want = (lambda s, _d: s in lower) if self.ft else sent_by(leader)
-            batch = await listen(self.robot, self.gathering_patience(self.robot.time), want)
+            batch = await listen(self.robot, self.gathering_patience(heard), want)
             if batch is None:
                 # The leader has crashed (or is very late): the lowest id here takes the lead.
                 self.timed_out()
@@ -320,6 +326,7 @@ class Explorer:
                         await self.robot.send(share.encode(self._arrival()), to=here[1:])
                     return await self._lead(here[1:])
                 continue
+            heard = self.robot.time
             for sender, msg in batch:
                 if sender != leader and not (self.ft and sender in lower):
                     continue
@@ -375,9 +382,12 @@ class Explorer:
         """Hear the arrivals of ``pending`` (merging each delta), until all came or patience
         ran out; add them to ``here``."""
         last = self.robot.time  # the last arrival heard (fault tolerance: the wait counts from it)
+        # The round's length for the patience: up to the latest arrival (this robot's own, then
+        # each one heard), not up to when this robot took the lead after waiting for another.
+        trip = self.arrived
         while pending:
             if self.ft:
-                patience = self.gathering_patience(last)
+                patience = self.gathering_patience(trip)
                 assert patience is not None
                 remaining = last + patience - self.robot.time
                 if remaining <= 0:
@@ -395,7 +405,7 @@ class Explorer:
                             await self.robot.send(share.encode(self._arrival()), to=ask)
                         continue
             else:
-                wait = self.gathering_patience(self.robot.time)
+                wait = self.gathering_patience(trip)
                 batch = await listen(self.robot, wait, lambda s, _: s in pending)
             if batch is None:
                 log.warning("robot %d: %s did not come back to the root", self.me, sorted(pending))
@@ -410,7 +420,7 @@ class Explorer:
                         referred[sender] = msg.digest
                     pending.discard(sender)
                     here.append(sender)
-                    last = self.robot.time
+                    last = trip = self.robot.time
 
     def _arrival(self, *, own: bool = False) -> share.Arrive:
         """This robot's arrival at the gathering: what it learnt since the round began.

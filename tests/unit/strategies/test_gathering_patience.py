@@ -1,0 +1,83 @@
+"""A gathering's patience does not grow with the waiting it causes (docs/algorithms.md, "Waiting").
+
+The patience at a gathering is at least ``GATHER_FACTOR`` times as long as the round had lasted
+when the robot last heard someone arrive: how long team mates' trips take. Counted up to *now*,
+every wait that ran out made the next one ``GATHER_FACTOR`` times longer, and a chain of absent
+leaders (each the lowest id present, each waiting for the one before) grew the waits
+geometrically: a disc team on ``random:16`` finished its work at 2,065 virtual s and waited
+until 2.07 million. A scripted robot (no world) records every wait the strategy asks for.
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+from typing import Any
+
+from circumnav.agents.strategies.distinguishable import GATHER_FACTOR, Explorer
+from circumnav.agents.strategies.registry import ADAPTIVE_FLOOR, StrategyConfig
+
+ROUND = 1000.0  # the round's trip: this robot reaches the gathering this long after it began
+
+
+class SilentRobot:
+    """Stands at the gathering with ``present`` around it; nobody ever says anything."""
+
+    def __init__(self, me: int, present: list[int]):
+        self.id = me
+        self.time = ROUND
+        self.present = present
+        self.waits: list[float | None] = []
+        self.sent: list[list[int]] = []
+        self.observation = self._obs()
+
+    def _obs(self) -> Any:
+        return SimpleNamespace(robots=list(self.present), bitangents=[])
+
+    async def wait(self, timeout: float | None) -> list[Any]:
+        assert timeout is not None, "a gathering never waits for ever by default"
+        self.waits.append(timeout)
+        self.time += timeout
+        return []
+
+    async def observe(self) -> Any:
+        self.observation = self._obs()
+        return self.observation
+
+    async def send(self, data: bytes, to: list[int]) -> None:
+        self.sent.append(list(to))
+
+
+def explorer(robot: SilentRobot, group: list[int]) -> Explorer:
+    ex = Explorer(robot, StrategyConfig(backtrack=1), group, colour=0)  # type: ignore[arg-type]
+    ex.round_started = 0.0
+    return ex
+
+
+async def test_a_chain_of_absent_leaders_waits_the_same_patience_each_time() -> None:
+    # Robot 3 waits for leader 0 (gone); then for 1, then for 2, the lowest ids present, who
+    # never speak either; then it leads. Each wait is the round-based patience, not 5x the last.
+    robot = SilentRobot(3, present=[1, 2, 3])
+    ex = explorer(robot, [0, 1, 2, 3])
+    led: list[list[int]] = []
+
+    async def lead(expected: list[int]) -> dict[int, Any]:
+        led.append(expected)
+        return {}
+
+    ex._lead = lead  # type: ignore[method-assign]
+    await ex.gather()
+    patience = max(ADAPTIVE_FLOOR, GATHER_FACTOR * ROUND)
+    assert led == [[]]
+    assert robot.waits == [patience, patience, patience]
+
+
+async def test_a_robot_that_takes_the_lead_waits_for_the_others_by_the_round() -> None:
+    # Robot 1 waits for leader 0 (gone), takes the lead and waits for 2, who stands there but
+    # never answers. That second wait is the round's patience too, counted from when it took
+    # the lead (in slices, asking again), not GATHER_FACTOR times the round plus its first wait.
+    robot = SilentRobot(1, present=[1, 2])
+    ex = explorer(robot, [0, 1, 2])
+    await ex.gather()
+    patience = max(ADAPTIVE_FLOOR, GATHER_FACTOR * ROUND)
+    assert robot.waits == [patience] + [patience / 8] * 8
+    assert robot.sent == [[0]] + [[2]] * 9  # its arrival to 0, then to 2 on taking the lead
