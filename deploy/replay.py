@@ -419,7 +419,7 @@ def check_agent(run: RecordedRun, robot: int) -> AgentCheck:
     level = quiet.level
     quiet.setLevel(logging.CRITICAL)  # the replayed strategy's own complaints are not news
     try:
-        from circumnav.deploy.sim import body_spec
+        from circumnav.deploy.run_config import body_spec
 
         asyncio.run(_drive(Robot(robot, link, body_spec(run.settings)), fn, config))
     except _Diverged as exc:

@@ -544,8 +544,8 @@ def agents_cmd(
     Either --config RUN/run.yaml with --process K (or --ids), or --ids with the strategy
     flags and --run-id, for a run started elsewhere. With a host's --zenoh-config from
     `circumnav deploy keys` the run id and the host id default to the file's."""
+    from circumnav.deploy.run_config import body_spec
     from circumnav.deploy.run_main import deployment_file, host_agents, transport_cfg
-    from circumnav.deploy.sim import body_spec
 
     _logging(verbose)
     meta = _zenoh_metadata(zenoh_config)

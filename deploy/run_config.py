@@ -20,12 +20,15 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
 from circumnav.protocol.errors import ScenarioError
 from circumnav.world.settings import POSE, RunSettings, default_distinguishable, radio_problem
+
+if TYPE_CHECKING:
+    from circumnav.agents.steering import BodySpec
 
 FILE_NAME = "run.yaml"
 
@@ -296,3 +299,16 @@ def agents_strategy_config(a: AgentsSection) -> Any:
         tolerant=a.tolerant,
         params=robot_params(a.strategy, dict(a.strategy_params), a.plan),
     )
+
+
+def body_spec(settings: RunSettings) -> BodySpec | None:
+    """The robots' body, from a run's world settings (``None``: point robots).
+
+    Here, not in :mod:`circumnav.deploy.sim`: an agent process needs it, and importing the
+    in-process harness pulled the whole world (oracle, core, shapely) into every agent
+    process, 0.37 s of start-up each."""
+    if not settings.discs:
+        return None
+    from circumnav.agents.steering import BodySpec
+
+    return BodySpec(settings.robot_radius, settings.max_speed, settings.control_step)

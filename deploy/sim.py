@@ -18,21 +18,14 @@ from circumnav.agents.link import ReliableLink
 from circumnav.agents.mission import Mission
 from circumnav.agents.robot import Robot
 from circumnav.agents.runtime import run_robot
-from circumnav.agents.steering import BodySpec
 from circumnav.agents.strategies import Strategy, StrategyConfig, get_strategy
 from circumnav.agents.strategies.registry import ADAPTIVE, WaitTimeout
+from circumnav.deploy.run_config import body_spec
 from circumnav.protocol import keys
 from circumnav.world.clock.lookahead import StraightLineBound, UniformBound
 from circumnav.world.faults import FaultPlan
 from circumnav.world.session import RunSettings, WorldSession
 from circumnav.world.settings import default_distinguishable
-
-
-def body_spec(settings: RunSettings) -> BodySpec | None:
-    """The robots' body, from a run's world settings (``None``: point robots)."""
-    if not settings.discs:
-        return None
-    return BodySpec(settings.robot_radius, settings.max_speed, settings.control_step)
 
 
 def simulate(
