@@ -10,6 +10,10 @@ from __future__ import annotations
 
 import os
 import sys
+import typing
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
 
 import typer
 
@@ -61,6 +65,66 @@ def _attach(command: str | None = None) -> None:
         app.add_typer(log_cli.app, name="log")
 
 
+#: The command lines ``circumnav run`` gives the processes it starts (deploy/launch.py), parsed
+#: here without typer: typer 0.29 imports pydantic and builds an adapter for every option of a
+#: command on every parse, 0.12-0.15 s of CPU in each process, and a run starts an oracle and
+#: up to cores + 1 agent processes on a machine of 2 cores. Flag -> (parameter, type; ``False``
+#: for a switch that sets the parameter off). Anything else goes through typer.
+_LAUNCHED: dict[str, dict[str, tuple[str, Any]]] = {
+    "oracle": {
+        "--config": ("config", Path),
+        "--no-picture": ("picture", False),
+        "--view-rate": ("view_rate", float),
+    },
+    "agents": {"--config": ("config", Path), "--process": ("process", int)},
+}
+
+
+def _launched(args: list[str]) -> tuple[Callable[..., None], dict[str, Any]] | None:
+    """The command and its arguments if ``args`` is exactly a launcher's process command line
+    (and no option of the command is set from the environment), else ``None``."""
+    spec = _LAUNCHED.get(args[0]) if args else None
+    if spec is None:
+        return None
+    kwargs: dict[str, Any] = {}
+    rest = list(args[1:])
+    while rest:
+        flag = rest.pop(0)
+        if flag not in spec or spec[flag][0] in kwargs:
+            return None
+        name, kind = spec[flag]
+        if kind is False:
+            kwargs[name] = False
+            continue
+        if not rest:
+            return None
+        try:
+            kwargs[name] = kind(rest.pop(0))
+        except ValueError:
+            return None  # typer says what is wrong with it
+        if kind is int and kwargs[name] < 0:
+            return None
+    if "config" not in kwargs:
+        return None
+    from circumnav.deploy import run_cli
+
+    command = run_cli.oracle_cmd if args[0] == "oracle" else run_cli.agents_cmd
+    if any(var in os.environ for var in _envvars(command)):
+        return None
+    return command, kwargs
+
+
+def _envvars(command: Callable[..., None]) -> list[str]:
+    """The environment variables typer reads for ``command``'s options."""
+    hints = typing.get_type_hints(command, include_extras=True)
+    found: list[str] = []
+    for hint in hints.values():
+        for meta in getattr(hint, "__metadata__", ()):
+            var = getattr(meta, "envvar", None)
+            found += [var] if isinstance(var, str) else list(var or ())
+    return found
+
+
 def main(argv: list[str] | None = None) -> None:
     """Run the command line; user errors exit with status 2 and one line on stderr."""
     # Zenoh's threads and the asyncio thread hand the GIL back and forth on every message; with
@@ -68,9 +132,15 @@ def main(argv: list[str] | None = None) -> None:
     # (the convoy effect), which the virtual clock's barrier pays on every batch.
     sys.setswitchinterval(float(os.environ.get("CIRCUMNAV_SWITCH_INTERVAL", "0.0002")))
     args = sys.argv[1:] if argv is None else argv
-    _attach(args[0] if args else None)
+    launched = _launched(args)
+    if launched is None:
+        _attach(args[0] if args else None)
     try:
-        app(args=argv, standalone_mode=False)
+        if launched is not None:
+            command, kwargs = launched
+            command(**kwargs)
+        else:
+            app(args=argv, standalone_mode=False)
     except UserError as exc:
         print(f"circumnav: error: {exc}", file=sys.stderr)
         sys.exit(2)

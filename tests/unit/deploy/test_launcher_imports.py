@@ -47,7 +47,8 @@ AGENTS_PROBE = """
 import json, os, sys
 from circumnav.agents import host
 def host_robots(*args, **kwargs):  # where the process starts its robots' sessions
-    print(json.dumps(sorted(m for m in sys.modules if m.startswith(("circumnav", "shapely")))))
+    mods = sorted(m for m in sys.modules if m.startswith(("circumnav", "shapely", "typer")))
+    print(json.dumps(mods))
     sys.stdout.flush()
     os._exit(0)
 host.host_robots = host_robots
@@ -63,6 +64,7 @@ NOT_IN_AGENTS = (
     "circumnav.world.core",
     "circumnav.world.geometry.environment",
     "shapely",
+    "typer._adapters",  # typer's parse (pydantic): the launcher's lines skip it (deploy/cli.py)
 )
 
 
