@@ -303,14 +303,15 @@ class Explorer:
         # With fault tolerance any lower id of the group may have taken the lead (see below).
         lower = {r for r in self.group if r < self.me}
         gone: set[int] = set()
-        # The patience counts the round up to this robot's arrival or the leader's latest word,
-        # never up to now: each wait that ran out made the next one GATHER_FACTOR times longer
-        # (disc teams on random:16 waited 1.65 million virtual s after 2,065 s of work).
-        heard = self.arrived
+        # The patience counts the round up to this robot's arrival, never up to now: each wait
+        # that ran out made the next one GATHER_FACTOR times longer (disc teams on random:16
+        # waited 1.65 million virtual s after 2,065 s of work), and so did each word of a leader
+        # still hearing its group (50 discs on grid:81: 3.2 million). A word restarts the wait.
+        patience = self.gathering_patience(self.arrived)
         while True:
             # Only the leader's messages matter here: the others' arrivals are not even decoded.
             want = (lambda s, _d: s in lower) if self.ft else sent_by(leader)
-            batch = await listen(self.robot, self.gathering_patience(heard), want)
+            batch = await listen(self.robot, patience, want)
             if batch is None:
                 # The leader has crashed (or is very late): the lowest id here takes the lead.
                 self.timed_out()
@@ -326,7 +327,6 @@ class Explorer:
                         await self.robot.send(share.encode(self._arrival()), to=here[1:])
                     return await self._lead(here[1:])
                 continue
-            heard = self.robot.time
             for sender, msg in batch:
                 if sender != leader and not (self.ft and sender in lower):
                     continue

@@ -13,8 +13,10 @@ from __future__ import annotations
 from types import SimpleNamespace
 from typing import Any
 
+from circumnav.agents.strategies import share
 from circumnav.agents.strategies.distinguishable import GATHER_FACTOR, Explorer
 from circumnav.agents.strategies.registry import ADAPTIVE_FLOOR, StrategyConfig
+from circumnav.agents.strategies.stack import Stack
 
 ROUND = 1000.0  # the round's trip: this robot reaches the gathering this long after it began
 
@@ -22,10 +24,12 @@ ROUND = 1000.0  # the round's trip: this robot reaches the gathering this long a
 class SilentRobot:
     """Stands at the gathering with ``present`` around it; nobody ever says anything."""
 
-    def __init__(self, me: int, present: list[int]):
+    def __init__(self, me: int, present: list[int], pings: list[tuple[float, int, Any]] = []):  # noqa: B006
         self.id = me
         self.time = ROUND
         self.present = present
+        #: (after how long, from whom, what) heard by the waits, in turn; then silence.
+        self.pings = list(pings)
         self.waits: list[float | None] = []
         self.sent: list[list[int]] = []
         self.observation = self._obs()
@@ -36,6 +40,10 @@ class SilentRobot:
     async def wait(self, timeout: float | None) -> list[Any]:
         assert timeout is not None, "a gathering never waits for ever by default"
         self.waits.append(timeout)
+        if self.pings and self.pings[0][0] < timeout:
+            after, sender, data = self.pings.pop(0)
+            self.time += after
+            return [(sender, data)]
         self.time += timeout
         return []
 
@@ -81,3 +89,25 @@ async def test_a_robot_that_takes_the_lead_waits_for_the_others_by_the_round() -
     patience = max(ADAPTIVE_FLOOR, GATHER_FACTOR * ROUND)
     assert robot.waits == [patience] + [patience / 8] * 8
     assert robot.sent == [[0]] + [[2]] * 9  # its arrival to 0, then to 2 on taking the lead
+
+
+async def test_a_leader_still_hearing_its_group_does_not_stretch_the_members_patience() -> None:
+    # Leader 1 is busy hearing the others and asks robot 3 again and again (its call: an
+    # Arrive of this round) every 3,000 s, twenty times, then falls silent. Each word restarts
+    # the member's wait, but the wait stays the round's patience: counted up to each word, it
+    # grew by GATHER_FACTOR x 3,000 s a word (3.2 million virtual s for 50 discs on grid:81).
+    call = share.encode(share.Arrive(0, Stack()))
+    robot = SilentRobot(3, present=[1, 3], pings=[(3000.0, 1, call)] * 20)
+    ex = explorer(robot, [1, 3])
+    led: list[list[int]] = []
+
+    async def lead(expected: list[int]) -> dict[int, Any]:
+        led.append(expected)
+        return {}
+
+    ex._lead = lead  # type: ignore[method-assign]
+    await ex.gather()
+    patience = max(ADAPTIVE_FLOOR, GATHER_FACTOR * ROUND)
+    assert len(robot.sent) == 1 + 20  # its arrival, then an answer to each call
+    assert robot.waits == [patience] * 21
+    assert led == [[]]  # the leader fell silent: robot 3 goes on alone
