@@ -35,7 +35,7 @@ from circumnav.world.motion.disc.field import TEAM_SIGHT_VISITS, Lanes, NoRoom, 
 from circumnav.world.motion.disc.frames import Frames
 from circumnav.world.motion.disc.legs import path_legs, traversed, walk_legs
 from circumnav.world.motion.disc.measure import Measure
-from circumnav.world.motion.disc.sensing import build_steer, neighbours_of
+from circumnav.world.motion.disc.sensing import Nearby, build_steer
 from circumnav.world.motion.disc.stepper import Stepper
 from circumnav.world.motion.disc.walls import Walls
 from circumnav.world.robots import Pending, Phase, RobotState
@@ -86,6 +86,7 @@ class DiscMotion:
         self._scheduler: Any = None
         self._ticking = False
         self._stepper = Stepper(self)
+        self.nearby = Nearby(self.walls)
         self._place_start(robots)
 
     # ------------------------------------------------------------------ set-up
@@ -367,6 +368,7 @@ class DiscMotion:
         k = round(t / self.dt)
         self.steps += 1
         self._stepper.step(k, t)
+        self.nearby.moved()
         self._events(k, t)
         if any(b.moving or b.aside or b.wants_rest for b in self.bodies.values()):
             self._scheduler.at((k + 1) * self.dt, self._tick)
@@ -376,6 +378,19 @@ class DiscMotion:
 
     def _events(self, k: int, t: float) -> None:
         core = self._core
+        # Everyone who may be asked whether it steers, at once (see Nearby).
+        self.nearby.prepare(
+            [
+                b
+                for b in self.bodies.values()
+                if b.moving
+                and b.start_k <= k
+                and b.current_free()
+                and b.attention > 0.0
+                and not b.held
+            ],
+            self.bodies,
+        )
         for rid in sorted(self.bodies):
             body = self.bodies[rid]
             if body.wants_rest and k % 10 == 0:
@@ -466,18 +481,11 @@ class DiscMotion:
     def _wants_steer(self, body: Body, k: int) -> bool:
         if not body.current_free() or body.attention <= 0.0 or body.held:
             return False
-        ids, pos = self._positions()
-        return bool(neighbours_of(body, ids, pos, body.attention, self.walls))
-
-    def _positions(self) -> tuple[list[int], np.ndarray]:
-        ids = sorted(self.bodies)
-        pos = np.array([self.bodies[i].pos for i in ids], dtype=np.float64).reshape(-1, 2)
-        return ids, pos
+        return bool(self.nearby.of(body, self.bodies))
 
     def _steer(self, body: Body) -> m.Steer:
         self.steer_requests += 1
-        ids, pos = self._positions()
-        near = neighbours_of(body, ids, pos, body.attention, self.walls)
+        near = self.nearby.of(body, self.bodies)
         others = [self.bodies[i] for i in near]
         keeps = [not o.current_free() for o in others]
         leg = body.legs[body.leg]

@@ -33,6 +33,71 @@ def neighbours_of(
     return [ids[k] for k, ok in zip(cand, seen.tolist(), strict=True) if ok]
 
 
+class Nearby:
+    """:func:`neighbours_of` for many bodies at one set of positions, computed together.
+
+    A control step asks who is near each robot on a free leg twice (does it steer? whom does
+    its Steer list?), and one body at a time that was a distance row and a sight test per
+    body and question. Here the distances are one matrix and the sight lines of every body
+    asked about one test, kept until the bodies move (:meth:`moved`). The lists are those of
+    :func:`neighbours_of`, element for element: the same rows, the same stable order and the
+    same crossing test of each sight line.
+    """
+
+    def __init__(self, walls: Walls):
+        self.walls = walls
+        self._ids: list[int] = []
+        self._row: dict[int, int] = {}
+        self._pos = np.zeros((0, 2))
+        self._dist = np.zeros((0, 0))
+        self._lists: dict[tuple[int, float], list[int]] = {}
+
+    def moved(self) -> None:
+        """The bodies have moved: forget everything."""
+        self._ids = []
+        self._lists.clear()
+
+    def _snapshot(self, bodies: dict[int, Body]) -> None:
+        self._ids = sorted(bodies)
+        self._row = {rid: k for k, rid in enumerate(self._ids)}
+        pos = np.array([bodies[i].pos for i in self._ids], dtype=np.float64).reshape(-1, 2)
+        self._pos = pos
+        # Row k is neighbours_of's distance row for body k (the same subtractions).
+        self._dist = np.hypot(pos[None, :, 0] - pos[:, None, 0], pos[None, :, 1] - pos[:, None, 1])
+
+    def of(self, body: Body, bodies: dict[int, Body]) -> list[int]:
+        """``neighbours_of(body, ...)`` within ``body.attention``, at the bodies' positions."""
+        key = (body.rid, body.attention)
+        out = self._lists.get(key)
+        if out is None:
+            self.prepare([body], bodies)
+            out = self._lists[key]
+        return out
+
+    def prepare(self, want: list[Body], bodies: dict[int, Body]) -> None:
+        """Work out the lists of ``want`` in one go (those not known yet)."""
+        if not self._ids:
+            self._snapshot(bodies)
+        todo = [b for b in want if (b.rid, b.attention) not in self._lists]
+        if not todo:
+            return
+        rows: list[tuple[tuple[int, float], int, list[int]]] = []
+        for b in todo:
+            r = self._row[b.rid]
+            d = self._dist[r]
+            cand = [k for k in np.argsort(d, kind="stable").tolist() if d[k] <= b.attention]
+            rows.append(((b.rid, b.attention), r, [k for k in cand if self._ids[k] != b.rid]))
+        src = [r for _, r, cand in rows for _ in cand]
+        dst = [k for _, _, cand in rows for k in cand]
+        if src:
+            seen = self.walls.sight(self._pos[src], self._pos[dst])
+        at = 0
+        for key, _, cand in rows:
+            ok = seen[at : at + len(cand)].tolist() if cand else []
+            at += len(cand)
+            self._lists[key] = [self._ids[k] for k, s in zip(cand, ok, strict=True) if s]
+
+
 def build_steer(
     body: Body,
     goal: Point,

@@ -17,6 +17,9 @@ from circumnav.world.geometry.layout import VertexLayout
 
 FloatArray = NDArray[np.float64]
 
+#: Relative slack of the bounding-box prefilter, so that rounding never drops a pair that meets.
+BOX_SLACK = 1e-9
+
 
 def point_segment_distance(x: FloatArray, p: FloatArray, q: FloatArray) -> FloatArray:
     """Distances from points ``x`` (n, 2) to segments ``p -> q`` (m, 2): an (n, m) array."""
@@ -38,11 +41,8 @@ def _orient(a: FloatArray, b: FloatArray, c: FloatArray) -> FloatArray:
     )
 
 
-def segments_cross(a: FloatArray, b: FloatArray, p: FloatArray, q: FloatArray) -> NDArray[np.bool_]:
-    """Whether segments ``a -> b`` (n, 2) meet segments ``p -> q`` (m, 2), touching included:
-    an (n, m) array."""
-    A, B = a[:, None, :], b[:, None, :]
-    P, Q = p[None, :, :], q[None, :, :]
+def _cross(A: FloatArray, B: FloatArray, P: FloatArray, Q: FloatArray) -> NDArray[np.bool_]:
+    """Whether ``A -> B`` meets ``P -> Q``, element by element over broadcast arrays (..., 2)."""
     d1 = _orient(P, Q, A)
     d2 = _orient(P, Q, B)
     d3 = _orient(A, B, P)
@@ -58,6 +58,42 @@ def segments_cross(a: FloatArray, b: FloatArray, p: FloatArray, q: FloatArray) -
         overlap = np.all((lo_ab <= hi_pq) & (lo_pq <= hi_ab), axis=-1)
         proper = np.where(col, overlap, proper)
     return np.asarray(proper, dtype=np.bool_)
+
+
+def segments_cross(a: FloatArray, b: FloatArray, p: FloatArray, q: FloatArray) -> NDArray[np.bool_]:
+    """Whether segments ``a -> b`` (n, 2) meet segments ``p -> q`` (m, 2), touching included:
+    an (n, m) array."""
+    return _cross(a[:, None, :], b[:, None, :], p[None, :, :], q[None, :, :])
+
+
+def boxes_meet(a: FloatArray, b: FloatArray, lo: FloatArray, hi: FloatArray) -> NDArray[np.bool_]:
+    """(n, m): whether the bounding box of segment ``a[i] -> b[i]`` meets box ``lo[j]..hi[j]``
+    (with a little slack, so that rounding never separates two that touch)."""
+    slo, shi = np.minimum(a, b), np.maximum(a, b)
+    pad = BOX_SLACK * (1.0 + float(np.abs(slo).max()) + float(np.abs(shi).max()))
+    return np.asarray(
+        (lo[None, :, 0] <= shi[:, None, 0] + pad)
+        & (slo[:, None, 0] - pad <= hi[None, :, 0])
+        & (lo[None, :, 1] <= shi[:, None, 1] + pad)
+        & (slo[:, None, 1] - pad <= hi[None, :, 1]),
+        dtype=np.bool_,
+    )
+
+
+def crossing_where(
+    a: FloatArray, b: FloatArray, p: FloatArray, q: FloatArray, meet: NDArray[np.bool_]
+) -> NDArray[np.bool_]:
+    """``segments_cross(a, b, p, q).any(axis=1)`` over the pairs ``meet`` (n, m) allows only.
+
+    With ``meet`` from :func:`boxes_meet` the answer is the full test's: two segments meet only
+    where their boxes do, and each pair is computed exactly as there (segments collinear with a
+    distant wall aside, where the full test's answer is a rounding accident)."""
+    i, e = np.nonzero(meet)
+    out = np.zeros(len(a), dtype=np.bool_)
+    if len(i):
+        hit = _cross(a[i], b[i], p[e], q[e])
+        out[i[hit]] = True
+    return out
 
 
 class Walls:
@@ -80,6 +116,8 @@ class Walls:
         lo = self.p.min(axis=0) if len(self.p) else np.zeros(2)
         hi = self.p.max(axis=0) if len(self.p) else np.zeros(2)
         self.bbox = (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))
+        self.lo = np.minimum(self.p, self.q)  # the edges' bounding boxes
+        self.hi = np.maximum(self.p, self.q)
 
     def clearance(self, x: FloatArray) -> FloatArray:
         """Distance from each point of ``x`` (n, 2) to the nearest wall."""
@@ -117,7 +155,7 @@ class Walls:
         """Whether each segment ``a[i] -> b[i]`` between two free points meets no wall."""
         if len(a) == 0 or len(self.p) == 0:
             return np.ones(len(a), dtype=np.bool_)
-        return np.asarray(~segments_cross(a, b, self.p, self.q).any(axis=1), dtype=np.bool_)
+        return ~crossing_where(a, b, self.p, self.q, boxes_meet(a, b, self.lo, self.hi))
 
     def reflex_near(self, x: tuple[float, float], radius: float) -> list[int]:
         """Reflex vertices (layout ids) within ``radius`` of ``x`` that ``x`` sees."""
@@ -127,16 +165,15 @@ class Walls:
         if not idx:
             return []
         ids = self.reflex_ids[idx]
-        keep = []
-        src = np.asarray(x, dtype=np.float64)[None, :]
-        for k, v in zip(idx, ids.tolist(), strict=True):
-            mask = np.ones(len(self.p), dtype=np.bool_)
-            mask[v] = False
-            mask[int(self.prv[v])] = False
-            hit = segments_cross(src, self.reflex_points[k][None, :], self.p[mask], self.q[mask])
-            if not hit.any():
-                keep.append(v)
-        return keep
+        targets = self.reflex_points[idx]
+        src = np.repeat(np.asarray([x], dtype=np.float64), len(idx), axis=0)
+        meet = boxes_meet(src, targets, self.lo, self.hi)
+        # A vertex is not hidden by its own two edges (v -> nxt[v] and prv[v] -> v).
+        rows = np.arange(len(idx))
+        meet[rows, ids] = False
+        meet[rows, self.prv[ids]] = False
+        hidden = crossing_where(src, targets, self.p, self.q, meet)
+        return [int(v) for v in ids[~hidden]]
 
     def obstacle_label(self, v: int) -> int:
         """The obstacle (or :data:`BOUNDARY`) vertex ``v`` belongs to."""
