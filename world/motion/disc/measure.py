@@ -68,6 +68,15 @@ class Measure:
             else:
                 self._penetrating.discard(rid)
 
+    def untouched_beyond(self) -> float:
+        """A body at least this far from every wall changes none of the wall figures (it is
+        no closer than the closest seen, and penetrates nothing): it need not be measured."""
+        return max(self.min_clearance, self.radius * (1.0 - PENETRATION))
+
+    def clear_of_walls(self, rid: int) -> None:
+        """Body ``rid`` is farther from the walls than :meth:`untouched_beyond` this step."""
+        self._penetrating.discard(rid)
+
     def as_dict(self) -> dict[str, float | int | None]:
         def finite(x: float) -> float | None:
             return x if math.isfinite(x) else None

@@ -74,16 +74,17 @@ def resolve(
     ids = list(where)
     starts = np.array([where[i][0] for i in ids], dtype=np.float64).reshape(-1, 2)
     reach = {pr.rid: pr.reach for pr in proposals}
+    clear0: dict[int, float] = {}  # the wall clearance of each start, once asked for
     for pr in proposals:
         near_mask = np.hypot(starts[:, 0] - pr.start[0], starts[:, 1] - pr.start[1]) < (
             limit + 2.0 * pr.reach + max(reach.values(), default=0.0)
         )
         near = [ids[k] for k in np.flatnonzero(near_mask).tolist() if ids[k] != pr.rid]
-        chosen = _settle(pr, near, where, limit, radius, walls)
+        chosen = _settle(pr, near, where, limit, radius, walls, clear0)
         if chosen[0] < 1.0 and pr.velocity is not None:
             along = slide(pr, walls)
             if along is not None:
-                alt = _settle(along, near, where, limit, radius, walls)
+                alt = _settle(along, near, where, limit, radius, walls, clear0)
                 if _gone(alt[1], pr.start) > _gone(chosen[1], pr.start):
                     chosen = alt
         out[pr.rid] = chosen
@@ -98,10 +99,11 @@ def _settle(
     limit: float,
     radius: float,
     walls: Walls,
+    clear0: dict[int, float],
 ) -> tuple[float, Point]:
     for f in FRACTIONS:
         end = pr.end(f) if f > 0.0 else pr.start
-        if f > 0.0 and not _clear(pr, end, near, where, limit, radius, walls):
+        if f > 0.0 and not _clear(pr, end, near, where, limit, radius, walls, clear0):
             continue
         return f, end
     return 0.0, pr.start
@@ -143,15 +145,25 @@ def _clear(
     limit: float,
     radius: float,
     walls: Walls,
+    clear0: dict[int, float],
 ) -> bool:
     for j in near:
         b0, b1 = where[j]
         if not swept_apart(pr.start, end, b0, b1, limit):
             return False
     if pr.walls:
+        # A sweep of length L from a start c0 from the walls stays at least c0 - L from them:
+        # when that is R or more, the test below passes (so it is not made).
+        need = (radius + _gone(end, pr.start)) * (1.0 + SLACK)
+        if walls.clearance_floor(pr.start) >= need:
+            return True
         a = np.array([pr.start], dtype=np.float64)
+        c0 = clear0.get(pr.rid)
+        if c0 is None:
+            c0 = clear0[pr.rid] = float(walls.clearance(a)[0])
+        if c0 >= need:
+            return True
         b = np.array([end], dtype=np.float64)
-        c0 = float(walls.clearance(a)[0])
         c = float(walls.segment_clearance(a, b)[0])
         if c < min(radius, c0) * (1.0 - SLACK):
             return False

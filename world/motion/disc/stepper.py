@@ -91,8 +91,17 @@ class Stepper:
         pos = np.array([bodies[i].pos for i in ids], dtype=np.float64).reshape(-1, 2)
         mo.measure.pairs(ids, pos)
         if moved:
-            mp = np.array([bodies[i].pos for i in moved], dtype=np.float64).reshape(-1, 2)
-            mo.measure.walls(moved, mo.walls.clearance(mp))
+            # Only the bodies that may be nearer the walls than anything measured so far.
+            beyond = mo.measure.untouched_beyond()
+            near = []
+            for i in moved:
+                if mo.walls.clearance_floor(bodies[i].pos) >= beyond:
+                    mo.measure.clear_of_walls(i)
+                else:
+                    near.append(i)
+            if near:
+                mp = np.array([bodies[i].pos for i in near], dtype=np.float64).reshape(-1, 2)
+                mo.measure.walls(near, mo.walls.clearance(mp))
 
     def _queue(self, movers: list[Body], t: float) -> list[Body]:
         """Robots walking back to the same station leave in turn (Sec 6.3 item 3's line, left

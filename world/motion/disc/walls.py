@@ -8,6 +8,8 @@ crosses a wall (line of sight), and which reflex vertices of the free space lie 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
@@ -19,6 +21,12 @@ FloatArray = NDArray[np.float64]
 
 #: Relative slack of the bounding-box prefilter, so that rounding never drops a pair that meets.
 BOX_SLACK = 1e-9
+#: Side (map units) of the cells of the clearance floor (:meth:`Walls.clearance_floor`); more
+#: on maps that would need more than :data:`FLOOR_CELLS` cells.
+FLOOR_CELL = 0.25
+FLOOR_CELLS = 40_000
+#: The floor reaches this far (map units) beyond the walls' bounding box.
+FLOOR_MARGIN = 2.0
 
 
 def point_segment_distance(x: FloatArray, p: FloatArray, q: FloatArray) -> FloatArray:
@@ -118,6 +126,46 @@ class Walls:
         self.bbox = (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))
         self.lo = np.minimum(self.p, self.q)  # the edges' bounding boxes
         self.hi = np.maximum(self.p, self.q)
+        self._floor: list[list[float]] | None = None  # built on first use
+        self._floor_at = (0.0, 0.0, 1.0)  # origin x, y and 1 / cell
+
+    def clearance_floor(self, x: tuple[float, float]) -> float:
+        """A lower bound of ``clearance`` at ``x`` that costs no array operation: the exact
+        clearance at the centre of ``x``'s grid cell less the cell's half diagonal (-inf
+        beyond the grid). A control step asks for the clearance of every free move; most of
+        them are far enough from every wall for this bound to settle the question."""
+        if self._floor is None:
+            self._build_floor()
+        assert self._floor is not None
+        ox, oy, inv = self._floor_at
+        i, j = math.floor((x[0] - ox) * inv), math.floor((x[1] - oy) * inv)
+        if 0 <= i < len(self._floor) and 0 <= j < len(self._floor[0]):
+            return self._floor[i][j]
+        return -math.inf
+
+    def _build_floor(self) -> None:
+        if len(self.p) == 0:
+            self._floor = [[math.inf]]
+            self._floor_at = (0.0, 0.0, 0.0)
+            return
+        lo = self.p.min(axis=0) - FLOOR_MARGIN
+        hi = self.p.max(axis=0) + FLOOR_MARGIN
+        cell = FLOOR_CELL
+        while math.ceil((hi[0] - lo[0]) / cell) * math.ceil((hi[1] - lo[1]) / cell) > FLOOR_CELLS:
+            cell *= 1.25
+        nx, ny = math.ceil((hi[0] - lo[0]) / cell), math.ceil((hi[1] - lo[1]) / cell)
+        xs = lo[0] + cell * (np.arange(nx) + 0.5)
+        gx, gy = np.meshgrid(xs, lo[1] + cell * (np.arange(ny) + 0.5), indexing="ij")
+        centres = np.stack([gx.ravel(), gy.ravel()], axis=1)
+        d = np.concatenate(
+            [self.clearance(centres[k : k + 2048]) for k in range(0, len(centres), 2048)]
+        )
+        # Less the half diagonal, and a little more for the rounding of the cell lookup and of
+        # the distances themselves.
+        slack = 1e-9 * (1.0 + float(np.abs(centres).max()))
+        floor = d - cell * math.sqrt(0.5) - slack
+        self._floor = floor.reshape(nx, ny).tolist()
+        self._floor_at = (float(lo[0]), float(lo[1]), 1.0 / cell)
 
     def clearance(self, x: FloatArray) -> FloatArray:
         """Distance from each point of ``x`` (n, 2) to the nearest wall."""
