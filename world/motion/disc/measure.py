@@ -32,6 +32,7 @@ class Measure:
         self.penetration_depth = 0.0
         self._overlapping: set[tuple[int, int]] = set()
         self._penetrating: set[int] = set()
+        self._pairs: dict[int, tuple[NDArray[np.intp], NDArray[np.intp]]] = {}
 
     def pairs(self, ids: list[int], pos: NDArray[np.float64]) -> None:
         """Account the positions ``pos`` (n, 2) of bodies ``ids`` at one control step."""
@@ -40,7 +41,9 @@ class Measure:
             return
         diff = pos[:, None, :] - pos[None, :, :]
         d = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
-        iu = np.triu_indices(n, 1)
+        iu = self._pairs.get(n)
+        if iu is None:
+            iu = self._pairs[n] = np.triu_indices(n, 1)
         dist = d[iu]
         self.min_separation = min(self.min_separation, float(dist.min()))
         limit = 2.0 * self.radius * (1.0 - OVERLAP_TOLERANCE)
