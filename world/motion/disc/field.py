@@ -185,24 +185,79 @@ class SlotField:
         parent: dict[tuple[int, int], tuple[int, int] | None] = {seed: None}
         queue = deque([seed])
         visits = 0
+        blocked = self._blocked(passing, 2.0 * r)
+        # The cells that pass the cheap tests wait, in the order they are visited, to be
+        # tested against the bodies, the lanes and the sight lines in batches: the first of a
+        # batch that passes is the answer the search one cell at a time gives (the search
+        # goes on meanwhile, which sets no parent of a cell visited before).
+        batch: list[tuple[int, int]] = []
+        size = 8
         while queue and visits < budget:
             c = queue.popleft()
             visits += 1
             p = self.centre(c)
             away = math.hypot(p[0] - station[0], p[1] - station[1]) >= pitch + r
-            if (
-                self.clear[c] >= stand
-                and away
-                and self._apart(p, apart, pitch)
-                and (relaxed or _off_lanes(p, lanes, pitch))
-                and self._sees(p, see)
-            ):
-                return p, self._walk(origin, c, parent, walk, passing)
+            if self.clear[c] >= stand and away:
+                batch.append(c)
+            if len(batch) >= size:
+                found = self._first_slot(batch, apart, pitch, None if relaxed else lanes, see)
+                if found is not None:
+                    return self.centre(found), self._walk(origin, found, parent, walk, passing)
+                batch, size = [], min(2 * size, 256)
             for n in self._open_neighbours(c, parent, walk):
-                if self._apart(self.centre(n), passing, 2.0 * r):
+                if n not in blocked:
                     parent[n] = c
                     queue.append(n)
+        found = self._first_slot(batch, apart, pitch, None if relaxed else lanes, see)
+        if found is not None:
+            return self.centre(found), self._walk(origin, found, parent, walk, passing)
         raise NoRoom(f"no slot within {visits} cells of the station")
+
+    def _blocked(self, bodies: NDArray[np.float64], gap: float) -> set[tuple[int, int]]:
+        """The cells whose centre is nearer than ``gap`` to one of ``bodies``: those where
+        ``_apart(centre, bodies, gap)`` fails (the same distances, worked out for the cells
+        round each body at once; a cell farther than ``gap`` along an axis cannot fail)."""
+        if bodies.shape[0] == 0:
+            return set()
+        k = math.ceil(gap / self.cell) + 1
+        offs = np.arange(-k, k + 1)
+        ci = np.rint((bodies[:, 0] - self.origin[0]) / self.cell).astype(np.int64)
+        cj = np.rint((bodies[:, 1] - self.origin[1]) / self.cell).astype(np.int64)
+        ii = (ci[:, None, None] + offs[None, :, None]) + 0 * offs[None, None, :]
+        jj = (cj[:, None, None] + offs[None, None, :]) + 0 * offs[None, :, None]
+        ok = (ii >= 0) & (ii < self.shape[0]) & (jj >= 0) & (jj < self.shape[1])
+        x = self.origin[0] + ii * self.cell
+        y = self.origin[1] + jj * self.cell
+        d = np.hypot(bodies[:, 0, None, None] - x, bodies[:, 1, None, None] - y)
+        hit = ok & (d < gap)
+        return set(zip(ii[hit].tolist(), jj[hit].tolist(), strict=True))
+
+    def _first_slot(
+        self,
+        cells: list[tuple[int, int]],
+        apart: NDArray[np.float64],
+        pitch: float,
+        lanes: Lanes | None,
+        see: NDArray[np.float64] | None,
+    ) -> tuple[int, int] | None:
+        """The first of ``cells`` a pitch from ``apart`` and the ``lanes`` that sees ``see``
+        (the tests of ``_apart``, ``_off_lanes`` and ``_sees``, for many cells at once)."""
+        if not cells:
+            return None
+        pts = np.array([self.centre(c) for c in cells], dtype=np.float64)
+        ok = np.ones(len(cells), dtype=np.bool_)
+        if apart.shape[0]:
+            d = np.hypot(apart[None, :, 0] - pts[:, 0, None], apart[None, :, 1] - pts[:, 1, None])
+            ok &= d.min(axis=1) >= pitch
+        if see is not None and len(see) and ok.any():
+            idx = np.flatnonzero(ok)
+            a = np.repeat(pts[idx], len(see), axis=0)
+            b = np.tile(see, (len(idx), 1))
+            ok[idx] = self.walls.sight(a, b).reshape(len(idx), len(see)).all(axis=1)
+        for k in np.flatnonzero(ok).tolist():
+            if _off_lanes((float(pts[k, 0]), float(pts[k, 1])), lanes, pitch):
+                return cells[k]
+        return None
 
     def start_formation(
         self, station: Point, normal: Point, robots: int, pitch: float, sight: int = 2
