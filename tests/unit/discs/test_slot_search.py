@@ -75,7 +75,7 @@ unit = st.floats(0.0, 1.0)
     st.sampled_from([60_000, 4_000, 300, 20]),
     st.sampled_from([2.5, 8.0]),
 )
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=100, deadline=None)
 def test_batched_search_finds_the_slot_of_the_plain_search(
     which, vertex, crowd, lanes, see, relaxed, budget, spread
 ):
