@@ -33,7 +33,18 @@ ACROSS = 0.5
 
 def blockers(start: Point, way: Point, standing: Iterable[Body], radius: float) -> list[Body]:
     """The standing bodies that a mover going straight ``start -> way`` would run into."""
-    out = [b for b in standing if not swept_apart(start, way, b.pos, b.pos, BLOCKS * radius)]
+    limit = BLOCKS * radius
+    # A body farther than the limit plus the sweep's length along either axis cannot block:
+    # only the others are put to the exact test.
+    reach = (limit + math.hypot(way[0] - start[0], way[1] - start[1])) * (1.0 + 1e-9)
+    sx, sy = start
+    out = [
+        b
+        for b in standing
+        if abs(b.x - sx) <= reach
+        and abs(b.y - sy) <= reach
+        and not swept_apart(start, way, b.pos, b.pos, limit)
+    ]
     return sorted(out, key=lambda b: b.rid)
 
 

@@ -4,7 +4,8 @@
 sight line's: checked equal, bit for bit, to the plain test of every edge. ``clearance_floor``
 is checked below the distance shapely measures (an independent implementation). ``Nearby``
 (everyone's neighbours at once) is checked equal to ``neighbours_of`` one body at a time, and
-``resolve``'s wall shortcut equal to ``resolve`` without it.
+``resolve``'s wall shortcut equal to the full wall test, and ``blockers``' axis prefilter to
+``swept_apart`` on every body.
 """
 
 from __future__ import annotations
@@ -19,7 +20,8 @@ from hypothesis import strategies as st
 from circumnav.world.geometry.layout import build_layout
 from circumnav.world.maps.generators import generate
 from circumnav.world.motion.disc.bodies import Body
-from circumnav.world.motion.disc.resolve import SLACK, Proposal, _clear
+from circumnav.world.motion.disc.give_way import BLOCKS, blockers
+from circumnav.world.motion.disc.resolve import SLACK, Proposal, _clear, swept_apart
 from circumnav.world.motion.disc.sensing import Nearby, neighbours_of
 from circumnav.world.motion.disc.walls import Walls, segments_cross
 
@@ -153,3 +155,16 @@ def test_resolve_wall_shortcut_changes_nothing(which, k, gap, heading, course, l
     pr = Proposal(0, start, lambda f: end, length, True)
     got = _clear(pr, end, [], {}, 2.0 * radius, radius, w, {})
     assert got == _walls_clear_reference(start, end, radius, w)
+
+
+@given(
+    st.tuples(st.floats(-3, 3), st.floats(-3, 3)),
+    st.tuples(st.floats(-3, 3), st.floats(-3, 3)),
+    st.lists(st.tuples(st.floats(-4, 4), st.floats(-4, 4)), max_size=30),
+    st.floats(0.05, 0.5),
+)
+@settings(max_examples=500, deadline=None)
+def test_blockers_are_those_swept_apart_finds(start, way, spots, radius):
+    standing = [Body(i, x, y) for i, (x, y) in enumerate(spots)]
+    want = [b for b in standing if not swept_apart(start, way, b.pos, b.pos, BLOCKS * radius)]
+    assert blockers(start, way, standing, radius) == sorted(want, key=lambda b: b.rid)
