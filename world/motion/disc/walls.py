@@ -74,11 +74,18 @@ def segments_cross(a: FloatArray, b: FloatArray, p: FloatArray, q: FloatArray) -
     return _cross(a[:, None, :], b[:, None, :], p[None, :, :], q[None, :, :])
 
 
-def boxes_meet(a: FloatArray, b: FloatArray, lo: FloatArray, hi: FloatArray) -> NDArray[np.bool_]:
+def _pad(slo: FloatArray, shi: FloatArray) -> float:
+    return BOX_SLACK * (1.0 + float(np.abs(slo).max()) + float(np.abs(shi).max()))
+
+
+def boxes_meet(
+    a: FloatArray, b: FloatArray, lo: FloatArray, hi: FloatArray, pad: float | None = None
+) -> NDArray[np.bool_]:
     """(n, m): whether the bounding box of segment ``a[i] -> b[i]`` meets box ``lo[j]..hi[j]``
-    (with a little slack, so that rounding never separates two that touch)."""
+    (with a little slack, ``pad``, so that rounding never separates two that touch)."""
     slo, shi = np.minimum(a, b), np.maximum(a, b)
-    pad = BOX_SLACK * (1.0 + float(np.abs(slo).max()) + float(np.abs(shi).max()))
+    if pad is None:
+        pad = _pad(slo, shi)
     return np.asarray(
         (lo[None, :, 0] <= shi[:, None, 0] + pad)
         & (slo[:, None, 0] - pad <= hi[None, :, 0])
@@ -203,7 +210,19 @@ class Walls:
         """Whether each segment ``a[i] -> b[i]`` between two free points meets no wall."""
         if len(a) == 0 or len(self.p) == 0:
             return np.ones(len(a), dtype=np.bool_)
-        return ~crossing_where(a, b, self.p, self.q, boxes_meet(a, b, self.lo, self.hi))
+        # First the edges whose box meets the box round all the segments (none of the others
+        # can meet one of them), then each segment's own box.
+        slo, shi = np.minimum(a, b), np.maximum(a, b)
+        pad = _pad(slo, shi)
+        ulo, uhi = slo.min(axis=0), shi.max(axis=0)
+        keep = np.flatnonzero(
+            (self.lo[:, 0] <= uhi[0] + pad)
+            & (ulo[0] - pad <= self.hi[:, 0])
+            & (self.lo[:, 1] <= uhi[1] + pad)
+            & (ulo[1] - pad <= self.hi[:, 1])
+        )
+        meet = boxes_meet(a, b, self.lo[keep], self.hi[keep], pad)
+        return ~crossing_where(a, b, self.p[keep], self.q[keep], meet)
 
     def reflex_near(self, x: tuple[float, float], radius: float) -> list[int]:
         """Reflex vertices (layout ids) within ``radius`` of ``x`` that ``x`` sees."""
