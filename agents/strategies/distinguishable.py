@@ -52,7 +52,7 @@ from circumnav.agents.strategies.route import (
 )
 from circumnav.agents.strategies.scout import Circuit, circumnavigate
 from circumnav.agents.strategies.stack import Stack
-from circumnav.agents.strategies.walk import Position, execute
+from circumnav.agents.strategies.walk import Blocked, Position, execute
 from circumnav.protocol.messages import Observation
 
 log = logging.getLogger(__name__)
@@ -60,6 +60,9 @@ log = logging.getLogger(__name__)
 #: A gathering waits for the group at least this many times as long as the round has lasted
 #: (see :meth:`Explorer.gathering_patience`; measured in docs/algorithms.md, "Waiting").
 GATHER_FACTOR = 4.0
+#: A robot whose way back to the gathering is refused (a jammed disc) tries it again this many
+#: times from where it got to.
+GATHER_RETRIES = 2
 
 
 class Explorer:
@@ -141,7 +144,22 @@ class Explorer:
                 if target is None:
                     break
             team = team_of(assignment, target)
-            await self.go_to(target)
+            if not await self._reach(target):
+                # The way there is blocked (a disc that made no progress, several times): go
+                # back and gather instead of stopping, so the group does not wait out its
+                # patience for this robot, and the obstacle is assigned again there (the
+                # leader clears the assigned marks, Sec 3.5).
+                if not self.ft:
+                    log.warning("robot %d: fault-tolerant from now on", self.me)
+                self.ft = True
+                team = self.team = [self.me]
+                assignment = await self.gather()
+                target = assignment.get(self.me)
+                if target is None:
+                    break
+                team = team_of(assignment, target)
+                if not await self._reach(target):
+                    raise RouteError(f"cannot reach {target} again")
             self.depth += 1
         log.debug("robot %d: nothing left to explore", self.me)
 
@@ -274,6 +292,16 @@ class Explorer:
 
     # ---- moving --------------------------------------------------------------------------------
 
+    async def _reach(self, target: NodeId) -> bool:
+        """:meth:`go_to`; false if the robot's body was blocked on the way every time it tried
+        (it stays where the route got it, its position known)."""
+        try:
+            await self.go_to(target)
+        except Blocked as exc:
+            log.warning("robot %d: cannot reach %s: %s", self.me, target, exc)
+            return False
+        return True
+
     async def go_to(self, target: NodeId) -> None:
         """Walk the recorded route to ``target``, recording the way back on each new node."""
         steps = plan(self.stack.nodes, self.pos.node, self.pos.offset, target)
@@ -288,7 +316,19 @@ class Explorer:
 
     async def gather(self) -> share.Assignment:
         """Return to the round's root, merge with everybody of the group, get the next split."""
-        await self.go_to(self.round_root)
+        for attempt in range(1 + GATHER_RETRIES):
+            try:
+                await self.go_to(self.round_root)
+                break
+            except Blocked as exc:
+                # Blocked on the way (discs): the robot is where the route got it; try the way
+                # from there again rather than leave the group waiting for it.
+                if attempt == GATHER_RETRIES:
+                    raise
+                log.warning("robot %d: way back blocked (%s), trying again", self.me, exc)
+                if not self.ft:
+                    log.warning("robot %d: fault-tolerant from now on", self.me)
+                self.ft = True
         self.arrived = self.robot.time
         leader = self.group[0]
         others = [r for r in self.group if r != self.me]
@@ -308,15 +348,29 @@ class Explorer:
         # waited 1.65 million virtual s after 2,065 s of work), and so did each word of a leader
         # still hearing its group (50 discs on grid:81: 3.2 million). A word restarts the wait.
         patience = self.gathering_patience(self.arrived)
+        poll: float | None = None  # once the leader was seen waiting: how often to look again
         while True:
             # Only the leader's messages matter here: the others' arrivals are not even decoded.
             want = (lambda s, _d: s in lower) if self.ft else sent_by(leader)
-            batch = await listen(self.robot, patience, want)
+            batch = await listen(self.robot, patience if poll is None else poll, want)
             if batch is None:
+                obs = await self.robot.observe()
+                if self.robot.body is not None and leader in obs.robots and leader not in gone:
+                    # The leader stands here: it is alive, and still waiting for someone away
+                    # (who may have stopped; it waits longer, counting from the last arrival).
+                    # Tell it again that we are here (the arrival may have been lost) and wait
+                    # on, looking again every eighth of our patience. Taking the lead from it
+                    # split the group in two, each leader waiting for the other half
+                    # (docs/algorithms.md, "Faults"). Discs only: point robots keep the rule
+                    # their pinned runs were recorded with.
+                    mine = self.patience()
+                    assert mine is not None  # the wait had a timeout
+                    poll = mine / 8
+                    await self.robot.send(share.encode(self._arrival()), to=[leader])
+                    continue
                 # The leader has crashed (or is very late): the lowest id here takes the lead.
                 self.timed_out()
                 gone.add(leader)
-                obs = await self.robot.observe()
                 here = sorted(
                     {self.me, *(r for r in self.group if r in obs.robots and r not in gone)}
                 )
@@ -405,7 +459,12 @@ class Explorer:
                             await self.robot.send(share.encode(self._arrival()), to=ask)
                         continue
             else:
+                # Up to the last arrival heard, not restarted by any other word: members that
+                # wait on, seeing the leader here, say their arrival again now and then, and
+                # restarting at each of those the leader never stopped waiting.
                 wait = self.gathering_patience(trip)
+                if wait is not None:
+                    wait = max(0.0, last + wait - self.robot.time)
                 batch = await listen(self.robot, wait, lambda s, _: s in pending)
             if batch is None:
                 log.warning("robot %d: %s did not come back to the root", self.me, sorted(pending))

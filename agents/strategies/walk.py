@@ -20,11 +20,23 @@ async def follow(robot: Robot, count: int) -> Observation | None:
     """Follow the boundary ``count`` vertices counter-clockwise; the last observation."""
     obs = robot.observation
     for _ in range(count):
-        obs = await robot.follow_boundary()
+        for attempt in range(1 + BLOCKED_RETRIES):
+            try:
+                obs = await robot.follow_boundary()
+                break
+            except ActionRefused as exc:
+                # As for a travel: the body retraces to the station, then tries again.
+                if exc.code != "blocked" or attempt == BLOCKED_RETRIES:
+                    raise
+                log.info("robot %d: boundary blocked, trying again: %s", robot.id, exc)
     return obs
 
 
-async def travel(robot: Robot, rank: int) -> Observation | None:
+class Blocked(RouteError):
+    """A move was refused as ``blocked`` every time it was tried (a jammed disc)."""
+
+
+async def travel(robot: Robot, rank: int, *, raise_blocked: bool = False) -> Observation | None:
     """Travel the bitangent of ``rank`` if the sensor shows one; ``None`` (and stay) otherwise.
 
     A rank comes from a recorded or shared route; checking it against the current observation
@@ -44,6 +56,8 @@ async def travel(robot: Robot, rank: int) -> Observation | None:
                 log.info("robot %d: travel blocked, trying again: %s", robot.id, exc)
                 continue
             log.warning("robot %d: travel refused: %s", robot.id, exc)
+            if raise_blocked and exc.code == "blocked":
+                raise Blocked(f"travel of rank {rank} blocked") from exc
             return None
     return None
 
@@ -63,15 +77,21 @@ async def execute(robot: Robot, steps: Sequence[Step], pos: Position) -> list[tu
     """Walk ``steps`` from ``pos`` (updated as the robot moves).
 
     Returns ``(node, arrival_rank)`` for every child node entered over a bitangent, so the caller
-    can record how to come back (Sec 4.2). Raises :class:`RouteError` if a step cannot be made.
+    can record how to come back (Sec 4.2). Raises :class:`RouteError` if a step cannot be made,
+    :class:`Blocked` if that is because the robot's body was blocked every time it tried.
     """
     entered: list[tuple[NodeId, int]] = []
     for step in steps:
         if isinstance(step, Follow):
-            await follow(robot, step.count)
+            try:
+                await follow(robot, step.count)
+            except ActionRefused as exc:
+                if exc.code != "blocked":
+                    raise
+                raise Blocked(f"boundary blocked: {exc}") from exc
             pos.offset = step.to
         elif isinstance(step, Travel):
-            obs = await travel(robot, step.rank)
+            obs = await travel(robot, step.rank, raise_blocked=True)
             if obs is None:
                 raise RouteError(f"cannot travel rank {step.rank}")
             pos.node, pos.offset = step.node, step.offset

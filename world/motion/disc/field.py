@@ -259,6 +259,32 @@ class SlotField:
                 return cells[k]
         return None
 
+    def detour(self, start: Point, goal: Point, budget: int = MAX_VISITS) -> list[Point]:
+        """A walk from ``start`` to ``goal`` through free space (breadth first over the grid,
+        shortcut where a straight line keeps the clearance), ``goal`` last; ``[goal]`` when
+        the straight line is clear. A body pushed round the wrong side of an obstacle retraces
+        its way so (a straight line back went into the wall, and it jammed there again).
+        Raises :class:`NoRoom` when the grid does not connect the two within ``budget``."""
+        walk = self.radius + 0.5 * self.cell
+        if self.clear_line(start, goal, walk):
+            return [goal]
+        seed = self.cell_of(start)
+        parent: dict[tuple[int, int], tuple[int, int] | None] = {seed: None}
+        queue = deque([seed])
+        visits = 0
+        while queue and visits < budget:
+            c = queue.popleft()
+            visits += 1
+            p = self.centre(c)
+            near = math.hypot(p[0] - goal[0], p[1] - goal[1]) <= self.radius
+            if near and self.clear_line(p, goal, walk):
+                none = np.zeros((0, 2), dtype=np.float64)
+                return [*self._walk(start, c, parent, walk, none), goal]
+            for n in self._open_neighbours(c, parent, walk):
+                parent[n] = c
+                queue.append(n)
+        raise NoRoom(f"no way back within {visits} cells")
+
     def start_formation(
         self, station: Point, normal: Point, robots: int, pitch: float, sight: int = 2
     ) -> list[tuple[Point, list[Point]]]:

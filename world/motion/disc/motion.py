@@ -44,6 +44,10 @@ Point = tuple[float, float]
 
 #: A move that makes no progress for this long (virtual s) is given up: refused as "blocked".
 JAM_SECONDS = 120.0
+#: ... and after this long, if it is off its free leg and the line to the point it steers
+#: for crosses a wall (it was pushed round the wrong side of an obstacle: pursuit drives it
+#: into the wall, and it would only wait for the rule above).
+WALLED_SECONDS = 10.0
 #: A walk to a slot blocked this long (virtual s) is planned again round the others.
 REPLAN_SECONDS = 1.0
 #: ... at most this many times for one rest; then it stands where it got to.
@@ -423,7 +427,9 @@ class DiscMotion:
                 continue  # still computing (realtime clock): it stands this step
             if self._done(body):
                 core.wake(rid, t)
-            elif t - body.progress_time > JAM_SECONDS:
+            elif t - body.progress_time > JAM_SECONDS or (
+                t - body.progress_time > WALLED_SECONDS and self._walled(body)
+            ):
                 self.jams += 1
                 import logging
 
@@ -448,6 +454,15 @@ class DiscMotion:
             elif self._wants_steer(body, k):
                 core.wake(rid, t, self._steer(body))
 
+    def _walled(self, body: Body) -> bool:
+        """Off its free leg, with a wall across the line to the point it steers for."""
+        if body.on_path or not body.current_free():
+            return False
+        goal = self._stepper.goal(body)
+        a = np.asarray([body.pos], dtype=np.float64)
+        b = np.asarray([goal], dtype=np.float64)
+        return not bool(self.walls.sight(a, b)[0])
+
     def _give_up(self, body: Body) -> None:
         """A jammed move is given up where the body stands; its robot is still at the move's
         origin, so its next move first retraces the way it came (never a straight line back
@@ -459,6 +474,14 @@ class DiscMotion:
         ]
         if at:  # from where it last left the station (not the walk from its slot before)
             way = way[at[-1] + 1 :]
+        if len(way) >= 2:
+            # Off its path round the wrong side of an obstacle, the straight line back to the
+            # path goes through it: retrace through free space instead.
+            try:
+                back = self.field.detour(body.pos, way[-2])
+            except NoRoom:
+                back = [way[-2]]
+            way = [*way[:-2], *reversed(back), body.pos]
         body.walk, body.reached = way, len(way)
         body.moving = False
         body.legs = []
