@@ -268,9 +268,21 @@ class SlotField:
         walk = self.radius + 0.5 * self.cell
         if self.clear_line(start, goal, walk):
             return [goal]
-        seed = self.cell_of(start)
-        parent: dict[tuple[int, int], tuple[int, int] | None] = {seed: None}
-        queue = deque([seed])
+        # A body stands R from a wall, nearer than the walk's clearance: the search starts
+        # from the cells around it that it can reach in a straight line.
+        parent: dict[tuple[int, int], tuple[int, int] | None] = {}
+        ci, cj = self.cell_of(start)
+        k = math.ceil(2.0 * self.radius / self.cell)
+        around = [
+            (math.hypot(i - ci, j - cj), (i, j))
+            for i in range(max(ci - k, 0), min(ci + k + 1, self.shape[0]))
+            for j in range(max(cj - k, 0), min(cj + k + 1, self.shape[1]))
+            if self.clear[i, j] >= walk
+        ]
+        for _, c in sorted(around):
+            if self.clear_line(start, self.centre(c), self.radius):
+                parent[c] = None
+        queue = deque(parent)
         visits = 0
         while queue and visits < budget:
             c = queue.popleft()
