@@ -55,6 +55,9 @@ async def circumnavigate(
     caller checks the first vertex itself, before placing the marker, so that it can give up
     without walking at all).
     """
+    # Imported here: options.py (read by the launcher) imports this module, not the robot's.
+    from circumnav.agents.strategies.walk import follow
+
     obs = robot.observation or await robot.observe()
     views = [obs.bitangents]
     await robot.place_marker("start")
@@ -62,7 +65,8 @@ async def circumnavigate(
     alarmed = False
     steps = 0
     while True:
-        obs = await robot.follow_boundary()
+        # A disc blocked on its circuit backs off and tries again (walk.follow).
+        obs = await follow(robot, 1) or obs
         steps += 1
         if not alarmed and alarm is not None:
             others = [m for m in obs.markers if m != mine]

@@ -16,10 +16,13 @@ log = logging.getLogger(__name__)
 BLOCKED_RETRIES = 2
 
 
-async def follow(robot: Robot, count: int) -> Observation | None:
-    """Follow the boundary ``count`` vertices counter-clockwise; the last observation."""
+async def follow(robot: Robot, count: int, *, raise_blocked: bool = False) -> Observation | None:
+    """Follow the boundary ``count`` vertices counter-clockwise; the last observation.
+
+    A step refused as ``blocked`` is tried again; the last refusal is raised, or with
+    ``raise_blocked`` a :class:`Blocked` that says how many steps were made."""
     obs = robot.observation
-    for _ in range(count):
+    for done in range(count):
         for attempt in range(1 + BLOCKED_RETRIES):
             try:
                 obs = await robot.follow_boundary()
@@ -27,13 +30,20 @@ async def follow(robot: Robot, count: int) -> Observation | None:
             except ActionRefused as exc:
                 # As for a travel: the body retraces to the station, then tries again.
                 if exc.code != "blocked" or attempt == BLOCKED_RETRIES:
+                    if raise_blocked and exc.code == "blocked":
+                        raise Blocked(f"boundary blocked: {exc}", done) from exc
                     raise
                 log.info("robot %d: boundary blocked, trying again: %s", robot.id, exc)
     return obs
 
 
 class Blocked(RouteError):
-    """A move was refused as ``blocked`` every time it was tried (a jammed disc)."""
+    """A move was refused as ``blocked`` every time it was tried (a jammed disc); ``done``
+    boundary steps of the walk it belonged to had been made."""
+
+    def __init__(self, message: str, done: int = 0):
+        super().__init__(message)
+        self.done = done
 
 
 async def travel(robot: Robot, rank: int, *, raise_blocked: bool = False) -> Observation | None:
@@ -83,12 +93,15 @@ async def execute(robot: Robot, steps: Sequence[Step], pos: Position) -> list[tu
     entered: list[tuple[NodeId, int]] = []
     for step in steps:
         if isinstance(step, Follow):
+            start = pos.offset
             try:
-                await follow(robot, step.count)
-            except ActionRefused as exc:
-                if exc.code != "blocked":
-                    raise
-                raise Blocked(f"boundary blocked: {exc}") from exc
+                await follow(robot, step.count, raise_blocked=True)
+            except Blocked as exc:
+                # Where the steps made took it (the caller plans its way on from there): a
+                # walk that passes offset 0 wraps round, and then the count is the size.
+                size = start + step.count - step.to
+                pos.offset = (start + exc.done) % size if size > 0 else start + exc.done
+                raise
             pos.offset = step.to
         elif isinstance(step, Travel):
             obs = await travel(robot, step.rank, raise_blocked=True)
