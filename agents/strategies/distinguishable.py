@@ -355,7 +355,8 @@ class Explorer:
             batch = await listen(self.robot, patience if poll is None else poll, want)
             if batch is None:
                 obs = await self.robot.observe()
-                if self.robot.body is not None and leader in obs.robots and leader not in gone:
+                disc = getattr(self.robot, "body", None) is not None  # (scripted test robots)
+                if disc and leader in obs.robots and leader not in gone:
                     # The leader stands here: it is alive, and still waiting for someone away
                     # (who may have stopped; it waits longer, counting from the last arrival).
                     # Tell it again that we are here (the arrival may have been lost) and wait
