@@ -1,4 +1,5 @@
-"""A gathering's patience does not grow with the waiting it causes (docs/algorithms.md, "Waiting").
+"""A gathering's patience does not grow with the waiting it causes (docs/algorithms.md, "Waiting"),
+and a disc does not depose a leader it sees waiting ("Faults").
 
 The patience at a gathering is at least ``GATHER_FACTOR`` times as long as the round had lasted
 when the robot last heard someone arrive: how long team mates' trips take. Counted up to *now*,
@@ -111,3 +112,78 @@ async def test_a_leader_still_hearing_its_group_does_not_stretch_the_members_pat
     assert len(robot.sent) == 1 + 20  # its arrival, then an answer to each call
     assert robot.waits == [patience] * 21
     assert led == [[]]  # the leader fell silent: robot 3 goes on alone
+
+
+class WaitingLeader(SilentRobot):
+    """Leader 1 stands at the gathering, silent (waiting for someone away), until this robot
+    has waited ``calls`` times; then it sends the next split."""
+
+    def __init__(self, body: object, calls: int):
+        super().__init__(3, present=[1, 3])
+        self.body = body
+        self.calls = calls
+
+    async def wait(self, timeout: float | None) -> list[Any]:
+        assert timeout is not None
+        self.waits.append(timeout)
+        if len(self.waits) > self.calls:
+            self.time += 1.0
+            return [(1, share.encode(share.Go(0, Stack.rooted(0), {}, [1, 3])))]
+        self.time += timeout
+        return []
+
+
+def _member(robot: WaitingLeader) -> tuple[Explorer, list[list[int]]]:
+    ex = explorer(robot, [1, 3])
+    led: list[list[int]] = []
+
+    async def lead(expected: list[int]) -> dict[int, Any]:
+        led.append(expected)
+        return {}
+
+    ex._lead = lead  # type: ignore[method-assign]
+    return ex, led
+
+
+async def test_a_disc_does_not_depose_a_leader_it_sees_waiting() -> None:
+    # docs/algorithms.md, "Faults": a disc whose patience runs out while its leader stands on
+    # the vertex says its arrival again and waits on, looking every eighth of its own patience
+    # (not the gathering's); taking the lead split disc teams in two. It follows the split.
+    robot = WaitingLeader(body=object(), calls=1 + 16)
+    ex, led = _member(robot)
+    assert await ex.gather() == {}
+    assert led == []  # it never took the lead
+    assert robot.waits == [max(ADAPTIVE_FLOOR, GATHER_FACTOR * ROUND)] + [ADAPTIVE_FLOOR / 8] * 17
+    assert robot.sent == [[1]] * (1 + 17)  # its arrival, and again at each look that ran out
+
+
+async def test_a_point_robot_takes_the_lead_from_a_silent_leader() -> None:
+    # Point robots keep the rule their pinned runs were recorded with: after one patience the
+    # member deposes the silent leader, even one standing there.
+    robot = WaitingLeader(body=None, calls=100)
+    ex, led = _member(robot)
+    await ex.gather()
+    assert led == [[]]
+    assert robot.waits == [max(ADAPTIVE_FLOOR, GATHER_FACTOR * ROUND)]
+
+
+async def test_a_leader_waits_for_the_missing_to_a_deadline_from_the_last_arrival() -> None:
+    # Leader 0 hears robot 1 arrive 100 s after itself; robot 2 never comes. Robot 1 then says
+    # its arrival again every 500 s (a disc member that sees the leader waiting does), which
+    # ends each of the leader's waits: the leader still gives up on robot 2 one patience after
+    # the last arrival heard. Restarted at each repeat, it would wait until the repeats stop.
+    arrive = share.encode(share.Arrive(0, Stack()))
+    robot = SilentRobot(0, present=[0, 1], pings=[(100.0, 1, arrive)] + [(500.0, 1, arrive)] * 20)
+    ex = explorer(robot, [0, 1, 2])
+    gave_up: list[float] = []
+    timed_out = ex.timed_out
+
+    def note() -> None:
+        gave_up.append(robot.time)
+        timed_out()
+
+    ex.timed_out = note  # type: ignore[method-assign]
+    await ex.gather()
+    last_arrival = ROUND + 100.0
+    patience = max(ADAPTIVE_FLOOR, GATHER_FACTOR * last_arrival)
+    assert gave_up[0] == last_arrival + patience
