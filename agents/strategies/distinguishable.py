@@ -139,11 +139,12 @@ class Explorer:
             if target is None:
                 if self.h == 0 and not self.ft:
                     break
-                assignment = await self.gather()
-                target = assignment.get(self.me)
-                if target is None:
+                regrouped = await self._regroup()
+                if regrouped is None:
                     break
-            team = team_of(assignment, target)
+                target, team = regrouped
+            else:
+                team = team_of(assignment, target)
             if not await self._reach(target):
                 # The way there is blocked (a disc that made no progress, several times): go
                 # back and gather instead of stopping, so the group does not wait out its
@@ -152,16 +153,24 @@ class Explorer:
                 if not self.ft:
                     log.warning("robot %d: fault-tolerant from now on", self.me)
                 self.ft = True
-                team = self.team = [self.me]
-                assignment = await self.gather()
-                target = assignment.get(self.me)
-                if target is None:
+                self.team = [self.me]
+                regrouped = await self._regroup()
+                if regrouped is None:
                     break
-                team = team_of(assignment, target)
+                target, team = regrouped
                 if not await self._reach(target):
                     raise RouteError(f"cannot reach {target} again")
             self.depth += 1
         log.debug("robot %d: nothing left to explore", self.me)
+
+    async def _regroup(self) -> tuple[NodeId, list[int]] | None:
+        """Gather (Sec 3.5) and take this robot's next target and team from the new split;
+        ``None`` if it was given none."""
+        assignment = await self.gather()
+        target = assignment.get(self.me)
+        if target is None:
+            return None
+        return target, team_of(assignment, target)
 
     # ---- one obstacle --------------------------------------------------------------------------
 

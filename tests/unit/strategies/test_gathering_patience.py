@@ -62,11 +62,10 @@ def explorer(robot: SilentRobot, group: list[int]) -> Explorer:
     return ex
 
 
-async def test_a_chain_of_absent_leaders_waits_the_same_patience_each_time() -> None:
-    # Robot 3 waits for leader 0 (gone); then for 1, then for 2, the lowest ids present, who
-    # never speak either; then it leads. Each wait is the round-based patience, not 5x the last.
-    robot = SilentRobot(3, present=[1, 2, 3])
-    ex = explorer(robot, [0, 1, 2, 3])
+def member(robot: SilentRobot, group: list[int]) -> tuple[Explorer, list[list[int]]]:
+    """An explorer of ``group`` on ``robot`` whose taking the lead is only noted (who it
+    expected), not carried out."""
+    ex = explorer(robot, group)
     led: list[list[int]] = []
 
     async def lead(expected: list[int]) -> dict[int, Any]:
@@ -74,6 +73,14 @@ async def test_a_chain_of_absent_leaders_waits_the_same_patience_each_time() -> 
         return {}
 
     ex._lead = lead  # type: ignore[method-assign]
+    return ex, led
+
+
+async def test_a_chain_of_absent_leaders_waits_the_same_patience_each_time() -> None:
+    # Robot 3 waits for leader 0 (gone); then for 1, then for 2, the lowest ids present, who
+    # never speak either; then it leads. Each wait is the round-based patience, not 5x the last.
+    robot = SilentRobot(3, present=[1, 2, 3])
+    ex, led = member(robot, [0, 1, 2, 3])
     await ex.gather()
     patience = max(ADAPTIVE_FLOOR, GATHER_FACTOR * ROUND)
     assert led == [[]]
@@ -99,14 +106,7 @@ async def test_a_leader_still_hearing_its_group_does_not_stretch_the_members_pat
     # grew by GATHER_FACTOR x 3,000 s a word (3.2 million virtual s for 50 discs on grid:81).
     call = share.encode(share.Arrive(0, Stack()))
     robot = SilentRobot(3, present=[1, 3], pings=[(3000.0, 1, call)] * 20)
-    ex = explorer(robot, [1, 3])
-    led: list[list[int]] = []
-
-    async def lead(expected: list[int]) -> dict[int, Any]:
-        led.append(expected)
-        return {}
-
-    ex._lead = lead  # type: ignore[method-assign]
+    ex, led = member(robot, [1, 3])
     await ex.gather()
     patience = max(ADAPTIVE_FLOOR, GATHER_FACTOR * ROUND)
     assert len(robot.sent) == 1 + 20  # its arrival, then an answer to each call
@@ -133,24 +133,12 @@ class WaitingLeader(SilentRobot):
         return []
 
 
-def _member(robot: WaitingLeader) -> tuple[Explorer, list[list[int]]]:
-    ex = explorer(robot, [1, 3])
-    led: list[list[int]] = []
-
-    async def lead(expected: list[int]) -> dict[int, Any]:
-        led.append(expected)
-        return {}
-
-    ex._lead = lead  # type: ignore[method-assign]
-    return ex, led
-
-
 async def test_a_disc_does_not_depose_a_leader_it_sees_waiting() -> None:
     # docs/algorithms.md, "Faults": a disc whose patience runs out while its leader stands on
     # the vertex says its arrival again and waits on, looking every eighth of its own patience
     # (not the gathering's); taking the lead split disc teams in two. It follows the split.
     robot = WaitingLeader(body=object(), calls=1 + 16)
-    ex, led = _member(robot)
+    ex, led = member(robot, [1, 3])
     assert await ex.gather() == {}
     assert led == []  # it never took the lead
     assert robot.waits == [max(ADAPTIVE_FLOOR, GATHER_FACTOR * ROUND)] + [ADAPTIVE_FLOOR / 8] * 17
@@ -161,7 +149,7 @@ async def test_a_point_robot_takes_the_lead_from_a_silent_leader() -> None:
     # Point robots keep the rule their pinned runs were recorded with: after one patience the
     # member deposes the silent leader, even one standing there.
     robot = WaitingLeader(body=None, calls=100)
-    ex, led = _member(robot)
+    ex, led = member(robot, [1, 3])
     await ex.gather()
     assert led == [[]]
     assert robot.waits == [max(ADAPTIVE_FLOOR, GATHER_FACTOR * ROUND)]
