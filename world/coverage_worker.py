@@ -163,15 +163,22 @@ class CoverageWorker:
         self._order.append(vertex)
         if self._local is not None:
             self._local.visit(vertex)
-        elif len(self._order) - self._sent >= HANDOFF:
+        elif len(self._order) - self._sent >= HANDOFF or self._everything_seen():
+            # With every vertex visited the worker's tracker drops its pending geometry
+            # (Theorem 2), so the last visits go at once: held back, they left the worker
+            # computing thousands of visibility polygons nobody needs (16 of the 20 CPU
+            # seconds of a 1,000-robot lattice run, on a core the robots need).
             self._hand_over()
+
+    def _everything_seen(self) -> bool:
+        return everything_seen(len(self._visited), self.layout.n_vertices, self.sensor_range)
 
     def coverage(self, budget: float | None = None) -> float:
         """The fraction of free area seen: with a ``budget`` the worker's latest figure (never
         waits); without one the exact figure (waits for the worker to finish)."""
         if self._local is not None:
             return self._local.coverage(budget)
-        if everything_seen(len(self._visited), self.layout.n_vertices, self.sensor_range):
+        if self._everything_seen():
             # Theorem 2: no need to wait for the worker's geometry.
             self._value = 1.0
             return 1.0

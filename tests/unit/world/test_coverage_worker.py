@@ -161,3 +161,24 @@ def test_the_worker_ends_quietly_when_the_oracle_closes_the_pipe_mid_figure(  # 
     monkeypatch.setattr(coverage_worker, "set_process_name", lambda _name: None)
     conn = _ClosedAfterVisits(_order(env.n_vertices, 2)[:40])
     coverage_worker._serve(conn, env.layout, None)  # type: ignore[arg-type]  # returns, no raise
+
+
+def test_the_last_visits_reach_the_worker_at_once(  # type: ignore[no-untyped-def]
+    env, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Visits are handed over in batches; the batch that completes the vertex set must not wait
+    # for a coverage query (the oracle answers that one itself, by Theorem 2), or the worker
+    # grinds through visibility polygons nobody needs for the rest of the run. With batches
+    # too big ever to fill, the worker still gets every visit and reports full coverage.
+    monkeypatch.setattr(coverage_worker, "HANDOFF", 10**9)
+    worker = CoverageWorker(env.layout)
+    try:
+        for v in _order(env.n_vertices, 2):
+            worker.visit(v)
+        deadline = time.monotonic() + 60.0
+        while worker._value < 1.0 and time.monotonic() < deadline:
+            time.sleep(0.05)
+            worker._drain()
+        assert worker._value == pytest.approx(1.0, abs=1e-9)
+    finally:
+        worker.close()
