@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -9,9 +10,18 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+import numpy as np
 
 from circumnav.world.maps.draw import draw_map
 from circumnav.world.picture_data import PictureData, picture_data
+
+#: Dots per inch of ``final.png`` (8 x 8 inches).
+DPI = 110
+#: Paths of at least this many points in all are drawn in layers by several processes: 1,000
+#: robots' paths on a 1,024-obstacle lattice (780,000 points) took 6.5 s to draw alone.
+LAYERED_POINTS = 200_000
+#: The paths' place in the drawing order: the map below, markers, ends and start above.
+PATH_Z = 3
 
 
 def draw_run(
@@ -30,14 +40,96 @@ def draw_run(
 
 def draw_picture(data: PictureData, path: Path) -> None:
     """Draw what :func:`~circumnav.world.picture_data.picture_data` gathered into ``path``."""
-    fig, ax = plt.subplots(figsize=(8, 8), dpi=110)
+    fig, _, _ = _figure(data, data.paths)
+    # Laid out once: without this, savefig lays it out again, by drawing everything once more.
+    fig.set_layout_engine(None)
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def layer_count(data: PictureData, workers: int) -> int:
+    """How many layers ``final.png`` of ``data`` is drawn in by ``workers`` processes: one,
+    unless the paths are long enough for the drawing to be worth sharing (each layer lays out
+    the whole figure again)."""
+    if workers < 2 or data.discs or sum(len(p) for _, p in data.paths) < LAYERED_POINTS:
+        return 1
+    return min(workers, len(data.paths))
+
+
+@dataclass(frozen=True)
+class Layer:
+    """One layer of a picture drawn in layers: its share of the paths (a run of robots in
+    order), and whether it holds what lies below the paths (background, map) and above them
+    (markers, ends, start, title)."""
+
+    data: PictureData
+    bottom: bool
+    top: bool
+
+
+def layers(data: PictureData, parts: int) -> list[Layer]:
+    """``data`` split into ``parts`` layers of about equal numbers of path points, which
+    :func:`compose_layers` stacks, first at the bottom, into the picture of ``data``."""
+    sizes = np.cumsum([len(p) for _, p in data.paths])
+    total = int(sizes[-1]) if len(sizes) else 0
+    cuts = [0, *(int(np.searchsorted(sizes, total * k / parts)) + 1 for k in range(1, parts))]
+    cuts = [min(c, len(data.paths)) for c in cuts] + [len(data.paths)]
+    return [
+        Layer(replace(data, paths=data.paths[cuts[k] : cuts[k + 1]]), k == 0, k == parts - 1)
+        for k in range(parts)
+    ]
+
+
+def draw_layer(layer: Layer) -> np.ndarray:
+    """``layer`` drawn as an ``(h, w, 4)`` RGBA array: the same figure, laid out the same way,
+    showing only the layer's share of it (transparent elsewhere unless it is the bottom)."""
+    fig, below, above = _figure(layer.data, layer.data.paths)
+    fig.patch.set_visible(layer.bottom)
+    for artist in below:
+        artist.set_visible(layer.bottom)
+    for artist in above:
+        artist.set_visible(layer.top)
+    fig.set_layout_engine(None)
+    fig.canvas.draw()
+    rgba = np.array(fig.canvas.buffer_rgba(), dtype=np.uint8, copy=True)
+    plt.close(fig)
+    return rgba
+
+
+def compose_layers(drawn: list[np.ndarray], path: Path) -> None:
+    """Stack drawn layers (first at the bottom) into the PNG ``path``.
+
+    The result is the picture :func:`draw_picture` draws up to rounding: stacking is the same
+    "over" as drawing one path over another, but a layer keeps its colours in 8 bits apart from
+    their coverage, so where a faint edge of one path crosses another the two can differ by a
+    few levels (at a few hundred of 774,400 pixels by more, in 1,000 robots' picture).
+    """
+    from PIL import Image
+
+    image = Image.fromarray(drawn[0], "RGBA")
+    for layer in drawn[1:]:
+        image = Image.alpha_composite(image, Image.fromarray(layer, "RGBA"))
+    image.save(path, format="png", dpi=(DPI, DPI))
+
+
+def draw_layered(data: PictureData, path: Path, parts: int) -> None:
+    """The picture the worker processes draw together in ``parts`` layers, drawn here alone
+    (the same bytes)."""
+    compose_layers([draw_layer(layer) for layer in layers(data, parts)], path)
+
+
+def _figure(data: PictureData, paths: list[tuple[int, Any]]) -> Any:
+    """The laid-out figure of ``data`` with ``paths`` drawn, and what it drew below the paths
+    and above them (for :func:`draw_layer`; the title counts as above)."""
+    fig, ax = plt.subplots(figsize=(8, 8), dpi=DPI)
+    before = set(ax.get_children())
     draw_map(ax, data.map, bitangents=False)
     n = data.n_robots
     cmap = plt.get_cmap("hsv" if n > 10 else "tab10")
     if data.discs:
         _draw_discs(ax, data, cmap)
     else:
-        _draw_paths(ax, data, cmap)
+        _draw_paths(ax, paths, n, cmap)
     _draw_markers(ax, data)
     if not data.discs:
         # Where each robot ended: one artist for all (an artist per robot is most of the
@@ -50,30 +142,30 @@ def draw_picture(data: PictureData, path: Path) -> None:
     ax.set_aspect("equal")
     ax.axis("off")
     fig.tight_layout()
-    # Laid out once: without this, savefig lays it out again, by drawing everything once more.
-    fig.set_layout_engine(None)
-    fig.savefig(path)
-    plt.close(fig)
+    drawn = set(ax.get_children()) - before
+    below = [a for a in drawn if a.get_zorder() < PATH_Z]
+    above = [a for a in drawn if a.get_zorder() > PATH_Z] + [ax.title]
+    return fig, below, above
 
 
 def _colour(cmap: Any, i: int, n: int) -> Any:
     return cmap(i / max(1, n) if n > 10 else i % 10)
 
 
-def _draw_paths(ax: Any, data: PictureData, cmap: Any) -> None:
+def _draw_paths(ax: Any, paths: list[tuple[int, Any]], n: int, cmap: Any) -> None:
     """Each robot's true path in its own colour, as one collection (drawn like one line per
     robot: same widths, joins, caps, transparency and order)."""
     from matplotlib.collections import LineCollection
 
-    if not data.paths:
+    if not paths:
         return
     ax.add_collection(
         LineCollection(
-            [pts for _, pts in data.paths],
-            colors=[_colour(cmap, i, data.n_robots) for i, _ in data.paths],
+            [pts for _, pts in paths],
+            colors=[_colour(cmap, i, n) for i, _ in paths],
             linewidths=1.0,
             alpha=0.8,
-            zorder=3,
+            zorder=PATH_Z,
             capstyle="projecting",
             joinstyle="round",
         ),

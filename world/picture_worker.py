@@ -45,19 +45,21 @@ def _serve(conn: Connection) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the oracle decides when the worker stops
     set_process_name(PROCESS_NAME)
     _background()
-    from circumnav.world.picture import draw_picture
+    from circumnav.world.picture import draw_layer, draw_picture
 
     try:
         msg = conn.recv()
     except (EOFError, OSError):
         return  # the oracle is gone, or needs no picture
-    if msg[0] != "draw":
+    if msg[0] not in ("draw", "layer"):
         return
     _foreground()  # the run is over: the picture is what the person waits for now
-    data, path = msg[1], Path(msg[2])
     try:
-        draw_picture(data, path)
-        reply: tuple[Any, ...] = ("done", None)
+        if msg[0] == "draw":
+            draw_picture(msg[1], Path(msg[2]))
+            reply: tuple[Any, ...] = ("done", None)
+        else:
+            reply = ("layer", draw_layer(msg[1]))
     except Exception as exc:  # the oracle logs it and draws in its own process
         reply = ("done", f"{type(exc).__name__}: {exc}")
     try:
@@ -76,13 +78,12 @@ def _foreground(pid: int = 0) -> None:
         pass
 
 
-class PictureWorker:
-    """The oracle's handle on the picture worker."""
+class _Child:
+    """One drawing process: started with the run, handed one job at the end."""
 
     def __init__(self) -> None:
         self._conn: Connection | None = None
         self._proc: Any = None
-        self._pending: tuple[PictureData, Path] | None = None
         self._sending: threading.Thread | None = None
         self._lost: str | None = None
         try:
@@ -95,20 +96,19 @@ class PictureWorker:
         except Exception as exc:  # no worker: the oracle draws, as it did before
             log.warning("picture worker did not start (%s); drawing in-process", exc)
 
-    def draw(self, data: PictureData, path: Path) -> None:
-        """Hand the picture over (never waits); :meth:`finish` makes sure it is drawn.
+    @property
+    def alive(self) -> bool:
+        return self._proc is not None and self._proc.is_alive()
 
-        The hand-over runs in a thread: a long run's paths make megabytes, and the pipe takes
-        them only as fast as the worker reads, which it does once its imports are done."""
-        self._pending = (data, path)
+    def hand_over(self, msg: tuple[Any, ...]) -> None:
+        """Send the job (never waits: a long run's paths make megabytes, and the pipe takes
+        them only as fast as the worker reads, which it does once its imports are done)."""
         if self._conn is None:
             return
         # The picture is what the person waits for now: out of idle priority (the worker may
         # not even have imported matplotlib yet on a machine that had no idle time).
         _foreground(self._proc.pid)
-        self._sending = threading.Thread(
-            target=self._send, args=(("draw", data, str(path)),), name="picture-handover"
-        )
+        self._sending = threading.Thread(target=self._send, args=(msg,), name="picture-handover")
         self._sending.daemon = True
         self._sending.start()
 
@@ -121,16 +121,44 @@ class PictureWorker:
         except Exception as exc:  # a broken pipe, or the pipe closed meanwhile
             self._lost = f"the hand-over failed ({type(exc).__name__}: {exc})"
 
-    def finish(self, patience: float = PATIENCE) -> None:
-        """Wait for the handed-over picture; draw it here if the worker could not."""
-        pending, self._pending = self._pending, None
-        error = self._wait(patience) if pending is not None else None
-        self.close()
-        if pending is not None and error is not None:
-            log.warning("picture worker failed (%s); drawing in-process", error)
-            from circumnav.world.picture import draw_picture
+    def wait(self, deadline: float) -> tuple[str | None, Any]:
+        """``(None, reply)`` once the worker has answered; ``(why not, None)`` otherwise. The
+        wait covers the hand-over and the drawing, in slices, so that a starved worker is
+        given up."""
+        if self._conn is None:
+            return "no worker", None
+        since, cpu = time.monotonic(), _cpu_seconds(self._proc.pid)
+        try:
+            while not self._answered():
+                if self._lost is not None:
+                    return self._lost, None
+                now = time.monotonic()
+                if now > deadline:
+                    return "no picture in time", None
+                if now - since > STARVED_AFTER:
+                    got = _cpu_seconds(self._proc.pid)
+                    if got - cpu < STARVED_CPU:
+                        return (
+                            f"the worker got {got - cpu:.2f} s of CPU in {now - since:.0f} s",
+                            None,
+                        )
+                    since, cpu = now, got
+            reply = self._conn.recv()
+        except (EOFError, OSError) as exc:
+            return f"the worker exited ({exc or type(exc).__name__})", None
+        if isinstance(reply, tuple) and reply and reply[0] == "done":
+            return reply[1], None
+        if isinstance(reply, tuple) and reply and reply[0] == "layer":
+            return None, reply[1]
+        return "bad reply", None
 
-            draw_picture(*pending)
+    def _answered(self) -> bool:
+        """Wait a slice for the worker's answer (after the hand-over has gone through)."""
+        assert self._conn is not None
+        if self._sending is not None and self._sending.is_alive():
+            self._sending.join(0.25)
+            return False
+        return self._conn.poll(0.25)
 
     def close(self) -> None:
         """Stop the worker (idempotent)."""
@@ -144,39 +172,63 @@ class PictureWorker:
                 proc.kill()
                 proc.join(timeout=30.0)
 
-    def _wait(self, patience: float) -> str | None:
-        """``None`` once the worker has drawn the picture; why not otherwise. The wait covers
-        the hand-over and the drawing, in slices, so that a starved worker is given up."""
-        if self._conn is None:
-            return "no worker"
+
+class PictureWorker:
+    """The oracle's handle on the picture worker: one process started with the run, and at the
+    end, for a picture with long paths, more that draw it in layers side by side
+    (:func:`~circumnav.world.picture.layers`), one per core, which the oracle stacks. Whatever
+    fails, the oracle draws the same picture itself."""
+
+    def __init__(self, cores: int | None = None) -> None:
+        self._children = [_Child()]
+        self._cores = cores if cores is not None else (os.cpu_count() or 1)
+        self._pending: tuple[PictureData, Path, int] | None = None
+
+    def draw(self, data: PictureData, path: Path) -> None:
+        """Hand the picture over (never waits); :meth:`finish` makes sure it is drawn."""
+        from circumnav.world.picture import layer_count, layers
+
+        parts = layer_count(data, self._cores)
+        self._pending = (data, path, parts)
+        if parts == 1:
+            self._children[0].hand_over(("draw", data, str(path)))
+            return
+        # The others start now, not with the run: most runs' pictures are drawn at once, and an
+        # idle process importing matplotlib beside every run would cost CPU and memory for
+        # nothing. Starting costs about a second; the layer it draws, several.
+        self._children += [_Child() for _ in range(parts - 1)]
+        for child, layer in zip(self._children, layers(data, parts), strict=True):
+            child.hand_over(("layer", layer))
+
+    def finish(self, patience: float = PATIENCE) -> None:
+        """Wait for the handed-over picture; draw it here if a worker could not."""
+        pending, self._pending = self._pending, None
+        if pending is None:
+            self.close()
+            return
+        data, path, parts = pending
         deadline = time.monotonic() + patience
-        since, cpu = time.monotonic(), _cpu_seconds(self._proc.pid)
-        try:
-            while not self._answered():
-                if self._lost is not None:
-                    return self._lost
-                now = time.monotonic()
-                if now > deadline:
-                    return f"no picture within {patience:.0f} s"
-                if now - since > STARVED_AFTER:
-                    got = _cpu_seconds(self._proc.pid)
-                    if got - cpu < STARVED_CPU:
-                        return f"the worker got {got - cpu:.2f} s of CPU in {now - since:.0f} s"
-                    since, cpu = now, got
-            reply = self._conn.recv()
-        except (EOFError, OSError) as exc:
-            return f"the worker exited ({exc or type(exc).__name__})"
-        return reply[1] if isinstance(reply, tuple) and reply[0] == "done" else "bad reply"
+        answers = [child.wait(deadline) for child in self._children[:parts]]
+        self.close()
+        error = next((e for e, _ in answers if e is not None), None)
+        if error is None and parts > 1:
+            from circumnav.world.picture import compose_layers
 
-    def _answered(self) -> bool:
-        """Wait a slice for the worker's answer (after the hand-over has gone through)."""
-        assert self._conn is not None
-        if self._sending is not None and self._sending.is_alive():
-            self._sending.join(0.25)
-            return False
-        return self._conn.poll(0.25)
+            try:
+                compose_layers([layer for _, layer in answers], path)
+                return
+            except Exception as exc:
+                error = f"{type(exc).__name__}: {exc}"
+        if error is not None:
+            log.warning("picture worker failed (%s); drawing in-process", error)
+            from circumnav.world.picture import draw_layered, draw_picture
 
-    def _drop(self) -> None:
-        if self._proc is not None:
-            self._proc.kill()
-        self._conn = self._proc = None
+            if parts == 1:
+                draw_picture(data, path)
+            else:
+                draw_layered(data, path, parts)
+
+    def close(self) -> None:
+        """Stop the workers (idempotent)."""
+        for child in self._children:
+            child.close()

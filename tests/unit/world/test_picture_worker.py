@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import time
 from pathlib import Path
 
@@ -10,9 +11,9 @@ import numpy as np
 import pytest
 
 from circumnav.deploy.sim import simulate
-from circumnav.world import picture_worker
+from circumnav.world import picture, picture_worker
 from circumnav.world.maps.generators import generate
-from circumnav.world.picture import draw_picture, draw_run
+from circumnav.world.picture import draw_layered, draw_picture, draw_run, layers
 from circumnav.world.picture_data import PictureData, picture_data
 from circumnav.world.picture_worker import PictureWorker
 
@@ -30,13 +31,13 @@ def test_the_worker_draws_the_same_bytes_as_the_oracle(data: PictureData, tmp_pa
     worker.draw(data, tmp_path / "there.png")
     worker.finish()
     assert (tmp_path / "there.png").read_bytes() == (tmp_path / "here.png").read_bytes()
-    assert worker._proc is None  # finished means stopped
+    assert all(c._proc is None for c in worker._children)  # finished means stopped
 
 
 def test_a_dead_worker_costs_only_time(data: PictureData, tmp_path: Path) -> None:
     worker = PictureWorker()
-    worker._proc.kill()
-    worker._proc.join()
+    worker._children[0]._proc.kill()
+    worker._children[0]._proc.join()
     worker.draw(data, tmp_path / "final.png")
     worker.finish()
     assert (tmp_path / "final.png").stat().st_size > 10_000
@@ -50,9 +51,10 @@ def test_a_starved_worker_is_given_up(
     monkeypatch.setattr(picture_worker, "_cpu_seconds", lambda _pid: 1.0)  # never any more
     monkeypatch.setattr(picture_worker, "_foreground", lambda _pid=0: None)
     worker = PictureWorker()
-    worker._proc.kill()  # it will never answer; only the CPU check can end the wait...
-    worker._proc.join()
-    worker._conn = _Silent()  # ...because this end never sees an EOF
+    child = worker._children[0]
+    child._proc.kill()  # it will never answer; only the CPU check can end the wait...
+    child._proc.join()
+    child._conn = _Silent()  # type: ignore[assignment]  # ...because this end never sees an EOF
     worker.draw(data, tmp_path / "final.png")
     started = time.monotonic()
     worker.finish(patience=60.0)
@@ -93,7 +95,7 @@ def test_a_large_hand_over_to_a_stopped_worker_never_blocks_the_oracle(
     monkeypatch.setattr(picture_worker, "STARVED_AFTER", 0.5)
     big = dataclasses.replace(data, paths=[(0, np.zeros((2_000_000, 2)))])  # 32 MB
     worker = PictureWorker()
-    stopped = psutil.Process(worker._proc.pid)
+    stopped = psutil.Process(worker._children[0]._proc.pid)
     stopped.suspend()
     try:
         started = time.monotonic()
@@ -105,3 +107,73 @@ def test_a_large_hand_over_to_a_stopped_worker_never_blocks_the_oracle(
         with contextlib.suppress(psutil.Error):
             stopped.resume()
         worker.close()
+
+
+# ---- layers: a long run's picture drawn by two workers side by side
+
+
+def _pixels(path: Path) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(path).convert("RGBA")).astype(int)
+
+
+def test_layers_split_the_robots_in_order(data: PictureData) -> None:
+    for parts in (2, 3, len(data.paths)):
+        split = layers(data, parts)
+        assert [layer.bottom for layer in split] == [True] + [False] * (parts - 1)
+        assert [layer.top for layer in split] == [False] * (parts - 1) + [True]
+        ids = [i for layer in split for i, _ in layer.data.paths]
+        assert ids == [i for i, _ in data.paths]  # each robot once, in robot order
+
+
+def test_two_workers_draw_the_picture_in_layers(
+    data: PictureData, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(picture, "LAYERED_POINTS", 0)
+    worker = PictureWorker(cores=2)
+    worker.draw(data, tmp_path / "layered.png")
+    worker.finish()
+    assert all(c._proc is None for c in worker._children)
+    draw_layered(data, tmp_path / "here.png", 2)
+    assert (tmp_path / "layered.png").read_bytes() == (tmp_path / "here.png").read_bytes()
+    # The same picture as drawn at once, up to the rounding of stacked 8-bit layers.
+    draw_picture(data, tmp_path / "once.png")
+    diff = np.abs(_pixels(tmp_path / "layered.png") - _pixels(tmp_path / "once.png")).max(axis=2)
+    assert diff.shape == (880, 880)
+    assert (diff > 3).mean() < 0.001
+    assert diff.mean() < 0.05
+    # and not a blank or a partial one: what the layers show differs from the map alone
+    empty = dataclasses.replace(data, paths=[], markers=[], start_markers=[], ends=[])
+    draw_picture(empty, tmp_path / "map.png")
+    assert (
+        np.abs(_pixels(tmp_path / "map.png") - _pixels(tmp_path / "once.png")).max(axis=2) > 3
+    ).sum() > 1000
+
+
+def test_a_dead_layer_worker_costs_only_time(
+    data: PictureData, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(picture, "LAYERED_POINTS", 0)
+    worker = PictureWorker(cores=2)
+    started = picture_worker._Child
+
+    def dead_on_arrival() -> picture_worker._Child:
+        child = started()
+        child._proc.kill()
+        child._proc.join()
+        return child
+
+    monkeypatch.setattr(picture_worker, "_Child", dead_on_arrival)  # the one started at the end
+    worker.draw(data, tmp_path / "final.png")
+    worker.finish()
+    draw_layered(data, tmp_path / "here.png", 2)
+    assert (tmp_path / "final.png").read_bytes() == (tmp_path / "here.png").read_bytes()
+
+
+def test_short_paths_are_drawn_at_once_by_one_worker(data: PictureData, tmp_path: Path) -> None:
+    worker = PictureWorker(cores=2)
+    worker.draw(data, tmp_path / "final.png")
+    worker.finish()
+    draw_picture(data, tmp_path / "here.png")
+    assert (tmp_path / "final.png").read_bytes() == (tmp_path / "here.png").read_bytes()
