@@ -40,8 +40,13 @@ class Joins:
         lost = [
             r for r in self._hosts.robots_of(host) if r in sessions and sessions[r].host == host
         ]
-        if lost:
-            log.warning("oracle: host %d is gone; taking out its robots %s", host, lost)
+        robots = self._ctx.session.core.robots
+        live = [r for r in lost if robots[r].live]
+        if live:
+            log.warning("oracle: host %d is gone; taking out its robots %s", host, live)
+        elif lost:
+            # Its robots had all finished (or crashed): a host leaves at the end of every run.
+            log.debug("oracle: host %d is gone after its robots ended", host)
         for rid in lost:
             oracle.robot_lost(rid)
         self._ctx.wake.set()
