@@ -43,6 +43,7 @@ _GENERIC_ENCODERS: dict[type, _Encoder] = {}
 
 
 _INT_ONLY = frozenset({int})
+_FLOAT_ONLY = frozenset({float})
 
 
 def _fail(path: str, what: str) -> typing.NoReturn:
@@ -123,6 +124,20 @@ def _tuple_decoder(tp: Any) -> _Decoder:
             return tuple(item(x, f"{path}[{i}]") for i, x in enumerate(v))
 
         return dec_int_tuple
+    if args[0] is float:
+        # A Steer carries a dozen float columns per control step: check a column of plain
+        # finite floats at C speed, and walk item by item (converting ints, naming a bad item)
+        # only when it holds anything else. The same values and the same errors either way.
+        def dec_float_tuple(v: Any, path: str) -> Any:
+            if not isinstance(v, (list, tuple)):
+                _fail(path, f"expected a list, got {type(v).__name__}")
+            if len(v) > MAX_ITEMS:
+                _fail(path, f"{len(v)} items is more than {MAX_ITEMS}")
+            if set(map(type, v)) <= _FLOAT_ONLY and all(map(math.isfinite, v)):
+                return tuple(v)
+            return tuple(item(x, f"{path}[{i}]") for i, x in enumerate(v))
+
+        return dec_float_tuple
 
     def dec_tuple(v: Any, path: str) -> Any:
         if not isinstance(v, (list, tuple)):
@@ -334,6 +349,7 @@ def _compiled_decoder(
         "_isfinite": math.isfinite,
         "_cls": cls,
         "_INT_ONLY": _INT_ONLY,
+        "_FLOAT_ONLY": _FLOAT_ONLY,
     }
     lines = [
         "def decode(v, path):",
@@ -362,6 +378,14 @@ def _compiled_decoder(
             body = [
                 f"if type({x}) is list and len({x}) <= {MAX_ITEMS} and "
                 f"set(map(type, {x})) <= _INT_ONLY:",
+                f"    {x} = tuple({x})",
+                "else:",
+                f"    {x} = _dec{i}({x}, {where})",
+            ]
+        if body is None and tp == tuple[float, ...]:
+            body = [
+                f"if type({x}) is list and len({x}) <= {MAX_ITEMS} and "
+                f"set(map(type, {x})) <= _FLOAT_ONLY and all(map(_isfinite, {x})):",
                 f"    {x} = tuple({x})",
                 "else:",
                 f"    {x} = _dec{i}({x}, {where})",

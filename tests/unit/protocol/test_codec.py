@@ -300,3 +300,45 @@ def test_compiled_codec_behaves_like_the_annotation_closures(
         else:
             obj = obj[: data.draw(st.integers(1, len(obj)))]
         assert _outcome(_compiled_decode, obj) == _outcome(_generic_decode, obj)
+
+
+# ---------------------------------------------------------------------- float columns
+
+_FLOAT_ITEMS = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(-(2**70), 2**70),
+    st.booleans(),
+    st.sampled_from(["x", None, b"b", [1.0]]),
+)
+
+
+def _float_column_reference(v: list[Any]) -> tuple[str, Any]:
+    """A column of floats decoded item by item (the checks of one float field, in order)."""
+    item = codec._scalar_decoder(float, None)
+    try:
+        return "ok", tuple(item(x, f"Steer.goal[{i}]") for i, x in enumerate(v))
+    except DecodeError as exc:
+        return "error", str(exc)
+
+
+@settings(max_examples=300, deadline=None)
+@given(column=st.lists(_FLOAT_ITEMS, max_size=6), floats_only=st.booleans())
+def test_float_columns_decode_as_item_by_item(column: list[Any], floats_only: bool) -> None:
+    # The fast path for float columns (a Steer has a dozen) must accept exactly the values, and
+    # give exactly the results and the errors, of checking each item on its own.
+    if floats_only:
+        column = [float(x) for x in column if type(x) in (float, int) and abs(x) < 2**60]
+    e: tuple[Any, ...] = ()
+    steer = m.Steer((1.0, 2.0), (0.0, 0.0), e, e, e, e, e, e, e, e, e, e, e)
+    obj = msgpack.unpackb(
+        msgpack.packb(codec._GENERIC_ENCODERS[m.Steer](steer), use_bin_type=True), raw=False
+    )
+    obj[1] = column
+    want = _float_column_reference(column)
+    for decode in (codec._DECODERS[m.Steer], codec._GENERIC_DECODERS[m.Steer]):
+        got = _outcome(lambda o, d=decode: d(o, ""), obj)
+        if want[0] == "ok":
+            assert got[0] == "ok" and got[1].goal == want[1]
+            assert all(type(x) is float for x in got[1].goal)
+        else:
+            assert got == want
