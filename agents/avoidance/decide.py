@@ -18,7 +18,7 @@ from .cones import ConeKind, Cones, FloatArray, Row, from_rows, robot_cone
 from .params import DEFAULT_PARAMS, AvoidanceParams
 from .reflex import reflex_cones, sight_half_planes
 from .sensing import Situation, Vec
-from .solver import solve
+from .solver import Solver
 
 
 @dataclass(frozen=True, slots=True)
@@ -114,7 +114,8 @@ def _decide(s: Situation, p: AvoidanceParams, cones: Cones) -> Decision:
     pref = np.asarray(s.preferred_velocity, dtype=float)
     if not len(cones):
         return Decision(_clip(_first(s.preferred_velocity, s.max_speed), s.max_speed), True, cones)
-    v, feasible = solve(cones, pref, s.max_speed)
+    solver = Solver(cones, s.max_speed)
+    v, feasible = solver.solve(pref)
     detoured = False
     pref_speed = min(float(np.hypot(*pref)), s.max_speed)
     speed = float(np.hypot(*v))
@@ -123,7 +124,7 @@ def _decide(s: Situation, p: AvoidanceParams, cones: Cones) -> Decision:
         # turns right, so a symmetric jam becomes a roundabout, and a robot caught in the pocket
         # between two that will not move backs out round the right one instead of waiting.
         for k in range(1, p.detour_steps + 1):
-            v2, feasible2 = solve(cones, _rotate(pref, -k * p.detour_angle), s.max_speed)
+            v2, feasible2 = solver.solve(_rotate(pref, -k * p.detour_angle))
             # Only a free velocity: a faster way into a cone is no way out of a jam.
             if feasible2 and float(np.hypot(*v2)) > speed:
                 v, feasible, detoured, speed = v2, True, True, float(np.hypot(*v2))

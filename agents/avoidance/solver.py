@@ -24,12 +24,15 @@ robots, and gives up the farthest constraint.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from numpy.typing import NDArray
 
 from .cones import Cones, FloatArray
 
 BoolArray = NDArray[np.bool_]
+IntArray = NDArray[np.intp]
 
 
 def _projections(
@@ -64,11 +67,22 @@ _A_SIDE = np.array(
 _B_SIDE = np.array([0, 0, 1, 1])
 
 
+@lru_cache(maxsize=64)
+def _pair_index(n: int) -> tuple[IntArray, IntArray, IntArray, IntArray]:
+    """The pairs i < j of n cones (``np.triu_indices``) and each repeated for its four
+    crossings; the same arrays for every decision with n cones, so built once."""
+    i, j = np.triu_indices(n, 1)
+    out = (i, j, np.repeat(i, 4), np.repeat(j, 4))
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
 def _pair_hits(
     apex: FloatArray, sides: FloatArray, vmax2: float
 ) -> tuple[FloatArray, BoolArray, NDArray[np.intp], NDArray[np.intp]]:
     """Crossings of the sides of cones i < j, pair-major, in the library's four combinations."""
-    i, j = np.triu_indices(len(apex), 1)
+    i, j, i4, j4 = _pair_index(len(apex))
     a = sides[i][:, _A_SIDE, :]  # (pairs, 4, 2)
     b = sides[j][:, _B_SIDE, :]
     di = (apex[j] - apex[i])[:, None, :]
@@ -79,46 +93,98 @@ def _pair_hits(
     t = (di[..., 0] * a[..., 1] - di[..., 1] * a[..., 0]) / safe
     pts = apex[i][:, None, :] + s[..., None] * a
     ok = nz & (s >= 0.0) & (t >= 0.0) & ((pts * pts).sum(axis=2) < vmax2)
-    return pts.reshape(-1, 2), ok.reshape(-1), np.repeat(i, 4), np.repeat(j, 4)
+    return pts.reshape(-1, 2), ok.reshape(-1), i4, j4
+
+
+def _judge(
+    c: Cones, points: FloatArray, own1: NDArray[np.intp], own2: NDArray[np.intp]
+) -> tuple[BoolArray, NDArray[np.intp]]:
+    """For each candidate: whether it lies in a cone other than its own, and the first such
+    cone in priority order (0 when none)."""
+    ar = np.arange(len(c))
+    inside = c.contains(points)
+    inside &= (ar[None, :] != own1[:, None]) & (ar[None, :] != own2[:, None])
+    hit: BoolArray = np.asarray(inside.any(axis=1))
+    return hit, np.asarray(np.argmax(inside, axis=1), dtype=np.intp)
+
+
+class Solver:
+    """:func:`solve` for several preferred velocities against the same cones (the stall
+    detour of ``decide.py`` asks up to four times).
+
+    The candidates that do not depend on the preferred velocity -- the sides' crossings of
+    the speed circle and of each other, most of them -- are built and tested against the
+    cones once, at the first question that needs them; each question then adds only its own
+    (the clipped preferred velocity and its projections on the sides). The answers are
+    :func:`solve`'s, bit for bit: the same candidates, in the same order, each computed and
+    tested by the same operations.
+    """
+
+    def __init__(self, c: Cones, max_speed: float):
+        self.c = c
+        self.max_speed = max_speed
+        self.vmax2 = max_speed * max_speed
+        self._fixed: tuple[FloatArray, BoolArray, NDArray[np.intp]] | None = None
+        self._sides: FloatArray | None = None
+
+    def _sides_of(self) -> FloatArray:
+        if self._sides is None:
+            self._sides = np.stack([self.c.side1, self.c.side2], axis=1)  # (n, side, 2)
+        return self._sides
+
+    def _fixed_candidates(self) -> tuple[FloatArray, BoolArray, NDArray[np.intp]]:
+        if self._fixed is None:
+            c, n, vmax2 = self.c, len(self.c), self.vmax2
+            sides = self._sides_of()
+            with np.errstate(over="ignore", invalid="ignore"):  # see solve()
+                circ, circ_ok = _circle_hits(c.apex, sides, vmax2)
+                if n > 1:
+                    pair, pair_ok, pi, pj = _pair_hits(c.apex, sides, vmax2)
+            if n <= 1:
+                pair, pair_ok = np.zeros((0, 2)), np.zeros(0, dtype=bool)
+                pi = pj = np.zeros(0, dtype=np.intp)
+            ar = np.arange(n)
+            points = np.concatenate([circ[circ_ok], pair[pair_ok]])
+            own1 = np.concatenate([np.full(int(circ_ok.sum()), -1), pi[pair_ok]])
+            own2 = np.concatenate([np.repeat(ar, 4)[circ_ok], pj[pair_ok]])
+            hit, first_violated = _judge(c, points, own1, own2)
+            self._fixed = (points, hit, first_violated)
+        return self._fixed
+
+    def solve(self, preferred: FloatArray) -> tuple[FloatArray, bool]:
+        """The chosen velocity and whether it lies outside every cone."""
+        c, max_speed, vmax2 = self.c, self.max_speed, self.vmax2
+        p2 = float(preferred[0] * preferred[0] + preferred[1] * preferred[1])
+        first = preferred if p2 < vmax2 or p2 == 0.0 else max_speed * preferred / np.sqrt(p2)
+        n = len(c)
+        if n == 0:
+            return first.copy(), True
+        # The clipped preferred velocity is the nearest point of the disc to v_pref, so when it
+        # is outside every cone it is the answer the sorted candidates would give: skip them.
+        if not c.contains(first[None, :]).any():
+            return first.copy(), True
+        with np.errstate(over="ignore", invalid="ignore"):
+            proj, proj_ok = _projections(c.apex, self._sides_of(), preferred, vmax2)
+        ar = np.arange(n)
+        own = np.concatenate([[-1], np.repeat(ar, 2)[proj_ok]])
+        mine = np.concatenate([first[None, :], proj[proj_ok]])
+        hit_mine, fv_mine = _judge(c, mine, own, own)
+        fixed, hit_fixed, fv_fixed = self._fixed_candidates()
+        # The library's order: the preferred velocity, the projections, then the rest.
+        points = np.concatenate([mine, fixed])
+        delta = points - preferred[None, :]
+        order = np.argsort((delta * delta).sum(axis=1), kind="stable")
+        hit = np.concatenate([hit_mine, hit_fixed])[order]
+        if not hit.all():
+            return points[order[int(np.argmin(hit))]].copy(), True
+        first_violated = np.concatenate([fv_mine, fv_fixed])[order]
+        return points[order[int(np.argmax(first_violated))]].copy(), False
 
 
 def solve(c: Cones, preferred: FloatArray, max_speed: float) -> tuple[FloatArray, bool]:
-    """The chosen velocity and whether it lies outside every cone."""
-    vmax2 = max_speed * max_speed
-    p2 = float(preferred[0] * preferred[0] + preferred[1] * preferred[1])
-    first = preferred if p2 < vmax2 or p2 == 0.0 else max_speed * preferred / np.sqrt(p2)
-    n = len(c)
-    if n == 0:
-        return first.copy(), True
-    # The clipped preferred velocity is the nearest point of the disc to v_pref, so when it is
-    # outside every cone it is the answer the sorted candidates would give: skip building them.
-    if not c.contains(first[None, :]).any():
-        return first.copy(), True
-    sides = np.stack([c.side1, c.side2], axis=1)  # (n, side, 2)
-    # Nearly parallel sides cross far away, where squares overflow to inf (and inf - inf is
-    # NaN): such candidates fail the speed test below and are dropped, so the warnings say
-    # nothing a caller could act on (hypothesis met them with sensed values near 1e12).
-    with np.errstate(over="ignore", invalid="ignore"):
-        proj, proj_ok = _projections(c.apex, sides, preferred, vmax2)
-        circ, circ_ok = _circle_hits(c.apex, sides, vmax2)
-        if n > 1:
-            pair, pair_ok, pi, pj = _pair_hits(c.apex, sides, vmax2)
-    if n <= 1:
-        pair, pair_ok = np.zeros((0, 2)), np.zeros(0, dtype=bool)
-        pi = pj = np.zeros(0, dtype=np.intp)
-    ar = np.arange(n)
-    points = np.concatenate([first[None, :], proj[proj_ok], circ[circ_ok], pair[pair_ok]])
-    own1 = np.concatenate(
-        [[-1], np.repeat(ar, 2)[proj_ok], np.full(int(circ_ok.sum()), -1), pi[pair_ok]]
-    )
-    own2 = np.concatenate([[-1], np.repeat(ar, 2)[proj_ok], np.repeat(ar, 4)[circ_ok], pj[pair_ok]])
-    delta = points - preferred[None, :]
-    order = np.argsort((delta * delta).sum(axis=1), kind="stable")
-    points, own1, own2 = points[order], own1[order], own2[order]
-    inside = c.contains(points)
-    inside &= (ar[None, :] != own1[:, None]) & (ar[None, :] != own2[:, None])
-    hit = inside.any(axis=1)
-    if not hit.all():
-        return points[int(np.argmin(hit))].copy(), True
-    first_violated = np.argmax(inside, axis=1)
-    return points[int(np.argmax(first_violated))].copy(), False
+    """The chosen velocity and whether it lies outside every cone.
+
+    Nearly parallel sides cross far away, where squares overflow to inf (and inf - inf is
+    NaN): such candidates fail the speed test and are dropped, so the warnings say nothing a
+    caller could act on (hypothesis met them with sensed values near 1e12)."""
+    return Solver(c, max_speed).solve(preferred)
