@@ -241,7 +241,11 @@ class SlotField:
         see: NDArray[np.float64] | None,
     ) -> tuple[int, int] | None:
         """The first of ``cells`` a pitch from ``apart`` and the ``lanes`` that sees ``see``
-        (the tests of ``_apart``, ``_off_lanes`` and ``_sees``, for many cells at once)."""
+        (the tests of ``_apart``, ``_off_lanes`` and ``_sees``, for many cells at once).
+
+        The cheap tests go first, for the whole batch; the sight lines (to the whole team,
+        often dozens per cell) are tested for the survivors in order, a few cells at a time
+        and more each round, since the first cell that passes ends the search."""
         if not cells:
             return None
         pts = np.array([self.centre(c) for c in cells], dtype=np.float64)
@@ -249,14 +253,23 @@ class SlotField:
         if apart.shape[0]:
             d = np.hypot(apart[None, :, 0] - pts[:, 0, None], apart[None, :, 1] - pts[:, 1, None])
             ok &= d.min(axis=1) >= pitch
-        if see is not None and len(see) and ok.any():
-            idx = np.flatnonzero(ok)
-            a = np.repeat(pts[idx], len(see), axis=0)
-            b = np.tile(see, (len(idx), 1))
-            ok[idx] = self.walls.sight(a, b).reshape(len(idx), len(see)).all(axis=1)
-        for k in np.flatnonzero(ok).tolist():
-            if _off_lanes((float(pts[k, 0]), float(pts[k, 1])), lanes, pitch):
-                return cells[k]
+        idx = np.flatnonzero(ok)
+        if len(idx) and lanes is not None and len(lanes[0]):
+            # _off_lanes for every remaining cell in one distance matrix (row k is the row
+            # _off_lanes computes for cell k alone, element for element).
+            d = point_segment_distance(pts[idx], lanes[0], lanes[1])
+            idx = idx[d.min(axis=1) >= pitch]
+        if see is None or len(see) == 0:
+            return cells[int(idx[0])] if len(idx) else None
+        at, size = 0, 4
+        while at < len(idx):
+            part = idx[at : at + size]
+            a = np.repeat(pts[part], len(see), axis=0)
+            b = np.tile(see, (len(part), 1))
+            good = self.walls.sight(a, b).reshape(len(part), len(see)).all(axis=1)
+            if good.any():
+                return cells[int(part[int(np.argmax(good))])]
+            at, size = at + size, size * 4
         return None
 
     def detour(self, start: Point, goal: Point, budget: int = MAX_VISITS) -> list[Point]:
