@@ -186,7 +186,7 @@ class PictureWorker:
 
     def draw(self, data: PictureData, path: Path) -> None:
         """Hand the picture over (never waits); :meth:`finish` makes sure it is drawn."""
-        from circumnav.world.picture import layer_count, layers
+        from circumnav.world.picture_layers import layer_count, layers
 
         parts = layer_count(data, self._cores)
         self._pending = (data, path, parts)
@@ -212,7 +212,7 @@ class PictureWorker:
         self.close()
         error = next((e for e, _ in answers if e is not None), None)
         if error is None and parts > 1:
-            from circumnav.world.picture import compose_layers
+            from circumnav.world.picture_layers import compose_layers
 
             try:
                 compose_layers([layer for _, layer in answers], path)

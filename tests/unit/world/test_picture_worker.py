@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 
 from circumnav.deploy.sim import simulate
-from circumnav.world import picture, picture_worker
+from circumnav.world import picture_layers, picture_worker
 from circumnav.world.maps.generators import generate
-from circumnav.world.picture import draw_layered, draw_picture, draw_run, layers
+from circumnav.world.picture import draw_layered, draw_picture, draw_run
 from circumnav.world.picture_data import PictureData, picture_data
+from circumnav.world.picture_layers import layers
 from circumnav.world.picture_worker import PictureWorker
 
 
@@ -130,7 +131,7 @@ def test_layers_split_the_robots_in_order(data: PictureData) -> None:
 def test_two_workers_draw_the_picture_in_layers(
     data: PictureData, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(picture, "LAYERED_POINTS", 0)
+    monkeypatch.setattr(picture_layers, "LAYERED_POINTS", 0)
     worker = PictureWorker(cores=2)
     worker.draw(data, tmp_path / "layered.png")
     worker.finish()
@@ -154,7 +155,7 @@ def test_two_workers_draw_the_picture_in_layers(
 def test_a_dead_layer_worker_costs_only_time(
     data: PictureData, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(picture, "LAYERED_POINTS", 0)
+    monkeypatch.setattr(picture_layers, "LAYERED_POINTS", 0)
     worker = PictureWorker(cores=2)
     started = picture_worker._Child
 
@@ -177,3 +178,31 @@ def test_short_paths_are_drawn_at_once_by_one_worker(data: PictureData, tmp_path
     worker.finish()
     draw_picture(data, tmp_path / "here.png")
     assert (tmp_path / "final.png").read_bytes() == (tmp_path / "here.png").read_bytes()
+
+
+def test_the_oracle_never_imports_the_drawing_code(tmp_path: Path) -> None:
+    # Importing matplotlib costs the oracle half a second at the end of every run, which is
+    # why a worker draws: handing over, splitting and stacking must not import it either.
+    import subprocess
+    import sys
+
+    probe = f"""
+import sys
+from pathlib import Path
+from circumnav.world.maps.generators import generate
+from circumnav.world.picture_data import PictureData
+from circumnav.world.picture_worker import PictureWorker
+if __name__ == "__main__":
+    data = PictureData(map=generate("grid", obstacles=4, seed=0), title="t", n_robots=0,
+                       start=(0.0, 0.0))
+    worker = PictureWorker(cores=2)
+    worker.draw(data, Path({str(tmp_path / "final.png")!r}))
+    worker.finish()
+    print("matplotlib" in sys.modules)
+"""
+    script = tmp_path / "probe.py"
+    script.write_text(probe)
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "False"
+    assert (tmp_path / "final.png").read_bytes()[:4] == b"\x89PNG"
