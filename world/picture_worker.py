@@ -96,10 +96,6 @@ class _Child:
         except Exception as exc:  # no worker: the oracle draws, as it did before
             log.warning("picture worker did not start (%s); drawing in-process", exc)
 
-    @property
-    def alive(self) -> bool:
-        return self._proc is not None and self._proc.is_alive()
-
     def hand_over(self, msg: tuple[Any, ...]) -> None:
         """Send the job (never waits: a long run's paths make megabytes, and the pipe takes
         them only as fast as the worker reads, which it does once its imports are done)."""
