@@ -7,6 +7,7 @@ to the oracle, carried by a :class:`Link` -- over Zenoh in a real run, in memory
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from collections.abc import Sequence
 from typing import Any, Protocol
@@ -55,6 +56,8 @@ class NotJoined(ActionRefused):
 
 #: The msgpack extension code of a fragment of a large message.
 FRAGMENT = 17
+#: One boundary step (the action most often sent: built once).
+_STEP = m.FollowBoundary()
 #: Fragments per message at most (a message of up to 64 MiB).
 MAX_FRAGMENTS = 64
 #: Messages a listener puts together at once at most (older incomplete ones are dropped).
@@ -175,6 +178,7 @@ class Robot:
             raise ActionRefused("protocol", f"expected an observation, got {type(result).__name__}")
         self.observation = result
         self.distance += result.traveled
+        self.actions += len(result.passed)  # the boundary steps of a chain (one reply)
         if result.targets:
             await self._learnt(result.targets)
         return result
@@ -212,9 +216,30 @@ class Robot:
         """Sense the current vertex (no virtual time passes)."""
         return await self._sense(m.Observe())
 
-    async def follow_boundary(self) -> m.Observation:
-        """Follow the boundary counter-clockwise to the next vertex."""
-        return await self._sense(m.FollowBoundary())
+    async def follow_boundary(self, count: int = 1, *, until_marker: bool = False) -> m.Observation:
+        """Follow the boundary counter-clockwise to the next vertex, or over ``count`` vertices,
+        stopping early at the first one with a marker if ``until_marker``. The observation is
+        the one where the robot stopped; its ``passed`` holds
+        the bitangents of every vertex passed before it. A point robot asks for it in actions
+        of up to :data:`~circumnav.protocol.messages.MAX_CHAIN` vertices; a disc, whose moves
+        are steered, one vertex at a time (``until_marker`` is then checked here)."""
+        if count < 1:
+            raise ValueError(f"count must be at least 1, got {count}")
+        passed: list[tuple[m.BitangentView, ...]] = []
+        traveled = 0.0
+        left = count
+        while True:
+            n = min(left, m.MAX_CHAIN) if self.body is None else 1
+            obs = await self._sense(m.FollowBoundary(n, until_marker) if n > 1 else _STEP)
+            passed.extend(obs.passed)
+            traveled += obs.traveled
+            left -= len(obs.passed) + 1
+            if left <= 0 or (until_marker and obs.markers):
+                break  # (a target in view only paused it: the robot has learnt of it now)
+            passed.append(obs.bitangents)
+        if len(passed) == len(obs.passed):
+            return obs
+        return dataclasses.replace(obs, passed=tuple(passed), traveled=traveled)
 
     async def travel(self, rank: int) -> m.Observation:
         """Travel the bitangent of angular ``rank`` at the current vertex."""

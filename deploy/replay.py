@@ -32,7 +32,9 @@ from circumnav.protocol import codec, keys
 from circumnav.protocol import messages as m
 from circumnav.protocol.errors import DecodeError, UserError
 from circumnav.protocol.recording import Record, read_metadata, read_recording
+from circumnav.world import chains
 from circumnav.world.faults import FaultPlan
+from circumnav.world.robots import Phase
 from circumnav.world.session import RunSettings, WorldSession
 
 #: Measures that depend on the wall clock or the wire, not on what happened in the world.
@@ -176,17 +178,27 @@ def _replay_realtime(
 
     def release() -> None:
         nonlocal batch_time
-        if batch:
+        while batch:
+            # A boundary chain's next step was buffered by the clock and applied at once
+            # after the release, in (time, robot) order, unrecorded (world/chains.py).
+            steps: list[tuple[float, int, int]] = []
             for reply in core.complete(batch):
-                if on_reply is not None:
-                    on_reply(reply.robot, codec.encode(reply))
+                robot = core.robots[reply.robot]
+                answer = reply if robot.chain is None else chains.advance(robot, reply)
+                if answer is None:
+                    robot.phase = Phase.BLOCKED
+                    steps.append((robot.local_time, robot.id, reply.seq))
+                elif on_reply is not None:
+                    on_reply(answer.robot, codec.encode(answer))
             batch.clear()
+            for _, rid, seq in sorted(steps):
+                core.apply(rid, seq, chains.STEP)
         batch_time = None
 
     for record in run.records:
         if watcher is not None:
             watcher.before(record)
-        if record.kind == "tx":
+        if record.kind in ("tx", "tx-chain"):  # tx-chain: a boundary chain's step released
             try:
                 reply = codec.decode(record.payload, m.Reply)
             except DecodeError:
@@ -215,6 +227,7 @@ def _replay_realtime(
                 robot.local_time = record.vtime
             robot.last_seq = cmd.seq
             robot.joined = True
+            chains.start(robot, cmd.seq, cmd.action)
             core.apply(cmd.robot, cmd.seq, cmd.action)
         elif record.kind == "event":
             release()

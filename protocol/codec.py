@@ -553,7 +553,7 @@ _OBS_CACHE_MAX = 100_000
 
 def _observation_bytes(obs: m.Observation) -> bytes | None:
     """The packed bytes of ``obs`` (``[TAG, ...fields]``) if it may be cached, else ``None``."""
-    if obs.markers or obs.robots or obs.targets:
+    if obs.markers or obs.robots or obs.targets or obs.passed:
         return None
     colour, rank, traveled, convex = obs.colour, obs.arrival_rank, obs.traveled, obs.convex
     if (

@@ -28,6 +28,10 @@ MAX_MESSAGES_DATA = 1024 * 1024
 
 NONNEG = {"min": 0}
 
+#: The most vertices one :class:`FollowBoundary` may pass (its reply carries each one's
+#: bitangents, and must stay far below the codec's payload limit on any map).
+MAX_CHAIN = 64
+
 MarkerKind = Literal["start", "generic"]
 
 
@@ -45,9 +49,20 @@ class Observe:
 
 @dataclass(frozen=True, slots=True)
 class FollowBoundary:
-    """Follow the boundary counter-clockwise to the next vertex (Sec 3.2, 6.3 item 4)."""
+    """Follow the boundary counter-clockwise to the next vertex (Sec 3.2, 6.3 item 4).
+
+    ``count`` > 1 follows it over that many vertices in one action, one boundary step after
+    another exactly as that many single actions would (the same times, the same world), and
+    stops early at the first vertex that holds a marker when ``until_marker`` is set, or where
+    a target is in view. The reply is the observation where the robot stopped; its
+    :attr:`Observation.passed` holds the bitangents of the vertices passed before it. A scout
+    asks for nothing in between, so this saves a round trip per vertex (docs/runtime.md). A
+    refusal (a disc blocked) ends it there.
+    """
 
     TAG: ClassVar[int] = 2
+    count: int = field(default=1, metadata={"min": 1, "max": MAX_CHAIN})
+    until_marker: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -238,6 +253,9 @@ class Observation:
     convex: bool = True
     #: The targets in the sensor's view (line of sight, within range); see :class:`TargetView`.
     targets: tuple[TargetView, ...] = ()
+    #: After a :class:`FollowBoundary` over several vertices: the bitangents seen at each
+    #: vertex passed before this one, in order (none of them held a marker or showed a target).
+    passed: tuple[tuple[BitangentView, ...], ...] = ()
 
 
 @dataclass(frozen=True, slots=True)

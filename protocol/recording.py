@@ -35,11 +35,14 @@ from circumnav.protocol.mcap_writer import FastWriter
 
 log = logging.getLogger(__name__)
 
-Kind = Literal["rx", "tx", "rx-dup", "tx-dup", "rx-bad", "rx-refused", "fault", "event", "status"]
+Kind = Literal[
+    "rx", "tx", "tx-chain", "rx-dup", "tx-dup", "rx-bad", "rx-refused", "fault", "event", "status"
+]
 #: What each kind of record means.
 KINDS: dict[str, str] = {
     "rx": "a command received and applied",
     "tx": "a reply sent",
+    "tx-chain": "a boundary chain's step released, its reply not sent (realtime clock only)",
     "rx-dup": "a duplicate command received (not applied again)",
     "tx-dup": "a cached reply sent again (answering a duplicate, or a lost reply re-sent)",
     "status": "a progress status published for operators",

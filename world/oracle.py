@@ -141,6 +141,8 @@ class Oracle:
         self.resends: dict[int, int] = {}
         self.wall_started = wall()
         clock.on_apply = self._record_applied
+        if clock.records_chains:
+            clock.on_chain = self._record_chain
 
     # ------------------------------------------------------------------ input
 
@@ -339,6 +341,10 @@ class Oracle:
                 key = self._cmd_key[rid] = keys.robot_cmd(self.run_id, rid)
             self.record("rx", key, raw, robot.local_time)
 
+    def _record_chain(self, reply: m.Reply) -> None:
+        # Not sent: the robot's boundary chain went on. A realtime replay releases it here.
+        self.record("tx-chain", self.obs_key(reply.robot), codec.encode(reply), reply.time)
+
     def resend_overdue(self) -> int:
         """Re-send the latest reply of every robot the barrier is waiting for.
 
@@ -394,9 +400,14 @@ class Oracle:
             self.mission_over = True
             self.ended = {"how": MISSION_OVER, "time": clock.now()}
             for rid in self.core.live_robots:
-                pending = self.core.robots[rid].pending
-                if pending is not None:
-                    self._answer_now(rid, pending.seq, m.Refused(MISSION_OVER, "targets known"))
+                robot = self.core.robots[rid]
+                # A robot between two steps of its boundary chain has no pending action, only
+                # the next step buffered (which the clock will not apply now): answer it too.
+                seq = robot.pending.seq if robot.pending is not None else None
+                if seq is None and robot.chain is not None:
+                    seq = robot.chain.seq
+                if seq is not None:
+                    self._answer_now(rid, seq, m.Refused(MISSION_OVER, "targets known"))
             return
         if clock.stalled() and not self.stalled:
             log.warning("oracle: every live robot waits forever; the run is stalled")

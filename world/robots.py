@@ -40,6 +40,20 @@ class Pending:
 
 
 @dataclass
+class Chain:
+    """A :class:`~circumnav.protocol.messages.FollowBoundary` over several vertices under way:
+    the boundary steps still to make, whether a marker stops it, and what was seen so far."""
+
+    seq: int
+    left: int
+    until_marker: bool
+    #: The bitangents seen at each vertex passed, in order.
+    passed: list[tuple[m.BitangentView, ...]] = field(default_factory=list)
+    #: The odometry of the steps made so far.
+    traveled: float = 0.0
+
+
+@dataclass
 class RobotState:
     """Everything the oracle knows about one robot. None of it is ever sent to robots as is."""
 
@@ -65,6 +79,8 @@ class RobotState:
     path: list[tuple[float, int]] = field(default_factory=list)
     #: (departure time, arrival time, length) of every move, for distance-by-time metrics.
     moves: list[tuple[float, float, float]] = field(default_factory=list)
+    #: Its boundary chain under way, if any (see :mod:`circumnav.world.chains`).
+    chain: Chain | None = None
 
     @property
     def live(self) -> bool:

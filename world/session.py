@@ -205,6 +205,8 @@ class WorldSession:
                 "duplicates": stats.duplicates,
                 "resent": stats.resent,
                 "replies": stats.replies,
+                # Boundary-chain steps: actions made without a command or reply of their own.
+                "chained": self.clock.chained,
                 "joins": stats.joins,
                 "refused_foreign": stats.refused_foreign,
                 "refused_run": stats.refused_run,

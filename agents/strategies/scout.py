@@ -65,8 +65,15 @@ async def circumnavigate(
     alarmed = False
     steps = 0
     while True:
-        # A disc blocked on its circuit backs off and tries again (walk.follow).
-        obs = await follow(robot, 1) or obs
+        if robot.body is None:
+            # Up to the next vertex with a marker in one action: those passed have none, so
+            # nothing below would have been asked there but to note their bitangents.
+            obs = await robot.follow_boundary(limit - steps, until_marker=True)
+            views.extend(obs.passed)
+            steps += len(obs.passed)
+        else:
+            # A disc blocked on its circuit backs off and tries again (walk.follow).
+            obs = await follow(robot, 1) or obs
         steps += 1
         if not alarmed and alarm is not None:
             others = [m for m in obs.markers if m != mine]

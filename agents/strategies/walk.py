@@ -22,6 +22,9 @@ async def follow(robot: Robot, count: int, *, raise_blocked: bool = False) -> Ob
     A step refused as ``blocked`` is tried again; the last refusal is raised, or with
     ``raise_blocked`` a :class:`Blocked` that says how many steps were made."""
     obs = robot.observation
+    if robot.body is None and count > 0:
+        # A point robot is never blocked: the whole walk is one action (or a few).
+        return await robot.follow_boundary(count)
     for done in range(count):
         for attempt in range(1 + BLOCKED_RETRIES):
             try:

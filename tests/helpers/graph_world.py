@@ -256,14 +256,16 @@ class _Reader:
             if isinstance(result, m.Refused):
                 continue
             if isinstance(action, _MOVES):
-                step += 1
+                # A boundary chain (FollowBoundary over several vertices) made them all.
+                steps = 1 + (len(result.passed) if isinstance(result, m.Observation) else 0)
+                step += steps
                 arrived, vertex = self.path[step], self.path[step][1]
                 assert arrived[0] == reply.time, (self.rid, arrived, reply)
                 if isinstance(action, m.TravelBitangent):
                     self.travels[(env.label(self.path[step - 1][1]), action.rank)] += 1
                     marker = None if marker is None else (marker[0], -math.inf)  # left the circuit
                 elif marker is not None:
-                    marker = (marker[0], marker[1] + 1)
+                    marker = (marker[0], marker[1] + steps)
             if isinstance(result, m.Observation):
                 seen = result.robots
             elif isinstance(action, m.Send):

@@ -210,6 +210,8 @@ def test_a_realtime_run_replays_exactly(tmp_path: Path) -> None:
         *("--wait-timeout", "50"),
     )
     assert metrics["clock"] == "realtime" and metrics["complete"]
+    # Boundary chains went on without replies: the recording says when each step was released.
+    assert metrics["wire"]["chained"] > 0
     res = run_cli("replay", str(out))
     assert res.returncode == 0, res.stdout + res.stderr
     assert "measures match" in res.stdout and "MISMATCH" not in res.stdout

@@ -108,12 +108,15 @@ def test_run_leaves_metrics_recording_and_picture(tmp_path: Path) -> None:
     assert set(metrics["messages"]) >= {"sent", "delivered", "dropped"}
     assert (out / "final.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     trace = wire_trace(out)
-    assert sum(1 for k, *_ in trace if k == "rx") == metrics["actions"]
+    # Every action is a command applied, or a step of a boundary chain (no command of its own).
+    rx = sum(1 for k, *_ in trace if k == "rx")
+    assert rx + metrics["wire"]["chained"] == metrics["actions"]
+    assert metrics["wire"]["chained"] > 0
     # log dump prints the recording as JSON lines
     dump = run_cli("log", "dump", str(out / "recording.mcap"), "--kind", "rx")
     assert dump.returncode == 0, dump.stderr
     lines = [json.loads(x) for x in dump.stdout.splitlines()]
-    assert len(lines) == metrics["actions"] and lines[0]["message"]["type"] == "Command"
+    assert len(lines) == rx and lines[0]["message"]["type"] == "Command"
 
 
 def test_same_seed_gives_an_identical_recording(tmp_path: Path) -> None:

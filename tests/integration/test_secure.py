@@ -268,7 +268,7 @@ def test_a_stock_router_with_the_same_config(tmp_path: Path) -> None:
         run.kill()
         router.communicate(input="", timeout=30)
     assert metrics["complete"] is True and metrics["robots_crashed"] == []
-    assert metrics["wire"]["replies"] == metrics["actions"]
+    assert metrics["wire"]["replies"] + metrics["wire"]["chained"] == metrics["actions"]
 
 
 def test_the_issues_impostor_is_refused_at_once(tmp_path: Path) -> None:

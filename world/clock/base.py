@@ -18,9 +18,11 @@ from collections.abc import Callable
 from typing import Any
 
 from circumnav.protocol import messages as m
+from circumnav.world import chains
 from circumnav.world.clock.lookahead import InfluenceBound
 from circumnav.world.clock.scheduler import Scheduler
 from circumnav.world.core import WorldCore
+from circumnav.world.robots import Phase
 
 
 class Clock:
@@ -31,11 +33,16 @@ class Clock:
         self.scheduler = scheduler
         self.bound = bound
         self.batches = 0
+        #: Boundary-chain steps buffered here (actions without a command or reply of their own).
+        self.chained = 0
         self._buffer: list[tuple[float, int, int, m.Action]] = []
         #: Called with the robot id just before each buffered command is applied (recording).
         self.on_apply: Callable[[int], None] | None = None
         #: Called when the clock has a new wall-clock deadline (see :meth:`wall_delay`).
         self.on_deadline: Callable[[], None] | None = None
+        #: Called with the reply a boundary chain's step would have had (see :meth:`_chained`),
+        #: when :attr:`records_chains`: a realtime replay must know when each was released.
+        self.on_chain: Callable[[m.Reply], None] | None = None
         core.on_wake = self._schedule
 
     # ------------------------------------------------------------------ waiting (subclasses)
@@ -63,6 +70,12 @@ class Clock:
         command arrives."""
         return None
 
+    @property
+    def records_chains(self) -> bool:
+        """The recording must say when each step of a boundary chain was released (it cannot
+        be recomputed: the realtime clock's); the virtual clock's are."""
+        return False
+
     def awaited(self) -> list[int]:
         """Robots whose next command the clock is waiting for (their replies may be re-sent)."""
         return []
@@ -77,6 +90,7 @@ class Clock:
         """A new command from ``robot`` (exactly once per seq)."""
         self._stamp(robot)
         state = self.core.robots[robot]
+        chains.start(state, seq, action)
         self._buffer.append((state.local_time, robot, seq, action))
 
     def crash(self, robot: int) -> None:
@@ -99,10 +113,32 @@ class Clock:
             replies.extend(ran)
             if batch:
                 self.batches += 1
-                released = self.core.complete(batch)
+                released = self._chained(self.core.complete(batch))
                 self._released(released)
                 replies.extend(released)
         return replies
+
+    def _chained(self, replies: list[m.Reply]) -> list[m.Reply]:
+        """``replies`` less those of robots whose boundary chain goes on: for each of those
+        the next step is buffered, at its arrival's time, as if the robot had sent it at once
+        (no wall-clock stamp: a replay of the recording applies it at the same time)."""
+        robots = self.core.robots
+        out = []
+        for reply in replies:
+            robot = robots[reply.robot]
+            if robot.chain is None:
+                out.append(reply)
+                continue
+            answer = chains.advance(robot, reply)
+            if answer is not None:
+                out.append(answer)
+                continue
+            robot.phase = Phase.BLOCKED
+            self._buffer.append((robot.local_time, robot.id, reply.seq, chains.STEP))
+            self.chained += 1
+            if self.on_chain is not None:
+                self.on_chain(reply)
+        return out
 
     def _released(self, replies: list[m.Reply]) -> None:
         """Hook: the robots of ``replies`` have their answers."""

@@ -63,6 +63,10 @@ class RealtimeClock(Clock):
         if self.on_deadline is not None:
             self.on_deadline()  # the command will schedule an event: the waiter must look again
 
+    @property
+    def records_chains(self) -> bool:
+        return True
+
     def wall_delay(self) -> float | None:
         t = self.scheduler.next_time()
         if t is None:

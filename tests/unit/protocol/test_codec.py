@@ -61,7 +61,9 @@ def _for_type(tp: Any, meta: typing.Mapping[str, Any]) -> st.SearchStrategy[Any]
     if tp is bool:
         return st.booleans()
     if tp is int:
-        return st.integers(min_value=-_MAX_INT if lo is None else lo, max_value=_MAX_INT)
+        return st.integers(
+            min_value=-_MAX_INT if lo is None else lo, max_value=_MAX_INT if hi is None else hi
+        )
     if tp is float:
         return st.floats(min_value=lo, max_value=hi, allow_nan=False, allow_infinity=False)
     if tp is str:

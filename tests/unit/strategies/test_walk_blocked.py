@@ -18,6 +18,7 @@ from circumnav.agents.strategies.walk import BLOCKED_RETRIES, Blocked, Position,
 class _Robot:
     id = 0
     observation = None
+    body = object()  # a disc: only discs are blocked (a point's walk is one chained action)
 
     def __init__(self, blocked_step: int):
         self.blocked_step = blocked_step

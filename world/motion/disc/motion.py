@@ -200,6 +200,10 @@ class DiscMotion:
         if isinstance(action, m.Velocity):
             self._velocity(body, pending, action)
             return
+        if isinstance(action, m.FollowBoundary) and (action.count > 1 or action.until_marker):
+            # A disc's move is steered in between (Steer, Velocity: commands of their own), so
+            # it follows the boundary one vertex per action (world/chains.py is for points).
+            raise Refusal("unsupported", "a disc follows the boundary one vertex per action")
         self._start_move(robot, body, pending, action, t)
 
     def _velocity(self, body: Body, pending: Pending, action: m.Velocity) -> None:
