@@ -8,6 +8,7 @@ whether the run completed (a jammed run is reported as such, not hidden).
 python -m bench.bench_discs                                   # the issue's run, once
 python -m bench.bench_discs --robots 8 --map grid:16 --radius 0.3 --strategy indistinguishable
 python -m bench.bench_discs --repeat 3                        # best and median of 3
+python -m bench.bench_discs --robots-per-process 25           # the team in 2 agent processes
 """
 
 from __future__ import annotations
@@ -30,6 +31,8 @@ def one(args: argparse.Namespace, out: Path) -> dict[str, float | bool | str]:
         "--strategy", args.strategy, "--backtrack", str(args.backtrack),
         "--seed", str(args.seed), "--out", str(out), "--quiet",
     ]  # fmt: skip
+    if args.robots_per_process is not None:
+        cmd += ["--robots-per-process", str(args.robots_per_process)]
     t0 = time.perf_counter()
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=args.timeout)
     wall = time.perf_counter() - t0
@@ -60,6 +63,7 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--repeat", type=int, default=1)
     p.add_argument("--timeout", type=float, default=900.0)
+    p.add_argument("--robots-per-process", type=int, default=None, help="default: the launcher's")
     args = p.parse_args()
     print(f"load before: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores", flush=True)
     rows = []

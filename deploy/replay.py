@@ -203,11 +203,11 @@ def _replay_realtime(
                 reply = codec.decode(record.payload, m.Reply)
             except DecodeError:
                 continue
+            if batch and batch_time != reply.time:
+                release()  # (before looking: a chain's next step is applied there)
             robot = core.robots.get(reply.robot)
             pending = robot.pending if robot is not None else None
             if pending is not None and pending.seq == reply.seq and pending.due is not None:
-                if batch and batch_time != reply.time:
-                    release()
                 batch.append(reply.robot)
                 batch_time = reply.time
             else:  # answered without an event: refused at once (finished, stalled, ...)

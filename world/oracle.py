@@ -141,8 +141,6 @@ class Oracle:
         self.resends: dict[int, int] = {}
         self.wall_started = wall()
         clock.on_apply = self._record_applied
-        if clock.records_chains:
-            clock.on_chain = self._record_chain
 
     # ------------------------------------------------------------------ input
 
@@ -341,10 +339,6 @@ class Oracle:
                 key = self._cmd_key[rid] = keys.robot_cmd(self.run_id, rid)
             self.record("rx", key, raw, robot.local_time)
 
-    def _record_chain(self, reply: m.Reply) -> None:
-        # Not sent: the robot's boundary chain went on. A realtime replay releases it here.
-        self.record("tx-chain", self.obs_key(reply.robot), codec.encode(reply), reply.time)
-
     def resend_overdue(self) -> int:
         """Re-send the latest reply of every robot the barrier is waiting for.
 
@@ -386,8 +380,17 @@ class Oracle:
         """Step the clock as far as it goes and send every reply it produces."""
         clock = self.clock
         robots = self.core.robots
+        record_chains = clock.records_chains
         while replies := clock.step():
+            silent = clock.silent
             for reply in replies:
+                if silent and id(reply) in silent:
+                    # Not sent: the robot's boundary chain went on. A realtime replay must know
+                    # where in the run it was released (the virtual clock's are recomputed).
+                    if record_chains:
+                        raw = codec.encode(reply)
+                        self.record("tx-chain", self.obs_key(reply.robot), raw, reply.time)
+                    continue
                 payload = codec.encode_reply(reply)
                 if len(payload) > MAX_REPLY:
                     payload = self._oversize(reply, len(payload))

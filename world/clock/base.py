@@ -40,9 +40,9 @@ class Clock:
         self.on_apply: Callable[[int], None] | None = None
         #: Called when the clock has a new wall-clock deadline (see :meth:`wall_delay`).
         self.on_deadline: Callable[[], None] | None = None
-        #: Called with the reply a boundary chain's step would have had (see :meth:`_chained`),
-        #: when :attr:`records_chains`: a realtime replay must know when each was released.
-        self.on_chain: Callable[[m.Reply], None] | None = None
+        #: The replies of the latest :meth:`step` that are not to be sent (by ``id``): a robot's
+        #: boundary chain went on instead (see :meth:`_chained`).
+        self.silent: set[int] = set()
         core.on_wake = self._schedule
 
     # ------------------------------------------------------------------ waiting (subclasses)
@@ -101,8 +101,10 @@ class Clock:
     # ------------------------------------------------------------------ output
 
     def step(self) -> list[m.Reply]:
-        """Release whatever can be released now; return the replies to send, in order."""
+        """Release whatever can be released now; return the replies, in order. Those in
+        :attr:`silent` are not sent (boundary chains); the others are."""
         replies: list[m.Reply] = []
+        self.silent.clear()
         while self._ready():
             self._apply_buffered()
             horizon = self._horizon()
@@ -113,32 +115,35 @@ class Clock:
             replies.extend(ran)
             if batch:
                 self.batches += 1
-                released = self._chained(self.core.complete(batch))
-                self._released(released)
+                released = self.core.complete(batch)
+                if self._chained(released):
+                    self._released([r for r in released if id(r) not in self.silent])
+                else:
+                    self._released(released)
                 replies.extend(released)
         return replies
 
-    def _chained(self, replies: list[m.Reply]) -> list[m.Reply]:
-        """``replies`` less those of robots whose boundary chain goes on: for each of those
-        the next step is buffered, at its arrival's time, as if the robot had sent it at once
-        (no wall-clock stamp: a replay of the recording applies it at the same time)."""
+    def _chained(self, replies: list[m.Reply]) -> bool:
+        """Go on with the boundary chains of ``replies``' robots (true if any went on): each such
+        reply, in place, becomes the chain's end (what it passed) or goes into :attr:`silent`,
+        and the next step is buffered at its arrival's time, as if the robot had sent it at
+        once (no wall-clock stamp: a replay of the recording applies it at the same time)."""
         robots = self.core.robots
-        out = []
-        for reply in replies:
+        went_on = False
+        for i, reply in enumerate(replies):
             robot = robots[reply.robot]
             if robot.chain is None:
-                out.append(reply)
                 continue
             answer = chains.advance(robot, reply)
             if answer is not None:
-                out.append(answer)
+                replies[i] = answer
                 continue
+            went_on = True
+            self.silent.add(id(reply))
             robot.phase = Phase.BLOCKED
             self._buffer.append((robot.local_time, robot.id, reply.seq, chains.STEP))
             self.chained += 1
-            if self.on_chain is not None:
-                self.on_chain(reply)
-        return out
+        return went_on
 
     def _released(self, replies: list[m.Reply]) -> None:
         """Hook: the robots of ``replies`` have their answers."""
