@@ -219,10 +219,11 @@ class Robot:
     async def follow_boundary(self, count: int = 1, *, until_marker: bool = False) -> m.Observation:
         """Follow the boundary counter-clockwise to the next vertex, or over ``count`` vertices,
         stopping early at the first one with a marker if ``until_marker``. The observation is
-        the one where the robot stopped; its ``passed`` holds
-        the bitangents of every vertex passed before it. A point robot asks for it in actions
-        of up to :data:`~circumnav.protocol.messages.MAX_CHAIN` vertices; a disc, whose moves
-        are steered, one vertex at a time (``until_marker`` is then checked here)."""
+        the one where the robot stopped; its ``passed`` holds the bitangents of every vertex
+        passed before it. A point robot asks for it in actions of up to
+        :data:`~circumnav.protocol.messages.MAX_CHAIN` vertices; a disc, whose moves are
+        steered, one vertex at a time (``until_marker`` is then checked here; a step refused
+        as ``blocked`` raises, as a single step does)."""
         if count < 1:
             raise ValueError(f"count must be at least 1, got {count}")
         passed: list[tuple[m.BitangentView, ...]] = []

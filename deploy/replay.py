@@ -178,7 +178,7 @@ def _replay_realtime(
 
     def release() -> None:
         nonlocal batch_time
-        while batch:
+        if batch:
             # A boundary chain's next step was buffered by the clock and applied at once
             # after the release, in (time, robot) order, unrecorded (world/chains.py).
             steps: list[tuple[float, int, int]] = []

@@ -167,7 +167,8 @@ def check_faults(scenario: Any) -> Any:
     from circumnav.deploy.split import agent_ranges
 
     plan = parse_fault_plan(scenario.faults) if scenario.faults is not None else None
-    processes = len(agent_ranges(scenario.robots, scenario.robots_per_process))
+    discs = float(scenario.robot_radius) > 0
+    processes = len(agent_ranges(scenario.robots, scenario.robots_per_process, discs=discs))
     for k, _after in plan.kill if plan is not None else ():
         if k >= processes:
             raise ScenarioError(
@@ -227,7 +228,7 @@ def resolve_run(
         )
     if s.stop_when_found and not (s.targets or listed):
         raise ScenarioError("stop_when_found needs targets (--targets N, or a map listing some)")
-    ranges = tuple(agent_ranges(s.robots, s.robots_per_process))
+    ranges = tuple(agent_ranges(s.robots, s.robots_per_process, discs=float(s.robot_radius) > 0))
     retransmit = None
     if plan is not None and plan.link_active:
         # Lost commands stall the virtual clock's barrier until a robot retransmits: sooner

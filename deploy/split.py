@@ -11,21 +11,30 @@ from circumnav.protocol.errors import UserError
 ROBOTS_PER_PROCESS = 50
 
 
-def auto_robots_per_process(robots: int, cores: int | None = None) -> int:
-    """The default split: 50 robots per agent process, but no more processes than cores + 1.
+def auto_robots_per_process(robots: int, cores: int | None = None, *, discs: bool = False) -> int:
+    """The default split: 50 robots per agent process, but no more processes than cores + 1;
+    disc robots (``discs``) spread over one process per core.
 
     Every agent process costs a Python start-up (1-2 s of CPU) and its share of the machine;
     one more process than cores keeps the cores busy while one waits on the network. Measured
     on 2 cores (``bench/bench_runtime.py``): 576 robots run fastest in 3 processes of 192.
+    A disc's velocity decisions (about 0.36 ms each, every control step near others) are most
+    of its agents' work, and the robots of one step decide in parallel across processes while
+    the oracle waits: 50 discs on ``grid:81`` took 409.7 and 340.9 s in 2 processes against
+    432.0 and 425.5 s in one (``bench/bench_discs.py``, interleaved pairs, the same run).
     """
     cores = cores if cores is not None else (os.cpu_count() or 1)
+    if discs:
+        return math.ceil(robots / max(1, min(robots, cores)))
     processes = max(1, min(math.ceil(robots / ROBOTS_PER_PROCESS), cores + 1))
     return math.ceil(robots / processes)
 
 
-def agent_ranges(robots: int, per_process: int | None) -> list[tuple[int, int]]:
+def agent_ranges(
+    robots: int, per_process: int | None, *, discs: bool = False
+) -> list[tuple[int, int]]:
     """The robot ids of each agent process (``per_process=None``: the default split)."""
-    return id_ranges(robots, per_process or auto_robots_per_process(robots))
+    return id_ranges(robots, per_process or auto_robots_per_process(robots, discs=discs))
 
 
 def id_ranges(n: int, per_process: int) -> list[tuple[int, int]]:

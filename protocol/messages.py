@@ -56,8 +56,9 @@ class FollowBoundary:
     stops early at the first vertex that holds a marker when ``until_marker`` is set, or where
     a target is in view. The reply is the observation where the robot stopped; its
     :attr:`Observation.passed` holds the bitangents of the vertices passed before it. A scout
-    asks for nothing in between, so this saves a round trip per vertex (docs/runtime.md). A
-    refusal (a disc blocked) ends it there.
+    asks for nothing in between, so this saves a command and a reply per vertex
+    (docs/runtime.md, "Boundary chains"). A refusal ends it there; a disc, whose moves are
+    steered in between, is refused a chain (``unsupported``).
     """
 
     TAG: ClassVar[int] = 2
@@ -254,7 +255,8 @@ class Observation:
     #: The targets in the sensor's view (line of sight, within range); see :class:`TargetView`.
     targets: tuple[TargetView, ...] = ()
     #: After a :class:`FollowBoundary` over several vertices: the bitangents seen at each
-    #: vertex passed before this one, in order (none of them held a marker or showed a target).
+    #: vertex passed before this one, in order (none showed a target, and none held a marker
+    #: if the action was to stop at one).
     passed: tuple[tuple[BitangentView, ...], ...] = ()
 
 

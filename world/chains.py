@@ -1,8 +1,9 @@
 """Boundary chains: one :class:`~circumnav.protocol.messages.FollowBoundary` over several vertices.
 
 A scout's circuit, or a walk along the boundary to a known vertex, asks for nothing at the
-vertices in between: without chains each of them cost a reply, a command and a turn of the
-barrier. A chain makes the same boundary steps inside the oracle. Each step's arrival is
+vertices in between: without chains each of them cost a reply and a command (the barrier's
+rounds are mostly not saved: other robots are answered in the same batches, docs/runtime.md).
+A chain makes the same boundary steps inside the oracle. Each step's arrival is
 completed as usual; where the robot would have been answered, the oracle instead buffers the
 next step for it, at the arrival's time, exactly as if the robot had sent it at once. The
 commands are applied in the clock's fixed order whoever sent them, so the run is the same --

@@ -143,7 +143,12 @@ class Clock:
             robot.phase = Phase.BLOCKED
             self._buffer.append((robot.local_time, robot.id, reply.seq, chains.STEP))
             self.chained += 1
+        if went_on:
+            self._chain_buffered()
         return went_on
+
+    def _chain_buffered(self) -> None:
+        """Hook: boundary-chain steps were buffered (they will schedule events)."""
 
     def _released(self, replies: list[m.Reply]) -> None:
         """Hook: the robots of ``replies`` have their answers."""

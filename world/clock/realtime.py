@@ -67,6 +67,12 @@ class RealtimeClock(Clock):
     def records_chains(self) -> bool:
         return True
 
+    def _chain_buffered(self) -> None:
+        # As for a command (_stamp): the steps will schedule events, maybe before the deadline
+        # the waiter sleeps to (a chained scout stood at a vertex until the next status tick).
+        if self.on_deadline is not None:
+            self.on_deadline()
+
     def wall_delay(self) -> float | None:
         t = self.scheduler.next_time()
         if t is None:

@@ -15,6 +15,13 @@ def test_fifty_per_process_but_at_most_cores_plus_one(robots: int, cores: int, p
     assert auto_robots_per_process(robots, cores) == per
 
 
+@pytest.mark.parametrize(
+    ("robots", "cores", "per"), [(1, 2, 1), (3, 2, 2), (50, 2, 25), (50, 8, 7)]
+)
+def test_discs_spread_over_one_process_per_core(robots: int, cores: int, per: int) -> None:
+    assert auto_robots_per_process(robots, cores, discs=True) == per
+
+
 def test_every_robot_is_hosted_exactly_once() -> None:
     for robots in range(1, 700, 37):
         ranges = agent_ranges(robots, None)

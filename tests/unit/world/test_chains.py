@@ -9,6 +9,7 @@ same virtual times, the same paths and the same metrics, with fewer replies.
 from __future__ import annotations
 
 import random
+import time
 from typing import Any
 
 import pytest
@@ -18,10 +19,11 @@ from hypothesis import strategies as st
 from circumnav.agents.robot import ActionRefused, Robot
 from circumnav.agents.strategies import StrategyConfig
 from circumnav.deploy.sim import simulate
+from circumnav.protocol import codec, keys
 from circumnav.protocol import messages as m
 from circumnav.world import chains
 from circumnav.world.robots import RobotState
-from circumnav.world.session import WorldSession
+from circumnav.world.session import RunSettings, WorldSession
 from tests.golden.cases import load_map
 from tests.unit.world.test_clock_equivalence import lattice
 
@@ -175,3 +177,27 @@ def test_other_actions_start_no_chain() -> None:
     chains.start(robot, 2, m.FollowBoundary(4))
     chains.start(robot, 3, m.Observe())
     assert robot.chain is None
+
+
+def test_a_realtime_chain_wakes_the_waiter_for_each_step() -> None:
+    # The realtime service sleeps until the clock's next wall deadline; a chain's next step
+    # schedules an event inside a pump, so the clock must say so (as a command does), or the
+    # robot stands at the vertex until something else wakes the service.
+    replies: list[m.Reply] = []
+    session = WorldSession(
+        lattice(1),
+        RunSettings(robots=1, run_id="t", clock="realtime", realtime_scale=1000.0),
+        send=lambda rid, p: replies.append(codec.decode(p, m.Reply)),
+    )
+    wakes: list[float] = []
+    session.clock.on_deadline = lambda: wakes.append(session.clock.now())
+    session.oracle.admit(0, 7)
+    payload = codec.encode(m.Command(0, 0, m.FollowBoundary(3), "t", 7))
+    session.oracle.on_command(keys.robot_cmd("t", 0), payload)
+    deadline = time.monotonic() + 10.0
+    while not replies and time.monotonic() < deadline:
+        time.sleep(0.0005)
+        session.oracle.pump()
+    assert replies and isinstance(replies[0].result, m.Observation)
+    assert len(replies[0].result.passed) == 2 and session.clock.chained == 2
+    assert len(wakes) == 3  # the command, then each of the two chained steps
